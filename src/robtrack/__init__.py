@@ -1,0 +1,40 @@
+"""robtrack: robust adaptive output-feedback tracking of robot manipulators with friction and
+switching loads, without velocity measurement — reproduce, check and extend the paper.
+
+The public API is imported lazily so that ``robtrack --help`` stays fast:
+
+>>> import robtrack
+>>> scenario = robtrack.load_scenario("configs/case1.yaml", ["simulation.t_final=2"])
+>>> result = robtrack.simulate(scenario)             # doctest: +SKIP
+>>> robtrack.summarize(result)["max_abs_error_final"]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "load_scenario": "robtrack.scenario",
+    "scenario_from_dict": "robtrack.scenario",
+    "Scenario": "robtrack.scenario",
+    "simulate": "robtrack.simulate",
+    "build_system": "robtrack.simulate",
+    "SimulationResult": "robtrack.simulate",
+    "Trace": "robtrack.trace",
+    "summarize": "robtrack.metrics",
+    "run_scenario": "robtrack.experiment",
+    "read_trace": "robtrack.io",
+    "write_trace": "robtrack.io",
+    "InputError": "robtrack.errors",
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module 'robtrack' has no attribute {name!r}")

@@ -1,0 +1,3 @@
+from robtrack.cli import main
+
+main()

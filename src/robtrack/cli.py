@@ -1,0 +1,198 @@
+"""The ``robtrack`` command line: a thin layer over the library.
+
+Exit statuses: 0 done; 2 invalid input; 3 the simulation diverged (outputs still written);
+1 anything else. Heavy imports (numba, cvxpy, h5py, matplotlib) happen inside the commands.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from robtrack import __version__
+
+EXIT_OK, EXIT_ERROR, EXIT_INVALID, EXIT_DIVERGED = 0, 1, 2, 3
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Robust adaptive output-feedback tracking of manipulators with switching loads.",
+)
+
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a scenario key: dotted.path=value (YAML-parsed). Repeatable."),
+]
+
+
+def _fail(message: str, status: int) -> None:
+    typer.echo(f"robtrack: error: {message}", err=True)
+    raise typer.Exit(status)
+
+
+def _guard(action: Callable[[], int | None]) -> None:
+    """Run a command body, mapping robtrack's errors to one-line messages and exit statuses."""
+    from robtrack.errors import InputError
+
+    try:
+        status = action()
+    except InputError as exc:
+        _fail(str(exc), EXIT_INVALID)
+    except typer.Exit:
+        raise
+    except KeyboardInterrupt:
+        _fail("interrupted", EXIT_ERROR)
+    except Exception as exc:  # anything unexpected: one line, status 1
+        _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
+    else:
+        raise typer.Exit(status or EXIT_OK)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"robtrack {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")] = False,
+) -> None:
+    """robtrack: reproduce, check and extend the paper's switched-load tracking controllers."""
+
+
+@app.command()
+def run(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
+    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default results/<name>/).")] = None,
+    set_: SetOption = None,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the figures.")] = False,
+) -> None:
+    """Run one simulation and write trace.h5, summary.json, scenario.yaml and figures."""
+
+    def body() -> int:
+        from robtrack.experiment import run_scenario
+        from robtrack.scenario import load_scenario
+
+        sc = load_scenario(scenario, set_ or [])
+        outcome = run_scenario(sc, out, plots=False if no_plots else None, announce=True)
+        s = outcome.summary
+        err = ", ".join(f"{v:.4g}" for v in s["max_abs_error_final"])
+        torque = ", ".join(f"{v:.4g}" for v in s["peak_torque"])
+        typer.echo(f"{sc.name}: {s['steps']} steps in {s['wall_time_s']:.3f} s; "
+                   f"max|e| over the last {s['final_window_s']:g} s = [{err}] rad; "
+                   f"peak |tau| = [{torque}] N*m; estimate(end) = {s['final_estimate']:.4g}")
+        for label in s["non_realizable"]:
+            typer.echo(f"note: {label}")
+        typer.echo(f"wrote {outcome.out_dir}/")
+        if s["diverged"]:
+            typer.echo(f"robtrack: the simulation diverged at t = {s['t_end']:.4f} s "
+                       "(partial trace and summary written)", err=True)
+            return EXIT_DIVERGED
+        return EXIT_OK
+
+    _guard(body)
+
+
+@app.command("solve-p")
+def solve_p(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
+    set_: SetOption = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    check: Annotated[bool, typer.Option("--check", help="Verify the scenario's own P instead of solving.")] = False,
+) -> None:
+    """Solve inequality (13) (Theorem 1) or (24) (Theorem 2) for P, or check the scenario's P."""
+
+    def body() -> int:
+        from robtrack import lmi
+        from robtrack.errors import InputError
+        from robtrack.scenario import load_scenario
+
+        sc = load_scenario(scenario, set_ or [])
+        if check:
+            result = lmi.checked_given_P(sc)
+        else:
+            result = lmi.solve_for_scenario(sc)
+        extra: dict[str, Any] = {}
+        if result.inequality == "13":
+            m = lmi.scenario_matrices(sc)
+            try:
+                rho_star, _ = lmi.minimum_rho(m["A"], m["B"], m["Q"], sc.controller.r)
+                extra["rho_min"] = rho_star
+            except InputError:
+                extra["rho_min"] = None
+        if as_json:
+            payload = {**result.to_json(), **extra}
+            typer.echo(json.dumps(payload))
+        else:
+            typer.echo(lmi.format_report(result, sc, extra))
+        return EXIT_OK if result.feasible else EXIT_INVALID
+
+    _guard(body)
+
+
+@app.command()
+def validate(
+    files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
+    set_: SetOption = None,
+) -> None:
+    """Check scenarios without running them."""
+
+    def body() -> int:
+        from robtrack.errors import InputError
+        from robtrack.scenario import load_scenario
+        from robtrack.simulate import build_system
+
+        failed = 0
+        for path in files:
+            try:
+                build_system(load_scenario(path, set_ or []))
+            except InputError as exc:
+                typer.echo(f"robtrack: error: {exc}", err=True)
+                failed += 1
+            else:
+                typer.echo(f"{path}: ok")
+        return EXIT_INVALID if failed else EXIT_OK
+
+    _guard(body)
+
+
+@app.command()
+def plot(
+    trace: Annotated[Path, typer.Argument(help="A trace.h5 written by robtrack run.")],
+    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: figures/ beside the trace).")] = None,
+) -> None:
+    """Figures from a saved trace."""
+
+    def body() -> int:
+        from robtrack.errors import InputError
+        from robtrack.io import read_trace
+        from robtrack.plots import plot_run
+
+        if not trace.is_file():
+            raise InputError(f"{trace}: file not found")
+        try:
+            data = read_trace(trace)
+        except (OSError, KeyError) as exc:
+            raise InputError(f"{trace}: not a robtrack trace ({exc})") from None
+        name = trace.parent.name
+        for path in plot_run(data, out or trace.parent / "figures", name):
+            typer.echo(f"wrote {path}")
+        return EXIT_OK
+
+    _guard(body)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+        sys.exit(code)

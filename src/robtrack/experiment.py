@@ -1,0 +1,63 @@
+"""One run from scenario to files: the orchestrator behind ``robtrack run``."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from robtrack.io import write_json, write_text, write_trace
+from robtrack.metrics import summarize
+from robtrack.scenario import Scenario
+from robtrack.simulate import SimulationResult, build_system, simulate
+
+
+@dataclass
+class RunOutcome:
+    result: SimulationResult
+    summary: dict[str, Any]
+    out_dir: Path
+    figures: list[Path]
+
+
+def default_out_dir(scenario: Scenario) -> Path:
+    """``results/<scenario name>/``."""
+    return Path("results") / scenario.name
+
+
+def run_scenario(
+    scenario: Scenario, out_dir: str | Path | None = None, plots: bool | None = None, announce: bool = False
+) -> RunOutcome:
+    """Simulate ``scenario`` and write trace.h5, summary.json, scenario.yaml and figures.
+
+    Everything that can be invalid (the scenario, P) is checked before the first file is written,
+    so an invalid input leaves an existing results folder untouched.
+    """
+    system = build_system(scenario)  # raises InputError before anything is written
+    out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
+    if announce:
+        from robtrack.kernel import is_compiled_on_disk
+
+        if not is_compiled_on_disk():
+            print("robtrack: compiling the simulation kernel (first run only, about 20 s)...",
+                  file=sys.stderr, flush=True)
+    result = simulate(scenario, system)
+    trace = result.trace
+    summary = summarize(trace, result.steps, result.t_end, result.wall_time_s, scenario.output.final_window)
+    summary["scenario"] = scenario.name
+    summary["controller"] = scenario.controller.type
+    summary["realizable"] = not trace.non_realizable
+    summary["non_realizable"] = trace.non_realizable
+    summary["P"] = trace.P.tolist() if trace.P is not None else None
+    summary["robtrack_version"] = trace.robtrack_version
+    out.mkdir(parents=True, exist_ok=True)
+    write_trace(out / "trace.h5", trace)
+    write_text(out / "scenario.yaml", scenario.to_yaml())
+    write_json(out / "summary.json", summary)
+    figures: list[Path] = []
+    if scenario.output.plots if plots is None else plots:
+        from robtrack.plots import plot_run
+
+        figures = plot_run(trace, out / "figures", scenario.name)
+    return RunOutcome(result, summary, out, figures)

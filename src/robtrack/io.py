@@ -1,0 +1,96 @@
+"""Reading and writing run outputs: ``trace.h5``, ``summary.json``, ``scenario.yaml``.
+
+Every file is written under a temporary name in the same folder and then renamed, so a crash never
+leaves a half-written file under the final name and an existing result stays whole until the new
+one replaces it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robtrack.trace import TRACE_UNITS, Trace
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: str | Path, text: str) -> None:
+    """Write a text file atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    """Write JSON atomically (NaN and infinities as null, so any JSON reader accepts it)."""
+    write_text(path, json.dumps(_json_safe(data), indent=2) + "\n")
+
+
+def _json_safe(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _json_safe(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_json_safe(v) for v in data]
+    if isinstance(data, float) and not np.isfinite(data):
+        return None
+    return data
+
+
+def write_trace(path: str | Path, trace: Trace) -> None:
+    """Write ``trace.h5`` (datasets at the root, each with a ``units`` attribute) atomically."""
+    import h5py
+
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        for name, units in TRACE_UNITS.items():
+            ds = f.create_dataset(name, data=np.asarray(getattr(trace, name)))
+            ds.attrs["units"] = units
+        if trace.P is not None:
+            f.create_dataset("P", data=trace.P).attrs["units"] = "1"
+        f.attrs["scenario"] = trace.scenario_yaml
+        f.attrs["robtrack_version"] = trace.robtrack_version
+        f.attrs["created"] = trace.created
+        f.attrs["diverged"] = bool(trace.diverged)
+        f.attrs["non_realizable"] = json.dumps(trace.non_realizable)
+
+
+def read_trace(path: str | Path) -> Trace:
+    """Read a ``trace.h5`` written by :func:`write_trace`."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        arrays = {name: np.asarray(f[name]) for name in TRACE_UNITS}
+        return Trace(
+            **arrays,
+            scenario_yaml=str(f.attrs.get("scenario", "")),
+            robtrack_version=str(f.attrs.get("robtrack_version", "")),
+            created=str(f.attrs.get("created", "")),
+            P=np.asarray(f["P"]) if "P" in f else None,
+            non_realizable=json.loads(f.attrs.get("non_realizable", "[]")),
+            diverged=bool(f.attrs.get("diverged", False)),
+        )
+
+
+def write_atomically_with(path: str | Path, writer: Callable[[Path], None]) -> None:
+    """Call ``writer(tmp)`` and rename ``tmp`` onto ``path`` (for figures and other formats)."""
+    with atomic_path(path) as tmp:
+        writer(tmp)

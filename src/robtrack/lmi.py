@@ -1,0 +1,373 @@
+"""Inequalities (13) and (24) for P: checks with numpy, solutions with cvxpy + Clarabel.
+
+    (13)  AᵀP + PA + Q + c P B Bᵀ P ≤ 0,  c = 1/ρ² − 1/r
+    (24)  AᵀP + PA ≤ −H
+
+with A = [[0, I], [−kp, −kv]] and B = [0; I]. cvxpy is imported only when solving.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: the P printed in the paper's simulation study (n = 2)
+PAPER_P = np.array(
+    [
+        [1.1264, 0.0, 0.1509, 0.0],
+        [0.0, 1.1264, 0.0, 0.1509],
+        [0.1509, 0.0, 0.1041, 0.0],
+        [0.0, 0.1509, 0.0, 0.1041],
+    ]
+)
+
+
+def as_matrix(value: float | list | np.ndarray, n: int) -> np.ndarray:
+    """A scalar (× I), a diagonal (list of n) or an n × n matrix, as an (n, n) array."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        return float(arr) * np.eye(n)
+    if arr.ndim == 1:
+        return np.diag(arr)
+    return arr.copy()
+
+
+def closed_loop_matrices(kp: np.ndarray, kv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A = [[0, I], [−kp, −kv]] and B = [0; I] of the error dynamics (9)."""
+    n = kp.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-kp, -kv]])
+    B = np.vstack([np.zeros((n, n)), np.eye(n)])
+    return A, B
+
+
+def riccati_coefficient(rho: float, r: float) -> float:
+    """c = 1/ρ² − 1/r of inequality (13)."""
+    return 1.0 / rho**2 - 1.0 / r
+
+
+def riccati_lhs(P: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float) -> np.ndarray:
+    """AᵀP + PA + Q + c P B Bᵀ P (symmetrised)."""
+    S = A.T @ P + P @ A + Q + c * P @ B @ B.T @ P
+    return 0.5 * (S + S.T)
+
+
+def lyapunov_lhs(P: np.ndarray, A: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """AᵀP + PA + H (symmetrised)."""
+    S = A.T @ P + P @ A + H
+    return 0.5 * (S + S.T)
+
+
+def margin_13(P: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float) -> float:
+    """−λ_max of (13)'s left side: positive exactly when P satisfies (13) strictly."""
+    return float(-np.linalg.eigvalsh(riccati_lhs(P, A, B, Q, c)).max())
+
+
+def margin_24(P: np.ndarray, A: np.ndarray, H: np.ndarray) -> float:
+    """−λ_max(AᵀP + PA + H): positive exactly when P satisfies (24) strictly."""
+    return float(-np.linalg.eigvalsh(lyapunov_lhs(P, A, H)).max())
+
+
+# --- solving ---------------------------------------------------------------------------------
+
+from dataclasses import asdict, dataclass  # noqa: E402
+from time import perf_counter  # noqa: E402
+from typing import TYPE_CHECKING, Any, Literal  # noqa: E402
+
+from robtrack.errors import InputError  # noqa: E402
+
+if TYPE_CHECKING:
+    from robtrack.scenario import Scenario
+
+Objective = Literal["min_trace", "max_margin", "min_condition"]
+#: the upper bound on P (or X) that keeps 'max_margin' bounded for homogeneous cases
+_SCALE_BOUND = 1e3
+
+
+@dataclass
+class PResult:
+    """A P and how well it satisfies its inequality."""
+
+    P: np.ndarray
+    feasible: bool
+    margin: float  # −λ_max of the inequality's left side, weight included
+    c: float
+    inequality: Literal["13", "24"]
+    solver: str
+    status: str
+    objective: str = "check"
+    solve_time_s: float = 0.0
+    lambda_max_unweighted: float = float("nan")  # λ_max without Q (13) or H (24)
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        return np.linalg.eigvalsh(self.P)
+
+    def to_json(self) -> dict[str, Any]:
+        """The keys of docs/interfaces.md plus a few more."""
+        out = asdict(self)
+        out["P"] = self.P.tolist()
+        out["eigenvalues"] = self.eigenvalues.tolist()
+        return out
+
+
+def _require_hurwitz(A: np.ndarray, where: str) -> None:
+    eig = np.linalg.eigvals(A)
+    if np.max(eig.real) >= 0:
+        shown = ", ".join(f"{z.real:.4g}{z.imag:+.4g}j" for z in eig)
+        raise InputError(f"{where}: A = [[0, I], [-kp, -kv]] is not Hurwitz (eigenvalues {shown})")
+
+
+def _cvxpy() -> Any:
+    import cvxpy as cp
+
+    return cp
+
+
+def _solve(problem: Any) -> str:
+    cp = _cvxpy()
+    try:
+        problem.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        return f"solver_error: {exc}"
+    return str(problem.status)
+
+
+def evaluate_13(P: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float, **meta: Any) -> PResult:
+    """Check P against (13) with numpy eigenvalues (independently of any solver)."""
+    margin = margin_13(P, A, B, Q, c)
+    unweighted = float(np.linalg.eigvalsh(riccati_lhs(P, A, B, np.zeros_like(Q), c)).max())
+    pd = bool(np.linalg.eigvalsh(0.5 * (P + P.T)).min() > 0)
+    meta.setdefault("solver", "numpy")
+    meta.setdefault("status", "checked")
+    return PResult(P, pd and margin > 0, margin, c, "13", lambda_max_unweighted=unweighted, **meta)
+
+
+def evaluate_24(P: np.ndarray, A: np.ndarray, H: np.ndarray, **meta: Any) -> PResult:
+    """Check P against (24) with numpy eigenvalues."""
+    margin = margin_24(P, A, H)
+    unweighted = float(np.linalg.eigvalsh(lyapunov_lhs(P, A, np.zeros_like(H))).max())
+    pd = bool(np.linalg.eigvalsh(0.5 * (P + P.T)).min() > 0)
+    meta.setdefault("solver", "numpy")
+    meta.setdefault("status", "checked")
+    return PResult(P, pd and margin > 0, margin, 0.0, "24", lambda_max_unweighted=unweighted, **meta)
+
+
+def solve_13(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float,
+    objective: Objective = "min_trace", margin: float = 1e-6,
+) -> PResult:
+    """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
+
+    c > 0: Schur complement [[AᵀP + PA + Q + mI, PB], [BᵀP, −I/c]] ≤ 0, an LMI in P.
+    c < 0: in X = P⁻¹, [[XAᵀ + AX + cBBᵀ + mI, X], [X, −Q⁻¹]] ≤ 0 (the margin is then applied
+    in X's coordinates; the margin reported is always re-measured on P).
+    c = 0: the Lyapunov LMI AᵀP + PA + Q ≤ −mI.
+    """
+    cp = _cvxpy()
+    N = A.shape[0]
+    k = B.shape[1]
+    eye = np.eye(N)
+    start = perf_counter()
+    kappa = cp.Variable() if objective == "min_condition" else None
+    t = cp.Variable() if objective == "max_margin" else None
+    extra = t if t is not None else margin
+    if c < 0:
+        X = cp.Variable((N, N), symmetric=True)
+        Q_inv = np.linalg.inv(Q)
+        top = X @ A.T + A @ X + c * (B @ B.T) + extra * eye
+        lmi = cp.bmat([[top, X], [X, -Q_inv]])
+        constraints = [0.5 * (lmi + lmi.T) << 0]
+        variable = X
+    else:
+        P = cp.Variable((N, N), symmetric=True)
+        top = A.T @ P + P @ A + Q + extra * eye
+        if c > 0:
+            lmi = cp.bmat([[top, P @ B], [B.T @ P, -np.eye(k) / c]])
+            constraints = [0.5 * (lmi + lmi.T) << 0]
+        else:
+            constraints = [top << 0]
+        variable = P
+    constraints.append(variable >> margin * eye)
+    if objective == "min_condition":
+        constraints += [variable >> eye, variable << kappa * eye]
+        goal = cp.Minimize(kappa)
+    elif objective == "max_margin":
+        constraints += [variable << _SCALE_BOUND * eye, t >= 0]
+        goal = cp.Maximize(t)
+    elif c < 0:
+        goal = cp.Minimize(cp.tr_inv(variable))
+    else:
+        goal = cp.Minimize(cp.trace(variable))
+    problem = cp.Problem(goal, constraints)
+    status = _solve(problem)
+    elapsed = perf_counter() - start
+    if variable.value is None:
+        nan = np.full((N, N), np.nan)
+        return PResult(nan, False, float("-inf"), c, "13", "CLARABEL", status, objective, elapsed)
+    value = 0.5 * (variable.value + variable.value.T)
+    P_value = np.linalg.inv(value) if c < 0 else value
+    P_value = 0.5 * (P_value + P_value.T)
+    return evaluate_13(P_value, A, B, Q, c, solver="CLARABEL", status=status,
+                       objective=objective, solve_time_s=elapsed)
+
+
+def solve_24(A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6) -> PResult:
+    """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0."""
+    cp = _cvxpy()
+    N = A.shape[0]
+    eye = np.eye(N)
+    start = perf_counter()
+    P = cp.Variable((N, N), symmetric=True)
+    t = cp.Variable() if objective == "max_margin" else None
+    extra = t if t is not None else margin
+    constraints = [A.T @ P + P @ A + H + extra * eye << 0, P >> margin * eye]
+    if objective == "min_condition":
+        kappa = cp.Variable()
+        constraints += [P >> eye, P << kappa * eye]
+        goal = cp.Minimize(kappa)
+    elif objective == "max_margin":
+        constraints += [P << _SCALE_BOUND * eye, t >= 0]
+        goal = cp.Maximize(t)
+    else:
+        goal = cp.Minimize(cp.trace(P))
+    problem = cp.Problem(goal, constraints)
+    status = _solve(problem)
+    elapsed = perf_counter() - start
+    if P.value is None:
+        return PResult(np.full((N, N), np.nan), False, float("-inf"), 0.0, "24", "CLARABEL", status,
+                       objective, elapsed)
+    value = 0.5 * (P.value + P.value.T)
+    return evaluate_24(value, A, H, solver="CLARABEL", status=status, objective=objective,
+                       solve_time_s=elapsed)
+
+
+def minimum_rho(A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, slack: float = 1e-3) -> tuple[float, PResult]:
+    """The smallest damping level ρ* for which (13) is feasible for this r and Q.
+
+    Smaller ρ means larger c = 1/ρ² − 1/r; with s = 1/c the Schur form is an LMI in (P, s), so
+    min s gives c* = 1/s*. ρ* is reported with a relative ``slack`` on s (so that (13) is
+    verifiably feasible at ρ*), together with the P that proves it.
+    """
+    cp = _cvxpy()
+    N = A.shape[0]
+    k = B.shape[1]
+    P = cp.Variable((N, N), symmetric=True)
+    s = cp.Variable(nonneg=True)
+    lmi = cp.bmat([[A.T @ P + P @ A + Q, P @ B], [B.T @ P, -s * np.eye(k)]])
+    problem = cp.Problem(cp.Minimize(s), [0.5 * (lmi + lmi.T) << 0, P >> 1e-9 * np.eye(N)])
+    status = _solve(problem)
+    if s.value is None:
+        raise InputError(f"minimum rho: the solver found no solution ({status})")
+    c_star = 1.0 / (max(float(s.value), 1e-12) * (1.0 + slack))
+    rho_star = float((c_star + 1.0 / r) ** -0.5)
+    proof = solve_13(A, B, Q, riccati_coefficient(rho_star, r), margin=0.0)
+    return rho_star, proof
+
+
+# --- scenario-level helpers ------------------------------------------------------------------
+
+
+def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
+    """A, B, Q, H, c and the inequality that the scenario's controller needs."""
+    ctrl = scenario.controller
+    n = scenario.robot.joints
+    kp, kv = as_matrix(ctrl.kp, n), as_matrix(ctrl.kv, n)
+    A, B = closed_loop_matrices(kp, kv)
+    return {
+        "A": A,
+        "B": B,
+        "Q": as_matrix(ctrl.lmi.Q, 2 * n),
+        "H": as_matrix(ctrl.lmi.H, 2 * n),
+        "c": riccati_coefficient(ctrl.rho, ctrl.r),
+        "inequality": "24" if ctrl.type == "theorem2" else "13",
+    }
+
+
+def check_P(scenario: Scenario, P: np.ndarray) -> PResult:
+    """Evaluate a given P against the scenario's inequality (no solver)."""
+    m = scenario_matrices(scenario)
+    if m["inequality"] == "24":
+        return evaluate_24(P, m["A"], m["H"])
+    return evaluate_13(P, m["A"], m["B"], m["Q"], m["c"])
+
+
+def validate_P_matrix(P: np.ndarray, where: str = "controller.P") -> None:
+    """Symmetric and positive definite, or InputError saying which."""
+    if P.ndim != 2 or P.shape[0] != P.shape[1]:
+        raise InputError(f"{where}: P must be square, got shape {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise InputError(f"{where}: P has non-finite entries")
+    asym = float(np.abs(P - P.T).max())
+    if asym > 1e-9 * max(1.0, float(np.abs(P).max())):
+        raise InputError(f"{where}: P is not symmetric (max |P − Pᵀ| = {asym:.3g})")
+    lam = float(np.linalg.eigvalsh(P).min())
+    if lam <= 0:
+        raise InputError(f"{where}: P is not positive definite (smallest eigenvalue {lam:.4g})")
+
+
+def solve_for_scenario(scenario: Scenario) -> PResult:
+    """Solve the scenario's inequality; InputError if A is not Hurwitz or no P exists."""
+    m = scenario_matrices(scenario)
+    settings = scenario.controller.lmi
+    _require_hurwitz(m["A"], "controller.kp/kv")
+    if m["inequality"] == "24":
+        result = solve_24(m["A"], m["H"], settings.objective, settings.margin)
+    else:
+        result = solve_13(m["A"], m["B"], m["Q"], m["c"], settings.objective, settings.margin)
+    if not result.feasible:
+        which = f"({result.inequality})"
+        if np.all(np.isfinite(result.P)):
+            detail = f"best margin found {result.margin:.4g}"
+        else:
+            detail = "no P found"
+        raise InputError(f"controller.P: inequality {which} is infeasible: {detail} (solver status {result.status})")
+    return result
+
+
+def given_P(scenario: Scenario) -> np.ndarray:
+    """The P the scenario states ('paper' or a matrix); InputError for 'solve' or a wrong size."""
+    spec = scenario.controller.P
+    n = scenario.robot.joints
+    if isinstance(spec, str) and spec == "solve":
+        raise InputError("controller.P: 'solve' states no P to check")
+    if isinstance(spec, str):
+        if n != 2:
+            raise InputError(f"controller.P: 'paper' is the paper's 4×4 P, but the robot has {n} joints")
+        return PAPER_P.copy()
+    return np.asarray(spec, dtype=float)
+
+
+def checked_given_P(scenario: Scenario) -> PResult:
+    """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality."""
+    P = given_P(scenario)
+    validate_P_matrix(P)
+    _require_hurwitz(scenario_matrices(scenario)["A"], "controller.kp/kv")
+    return check_P(scenario, P)
+
+
+def format_report(result: PResult, scenario: Scenario, extra: dict[str, Any] | None = None) -> str:
+    """A readable report of a solved or checked P."""
+    extra = extra or {}
+    ctrl = scenario.controller
+    weight = "Q" if result.inequality == "13" else "H"
+    if result.inequality == "13":
+        form = "AᵀP + PA + Q + c PBBᵀP ≤ 0"
+        lhs = "AᵀP + PA + cPBBᵀP"
+    else:
+        form = "AᵀP + PA + H ≤ 0"
+        lhs = "AᵀP + PA"
+    lines = [
+        f"inequality ({result.inequality}): {form}",
+        f"  c = 1/ρ² − 1/r = {result.c:.6g} (ρ = {ctrl.rho:g}, r = {ctrl.r:g})" if result.inequality == "13" else "",
+        f"  {weight} = {getattr(ctrl.lmi, weight)!r}; objective: {result.objective}",
+        f"P ({'checked' if result.objective == 'check' else 'solved'}):",
+        np.array2string(result.P, precision=6, suppress_small=True, max_line_width=120),
+        f"eigenvalues of P: {np.array2string(result.eigenvalues, precision=6)}",
+        f"λ_max({lhs}) = {result.lambda_max_unweighted:.6g}",
+        f"margin −λ_max(left side with {weight}) = {result.margin:.6g}  "
+        f"-> {'satisfied' if result.feasible else 'VIOLATED'}",
+        f"solver: {result.solver}, status: {result.status}, time {result.solve_time_s:.3f} s",
+    ]
+    if extra.get("rho_min") is not None:
+        lines.append(f"smallest attainable ρ for these gains, r and Q: ρ* = {extra['rho_min']:.6g} "
+                     f"(scenario ρ = {ctrl.rho:g})")
+    return "\n".join(line for line in lines if line)

@@ -1,0 +1,45 @@
+"""Summary metrics of a run (the keys of ``summary.json``, see docs/interfaces.md)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from robtrack.trace import Trace
+
+
+def _rms(x: np.ndarray) -> list[float]:
+    if x.shape[0] == 0:
+        return [float("nan")] * x.shape[1]
+    return np.sqrt(np.mean(x**2, axis=0)).tolist()
+
+
+def _max_abs(x: np.ndarray) -> list[float]:
+    if x.shape[0] == 0:
+        return [float("nan")] * x.shape[1]
+    return np.max(np.abs(x), axis=0).tolist()
+
+
+def summarize(trace: Trace, steps: int, t_end: float, wall_time_s: float, final_window: float = 5.0) -> dict[str, Any]:
+    """The summary of a run.
+
+    ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
+    whole run if it is shorter). ``wall_time_s`` is the kernel's own time.
+    """
+    final = trace.time >= t_end - final_window - 1e-12
+    summary: dict[str, Any] = {
+        "final_window_s": float(final_window),
+        "max_abs_error_final": _max_abs(trace.e[final]),
+        "rms_error": _rms(trace.e),
+        "rms_error_final": _rms(trace.e[final]),
+        "peak_torque": _max_abs(trace.tau),
+        "rms_torque": _rms(trace.tau),
+        "final_estimate": float(trace.estimate[-1]) if trace.estimate.size else float("nan"),
+        "switches": int(trace.switch_times.size),
+        "diverged": bool(trace.diverged),
+        "t_end": float(t_end),
+        "steps": int(steps),
+        "wall_time_s": float(wall_time_s),
+    }
+    return summary

@@ -1,0 +1,72 @@
+"""Robot models robtrack can simulate.
+
+Each model is a module with numba functions ``inertia``, ``coriolis``, ``gravity`` and
+``regressor`` (the rigid-body regressor Y with Y θ = M q̈ + C q̇ + G) and a Python function
+``theta_from_load`` that turns one load's physical parameters into θ. To add a robot: write its
+module, give it an id in :data:`MODELS`, and add its branch to the dispatch in
+:mod:`robtrack.dynamics`. The simulator and the controllers never name a model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from robtrack.models import planar2, point_masses
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """What the Python side needs to know about one robot model.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's ``robot.model``.
+    model_id : int
+        The integer the compiled dispatch in :mod:`robtrack.dynamics` switches on.
+    load_fields : tuple of str
+        The per-load fields a scenario gives (besides the friction ``alpha``).
+    theta_from_load : callable
+        Load mapping → rigid-body parameter vector θ.
+    joints : callable
+        Load mapping → number of joints n.
+    """
+
+    name: str
+    model_id: int
+    load_fields: tuple[str, ...]
+    theta_from_load: Callable[[Mapping[str, object]], np.ndarray]
+    joints: Callable[[Mapping[str, object]], int]
+
+
+MODELS: dict[str, ModelSpec] = {
+    "planar2": ModelSpec(
+        "planar2", 0, planar2.LOAD_FIELDS, planar2.theta_from_load, lambda load: 2
+    ),
+    "point_masses": ModelSpec(
+        "point_masses",
+        1,
+        point_masses.LOAD_FIELDS,
+        point_masses.theta_from_load,
+        lambda load: len(load["masses"]),  # type: ignore[arg-type]
+    ),
+}
+
+
+def get_model(name: str) -> ModelSpec:
+    """The :class:`ModelSpec` registered under ``name`` (KeyError names the known ones)."""
+    try:
+        return MODELS[name]
+    except KeyError:
+        raise KeyError(f"unknown robot model {name!r}; known: {', '.join(MODELS)}") from None
+
+
+def parameter_table(name: str, loads: Sequence[Mapping[str, object]]) -> tuple[np.ndarray, np.ndarray]:
+    """θ and friction α for every load, as (N, m) and (N, 3n) arrays (load σ is row σ − 1)."""
+    spec = get_model(name)
+    theta = np.array([spec.theta_from_load(load) for load in loads], dtype=float)
+    alpha = np.array([np.asarray(load["alpha"], dtype=float) for load in loads], dtype=float)
+    return np.ascontiguousarray(theta), np.ascontiguousarray(alpha)

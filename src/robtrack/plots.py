@@ -1,0 +1,125 @@
+"""Figures of a run, in the layout of the paper's Figures 3 and 4.
+
+``tracking.png``: (a) tracking error, (b) control effort, (c) switching signal;
+``estimate.png``: the adaptive estimate φ̂ or Ŷ; ``observer.png``: the observer's velocity error.
+Intervals where a load other than load 1 is active are shaded on every time axis.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robtrack.io import write_atomically_with
+from robtrack.trace import Trace
+
+#: the paper's column width [in]; figures stay legible at that size
+COLUMN_WIDTH = 3.5
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _shade_loads(ax, trace: Trace) -> None:
+    """Shade the intervals where σ ≠ 1, so the switching instants are visible on every axis."""
+    if trace.sigma.size == 0:
+        return
+    other = trace.sigma != 1
+    edges = np.flatnonzero(np.diff(other.astype(int)))
+    starts = list(trace.time[edges + 1][other[edges + 1]])
+    stops = list(trace.time[edges + 1][~other[edges + 1]])
+    if other[0]:
+        starts.insert(0, trace.time[0])
+    if len(stops) < len(starts):
+        stops.append(trace.time[-1])
+    for a, b in zip(starts, stops, strict=False):
+        ax.axvspan(a, b, color="0.85", lw=0, zorder=0)
+
+
+def _title(trace: Trace, text: str) -> str:
+    if trace.non_realizable:
+        return f"{text}\n[non-realizable: {'; '.join(trace.non_realizable)}]"
+    if trace.diverged:
+        return f"{text} [diverged at t = {trace.time[-1]:.3f} s]"
+    return text
+
+
+def _save(fig, path: Path) -> Path:
+    write_atomically_with(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
+    _pyplot().close(fig)
+    return path
+
+
+def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
+    """The paper's layout: (a) tracking error [rad], (b) control effort [N·m], (c) σ."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 6.0),
+                             gridspec_kw={"height_ratios": [3, 3, 1.3]})
+    for j in range(trace.joints):
+        axes[0].plot(trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$")
+        axes[1].plot(trace.time, trace.tau[:, j], lw=0.6, label=rf"$\tau_{j + 1}$")
+    axes[2].step(trace.time, trace.sigma, where="post", color="k", lw=0.9)
+    axes[0].set_ylabel("tracking error [rad]")
+    axes[1].set_ylabel("control effort [N·m]")
+    axes[2].set_ylabel(r"$\sigma$")
+    axes[2].set_yticks(sorted(set(trace.sigma.tolist())) or [1])
+    axes[2].set_xlabel("time [s]")
+    for label, ax in zip("abc", axes, strict=True):
+        _shade_loads(ax, trace)
+        ax.grid(alpha=0.3)
+        ax.text(0.005, 0.97, f"({label})", transform=ax.transAxes, va="top", fontsize=9)
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[1].legend(loc="upper right", fontsize=8)
+    axes[0].set_title(_title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_estimate(trace: Trace, path: Path, name: str = "") -> Path:
+    """The adaptive estimate (φ̂ for Theorem 1, Ŷ for Theorem 2)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
+    _shade_loads(ax, trace)
+    ax.plot(trace.time, trace.estimate, color="C2", lw=1.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("adaptive estimate [-]")
+    ax.grid(alpha=0.3)
+    ax.set_title(_title(trace, f"{name}: adaptive estimate"), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_observer(trace: Trace, path: Path, name: str = "") -> Path:
+    """The observer's velocity error ê2 − ė [rad/s] per joint."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
+    _shade_loads(ax, trace)
+    err = trace.velocity_error
+    for j in range(trace.joints):
+        ax.plot(trace.time, err[:, j], lw=0.7, label=rf"$\hat e_{{2,{j + 1}}} - \dot e_{j + 1}$")
+    ax.set_yscale("symlog", linthresh=1e-2)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("velocity error [rad/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(_title(trace, f"{name}: observer velocity error"), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
+    """All figures of one run into ``out_dir``; returns their paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return [
+        plot_tracking(trace, out_dir / "tracking.png", name),
+        plot_estimate(trace, out_dir / "estimate.png", name),
+        plot_observer(trace, out_dir / "observer.png", name),
+    ]

@@ -1,0 +1,417 @@
+"""Scenarios: the validated description of one simulation, loaded from YAML.
+
+A scenario is a tree of pydantic models; unknown keys are rejected everywhere. ``--set`` overrides
+(dotted paths, YAML-parsed values) are applied to the raw tree before validation, and a path that
+the schema does not have is an error, not a silent no-op.
+"""
+
+from __future__ import annotations
+
+import types
+import typing
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from robtrack.errors import InputError
+
+Matrix = list[list[float]]
+Vector = list[float]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Load(BaseModel):
+    """One load (subsystem σ): the model's physical parameters and the friction α (eq. 2)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    name: str | None = None
+    alpha: Vector = Field(description="friction [α0_1, α1_1, α2_1, α0_2, …] (N·m, N·m·s^½, N·m·s)")
+
+
+class Robot(Strict):
+    """The robot model and its loads: Table 1 as the list of subsystems σ = 1..N."""
+
+    model: str = "planar2"
+    loads: list[Load] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _check_loads(self) -> Robot:
+        from robtrack.models import MODELS
+
+        if self.model not in MODELS:
+            raise ValueError(f"unknown model {self.model!r}; known: {', '.join(MODELS)}")
+        spec = MODELS[self.model]
+        joints = set()
+        for i, load in enumerate(self.loads):
+            given = set(load.model_extra or {})
+            missing = [f for f in spec.load_fields if f not in given]
+            unknown = sorted(given - set(spec.load_fields))
+            if missing:
+                raise ValueError(f"loads.{i}: missing {', '.join(missing)} for model {self.model}")
+            if unknown:
+                raise ValueError(f"loads.{i}: unknown field {unknown[0]!r} for model {self.model}")
+            n = spec.joints(load.model_extra or {})
+            if len(load.alpha) != 3 * n:
+                raise ValueError(f"loads.{i}.alpha: needs 3n = {3 * n} values, got {len(load.alpha)}")
+            joints.add(n)
+        if len(joints) > 1:
+            raise ValueError("loads: all loads must have the same number of joints")
+        return self
+
+    @property
+    def joints(self) -> int:
+        from robtrack.models import MODELS
+
+        return MODELS[self.model].joints(self.loads[0].model_extra or {})
+
+
+class Initial(Strict):
+    q: Vector = Field(description="q(0) [rad]")
+    dq: Vector | None = Field(None, description="q̇(0) [rad/s]; zeros if omitted")
+
+
+class TrajectoryTerm(Strict):
+    kind: Literal["sin", "cos"] = "sin"
+    amplitude: float = Field(description="[rad]")
+    frequency: float = Field(description="[rad/s]")
+    phase: float = Field(0.0, description="[rad]")
+
+
+class JointTrajectory(Strict):
+    constant: float = Field(0.0, description="[rad]")
+    terms: list[TrajectoryTerm] = []
+
+
+class Trajectory(Strict):
+    """q_d per joint: a constant plus sums of sines and cosines."""
+
+    joints: list[JointTrajectory]
+
+
+class DisturbanceTerm(Strict):
+    """One term of ω(t) [N·m].
+
+    ``constant``: value; ``sine``: amplitude·sin(frequency t + phase); ``decaying_sine``:
+    amplitude·exp(−decay t)·sin(frequency t + phase); ``square``: amplitude·sgn(sin(frequency t + phase)).
+    """
+
+    kind: Literal["constant", "sine", "decaying_sine", "square"]
+    value: float | None = None
+    amplitude: float | None = None
+    frequency: float | None = Field(None, description="[rad/s]")
+    phase: float = 0.0
+    decay: NonNegative | None = Field(None, description="[1/s]")
+    joints: Literal["all"] | list[int] = Field("all", description="'all' or 1-based joint numbers")
+
+    @model_validator(mode="after")
+    def _check_kind(self) -> DisturbanceTerm:
+        need = {
+            "constant": ("value",),
+            "sine": ("amplitude", "frequency"),
+            "decaying_sine": ("amplitude", "frequency", "decay"),
+            "square": ("amplitude", "frequency"),
+        }[self.kind]
+        for name in need:
+            if getattr(self, name) is None:
+                raise ValueError(f"a {self.kind} term needs {name!r}")
+        allowed = set(need) | {"kind", "phase", "joints"}
+        for name in ("value", "amplitude", "frequency", "decay"):
+            if name not in allowed and getattr(self, name) is not None:
+                raise ValueError(f"a {self.kind} term takes no {name!r}")
+        return self
+
+
+class Switching(Strict):
+    """σ(t): ``random`` (seeded exponential dwell times), ``schedule`` (given), or ``none``."""
+
+    type: Literal["random", "schedule", "none"] = "random"
+    mean_dwell: Positive = Field(0.5, description="mean dwell time [s]")
+    seed: int = 0
+    order: Literal["alternate", "uniform"] = "alternate"
+    initial_load: int = Field(1, ge=1)
+    times: list[float] | None = Field(None, description="switch instants [s] (schedule)")
+    loads: list[int] | None = Field(None, description="load active from each instant on (schedule)")
+
+    @model_validator(mode="after")
+    def _check_schedule(self) -> Switching:
+        if self.type == "schedule":
+            if self.times is None or self.loads is None:
+                raise ValueError("a schedule needs both 'times' and 'loads'")
+            if len(self.times) != len(self.loads):
+                raise ValueError("'times' and 'loads' must have the same length")
+            if any(b < a for a, b in zip(self.times, self.times[1:], strict=False)):
+                raise ValueError("'times' must be non-decreasing")
+        return self
+
+
+class Observer(Strict):
+    """The high-gain observer (10); ``none`` feeds the true velocity (non-realizable)."""
+
+    type: Literal["hgo", "none"] = "hgo"
+    kappa1: Positive = 2.0
+    kappa2: Positive = 1.0
+    eps: Positive = Field(0.005, description="[s]")
+    saturation: Positive | None = Field(None, description="L [rad/s] of ŝ = sat_L(ê2)")
+    initial: Literal["measured", "zero"] = Field("measured", description="ê1(0) = e(0) or 0")
+
+
+class LMISettings(Strict):
+    """How P is solved or checked (inequalities (13) and (24))."""
+
+    Q: float | Vector | Matrix = Field(0.5, description="(13)'s weight: scalar (× I), diagonal or matrix")
+    H: float | Vector | Matrix = Field(0.5, description="(24)'s weight: scalar (× I), diagonal or matrix")
+    objective: Literal["min_trace", "max_margin", "min_condition"] = "min_trace"
+    margin: NonNegative = Field(1e-6, description="strictness: the inequality is ≤ −margin·I")
+    allow_violation: bool = Field(False, description="run with a P that violates its inequality")
+
+
+class Controller(Strict):
+    """Control law and its gains (defaults: the paper's values)."""
+
+    type: Literal["theorem1", "theorem2", "pd"] = "theorem1"
+    kp: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s²]")
+    kv: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s]")
+    M0: Literal["identity"] | Vector | Matrix = "identity"
+    gamma: Positive = 0.7
+    delta: NonNegative = 0.5
+    upsilon: NonNegative = 0.1
+    rho: Positive = 0.7
+    r: Positive = 0.5
+    P: Literal["paper", "solve"] | Matrix = "paper"
+    lmi: LMISettings = LMISettings()
+    estimate0: NonNegative = Field(0.7, description="φ̂(0) or Ŷ(0)")
+    projection: Positive | None = Field(None, description="φ_max: the estimate stops there")
+    leakage: NonNegative = Field(0.0, description="σ-modification: estimate' = γ(‖·‖ − leakage·estimate)")
+    boundary_floor: NonNegative = Field(0.0, description="δ0 in b(t) = max(δ e^{−υt}, δ0)")
+    regressor: Literal["estimated", "desired"] = "estimated"
+    linear_gain: Literal["rho", "r"] = Field("rho", description="Theorem 1's z/(2ρ²) or z/(2r)")
+    torque_limit: Positive | None = Field(None, description="|τ_j| ≤ limit [N·m]")
+
+
+class Simulation(Strict):
+    t_final: Positive = Field(20.0, description="[s]")
+    dt: Positive = Field(2e-4, description="RK4 step [s]")
+    record_dt: Positive = Field(1e-3, description="recording interval [s], a multiple of dt")
+    position_bound: Positive = Field(100.0, description="|q_j| beyond this [rad] counts as divergence")
+
+    @model_validator(mode="after")
+    def _check_grid(self) -> Simulation:
+        stride = self.record_dt / self.dt
+        if abs(stride - round(stride)) > 1e-6 * stride or round(stride) < 1:
+            raise ValueError(f"record_dt = {self.record_dt} is not a multiple of dt = {self.dt}")
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.t_final / self.dt))
+
+    @property
+    def stride(self) -> int:
+        return int(round(self.record_dt / self.dt))
+
+
+class Output(Strict):
+    final_window: Positive = Field(5.0, description="[s] window of the *_final metrics")
+    plots: bool = True
+
+
+class Scenario(Strict):
+    """One simulation of the switched arm under one controller."""
+
+    name: str = "scenario"
+    description: str = ""
+    robot: Robot
+    initial: Initial
+    trajectory: Trajectory
+    disturbance: list[DisturbanceTerm] = []
+    switching: Switching = Switching()
+    observer: Observer = Observer()
+    controller: Controller = Controller()
+    simulation: Simulation = Simulation()
+    output: Output = Output()
+
+    @model_validator(mode="after")
+    def _check_sizes(self) -> Scenario:
+        n = self.robot.joints
+        n_loads = len(self.robot.loads)
+
+        def check_len(where: str, values: Sequence[Any] | None) -> None:
+            if values is not None and len(values) != n:
+                raise ValueError(f"{where}: needs {n} values (one per joint), got {len(values)}")
+
+        check_len("initial.q", self.initial.q)
+        check_len("initial.dq", self.initial.dq)
+        check_len("trajectory.joints", self.trajectory.joints)
+        for name in ("kp", "kv"):
+            _check_square_or_diag(f"controller.{name}", getattr(self.controller, name), n)
+        if self.controller.M0 != "identity":
+            _check_square_or_diag("controller.M0", self.controller.M0, n)
+        if not isinstance(self.controller.P, str):
+            _check_square_or_diag("controller.P", self.controller.P, 2 * n, square_only=True)
+        for i, term in enumerate(self.disturbance):
+            if term.joints != "all":
+                bad = [j for j in term.joints if not 1 <= j <= n]
+                if bad:
+                    raise ValueError(f"disturbance.{i}.joints: joint {bad[0]} outside 1..{n}")
+        sw = self.switching
+        loads = list(sw.loads or []) + [sw.initial_load]
+        bad_loads = [k for k in loads if not 1 <= k <= n_loads]
+        if bad_loads:
+            raise ValueError(f"switching: load {bad_loads[0]} outside 1..{n_loads} (robot.loads)")
+        return self
+
+    def to_yaml(self) -> str:
+        """The resolved scenario as YAML text (defaults filled in, overrides applied)."""
+        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+
+
+def _check_square_or_diag(where: str, value: Any, n: int, square_only: bool = False) -> None:
+    if value and isinstance(value[0], list):
+        if len(value) != n or any(len(row) != n for row in value):
+            raise ValueError(f"{where}: needs an {n}×{n} matrix")
+    elif square_only or len(value) != n:
+        raise ValueError(f"{where}: needs {n} diagonal values or an {n}×{n} matrix")
+
+
+# --- loading and overrides -------------------------------------------------------------------
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """'a.b.c=value' → (['a', 'b', 'c'], YAML-parsed value)."""
+    if "=" not in text:
+        raise InputError(f"--set {text}: expected KEY=VALUE")
+    key, raw = text.split("=", 1)
+    parts = [p for p in key.strip().split(".")]
+    if not key.strip() or any(not p for p in parts):
+        raise InputError(f"--set {text}: empty key")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as exc:
+        raise InputError(f"--set {key}: value is not valid YAML ({exc.__class__.__name__})") from None
+    return parts, value
+
+
+def _unwrap(annotation: Any) -> list[Any]:
+    """The alternatives of a (possibly Optional/Union/Annotated) annotation."""
+    origin = typing.get_origin(annotation)
+    if origin is Annotated:
+        return _unwrap(typing.get_args(annotation)[0])
+    if origin is Union or origin is types.UnionType:
+        out: list[Any] = []
+        for arg in typing.get_args(annotation):
+            out.extend(_unwrap(arg))
+        return out
+    return [annotation]
+
+
+def _check_path(model: type[BaseModel], parts: list[str], key: str) -> None:
+    """Raise InputError unless ``parts`` names a field (or list item) of the schema."""
+    annotations: list[Any] = [model]
+    for depth, part in enumerate(parts):
+        where = ".".join(parts[: depth + 1])
+        next_annotations: list[Any] = []
+        for ann in annotations:
+            if isinstance(ann, type) and issubclass(ann, BaseModel):
+                if part in ann.model_fields:
+                    next_annotations.extend(_unwrap(ann.model_fields[part].annotation))
+                elif ann.model_config.get("extra") == "allow":
+                    next_annotations.append(Any)
+            elif typing.get_origin(ann) is list and part.lstrip("-").isdigit():
+                next_annotations.extend(_unwrap(typing.get_args(ann)[0]))
+        if not next_annotations:
+            raise InputError(f"--set {key}: unknown field {where!r}")
+        annotations = next_annotations
+
+
+def apply_override(tree: dict[str, Any], parts: list[str], value: Any, key: str) -> None:
+    """Set ``tree[parts[0]][parts[1]]… = value`` in the raw scenario, creating mappings as needed."""
+    _check_path(Scenario, parts, key)
+    node: Any = tree
+    for depth, part in enumerate(parts[:-1]):
+        if isinstance(node, list):
+            index = int(part)
+            if not -len(node) <= index < len(node):
+                raise InputError(f"--set {key}: index {index} out of range at {'.'.join(parts[:depth])}")
+            node = node[index]
+        else:
+            if not isinstance(node.get(part), dict | list):
+                node[part] = {}
+            node = node[part]
+    last = parts[-1]
+    if isinstance(node, list):
+        index = int(last)
+        if not -len(node) <= index < len(node):
+            raise InputError(f"--set {key}: index {index} out of range")
+        node[index] = value
+    else:
+        node[last] = value
+
+
+def format_validation_error(source: str, exc: ValidationError) -> str:
+    """One line: 'FILE: field.path: what is wrong' (plus how many more errors there are)."""
+    errors = exc.errors()
+    first = errors[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown field (misspelled?)"
+    more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+    return f"{source}: {loc or '(top level)'}: {msg}{more}"
+
+
+def scenario_from_dict(tree: dict[str, Any], source: str = "<scenario>", overrides: Iterable[str] = ()) -> Scenario:
+    """Validate a raw scenario tree (after applying ``--set`` overrides)."""
+    if not isinstance(tree, dict):
+        raise InputError(f"{source}: the top level must be a mapping")
+    tree = _deep_copy(tree)
+    for text in overrides:
+        parts, value = parse_override(text)
+        apply_override(tree, parts, value, text.split("=", 1)[0])
+    try:
+        return Scenario.model_validate(tree)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(source, exc)) from None
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping, with one-line errors naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: file not found") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        tree = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise InputError(f"{path}: not valid YAML{where}") from None
+    if not isinstance(tree, dict):
+        raise InputError(f"{path}: the top level must be a mapping")
+    return tree
+
+
+def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
+    """Load, override and validate a scenario file; its name defaults to the file's stem."""
+    tree = read_yaml(path)
+    tree.setdefault("name", Path(path).stem)
+    return scenario_from_dict(tree, str(path), overrides)
+
+
+def _deep_copy(tree: Any) -> Any:
+    if isinstance(tree, dict):
+        return {k: _deep_copy(v) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return [_deep_copy(v) for v in tree]
+    return tree

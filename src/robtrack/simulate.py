@@ -1,0 +1,243 @@
+"""From a validated :class:`~robtrack.scenario.Scenario` to a :class:`~robtrack.trace.Trace`.
+
+This module packs the scenario into the arrays the compiled kernel takes
+(:func:`build_system`), draws the switching signal, runs the kernel and unpacks its records. It
+does no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from typing import NamedTuple
+
+import numpy as np
+
+from robtrack import __version__
+from robtrack import controllers as ctl
+from robtrack import observer as obsmod
+from robtrack.closed_loop import Plant, make_work, state_size
+from robtrack.errors import InputError
+from robtrack.lmi import as_matrix
+from robtrack.models import get_model, parameter_table
+from robtrack.scenario import Scenario
+from robtrack.signals import (
+    SMOOTH_TERM,
+    SQUARE_TERM,
+    Disturbance,
+    SwitchingSignal,
+    Trajectory,
+    random_switching,
+    snap_schedule,
+)
+from robtrack.trace import Trace
+
+
+class System(NamedTuple):
+    """Everything the kernel needs for one run."""
+
+    plant: Plant
+    trajectory: Trajectory
+    disturbance: Disturbance
+    observer: obsmod.Observer
+    controller: ctl.Controller
+    switching: SwitchingSignal
+    x0: np.ndarray
+    P: np.ndarray
+
+
+@dataclass
+class SimulationResult:
+    """A finished (or diverged) run."""
+
+    trace: Trace
+    steps: int
+    diverged: bool
+    t_end: float
+    wall_time_s: float
+    system: System
+
+
+def non_realizable_labels(scenario: Scenario) -> list[str]:
+    """What in this scenario could not be built without velocity measurement."""
+    labels = []
+    if scenario.observer.type == "none":
+        labels.append("true velocity (observer.type: none): non-realizable reference")
+    return labels
+
+
+def build_trajectory(scenario: Scenario) -> Trajectory:
+    joints = scenario.trajectory.joints
+    width = max(1, max(len(j.terms) for j in joints))
+    n = len(joints)
+    amplitude = np.zeros((n, width))
+    frequency = np.zeros((n, width))
+    phase = np.zeros((n, width))
+    offset = np.array([j.constant for j in joints], dtype=float)
+    for i, joint in enumerate(joints):
+        for k, term in enumerate(joint.terms):
+            amplitude[i, k] = term.amplitude
+            frequency[i, k] = term.frequency
+            # cos(wt + p) = sin(wt + p + π/2): one evaluation path for both kinds.
+            phase[i, k] = term.phase + (math.pi / 2 if term.kind == "cos" else 0.0)
+    return Trajectory(offset, amplitude, frequency, phase)
+
+
+def build_disturbance(scenario: Scenario) -> Disturbance:
+    n = scenario.robot.joints
+    terms = np.zeros((max(1, len(scenario.disturbance)), 6))
+    mask = np.zeros((terms.shape[0], n))
+    for k, term in enumerate(scenario.disturbance):
+        if term.kind == "constant":
+            row = [SMOOTH_TERM, term.value, 0.0, 0.0, 0.0, 0.0]
+        elif term.kind == "square":
+            row = [SQUARE_TERM, 0.0, term.amplitude, 0.0, term.frequency, term.phase]
+        else:
+            decay = term.decay if term.kind == "decaying_sine" else 0.0
+            row = [SMOOTH_TERM, 0.0, term.amplitude, decay, term.frequency, term.phase]
+        terms[k] = row
+        if term.joints == "all":
+            mask[k] = 1.0
+        else:
+            mask[k, [j - 1 for j in term.joints]] = 1.0
+    return Disturbance(terms, mask)
+
+
+def build_switching(scenario: Scenario) -> SwitchingSignal:
+    sw = scenario.switching
+    sim = scenario.simulation
+    if sw.type == "none":
+        times, loads = np.zeros(0), np.zeros(0, dtype=np.int64)
+    elif sw.type == "schedule":
+        times, loads = np.asarray(sw.times, dtype=float), np.asarray(sw.loads, dtype=np.int64)
+    else:
+        times, loads = random_switching(
+            len(scenario.robot.loads), sw.mean_dwell, sim.t_final, sw.seed, sw.order, sw.initial_load
+        )
+    return snap_schedule(times, loads, sw.initial_load, sim.dt, sim.n_steps)
+
+
+def resolve_P(scenario: Scenario) -> np.ndarray:
+    """The P the controller uses: the paper's, the scenario's matrix, or a solved one.
+
+    A stated P must be symmetric positive definite and satisfy the controller's inequality
+    ((13) or (24)) unless ``controller.lmi.allow_violation`` is set.
+    """
+    from robtrack import lmi
+
+    if scenario.controller.P == "solve":
+        return lmi.solve_for_scenario(scenario).P
+    result = lmi.checked_given_P(scenario)
+    if not result.feasible and not scenario.controller.lmi.allow_violation:
+        raise InputError(
+            f"controller.P: violates inequality ({result.inequality}) with the scenario's weights: "
+            f"margin {result.margin:.4g} <= 0 (set controller.lmi.allow_violation: true to run anyway)"
+        )
+    return result.P
+
+
+def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
+    c = scenario.controller
+    n = scenario.robot.joints
+    M0 = np.eye(n) if c.M0 == "identity" else as_matrix(c.M0, n)
+    params = np.zeros(ctl.N_PARAMS)
+    params[ctl.GAMMA] = c.gamma
+    params[ctl.DELTA] = c.delta
+    params[ctl.UPSILON] = c.upsilon
+    params[ctl.LINEAR_GAIN] = 1.0 / (2.0 * (c.rho**2 if c.linear_gain == "rho" else c.r))
+    params[ctl.DELTA0] = c.boundary_floor
+    params[ctl.LEAKAGE] = c.leakage
+    params[ctl.ESTIMATE_MAX] = np.inf if c.projection is None else c.projection
+    params[ctl.TORQUE_LIMIT] = np.inf if c.torque_limit is None else c.torque_limit
+    contiguous = np.ascontiguousarray
+    return ctl.Controller(
+        ctl.CONTROLLER_KINDS[c.type],
+        1 if c.regressor == "desired" else 0,
+        params,
+        contiguous(as_matrix(c.kp, n)),
+        contiguous(as_matrix(c.kv, n)),
+        contiguous(M0),
+        contiguous(np.linalg.inv(M0)),
+        contiguous(P[n:, :n]),
+        contiguous(P[n:, n:]),
+    )
+
+
+def build_observer(scenario: Scenario) -> obsmod.Observer:
+    o = scenario.observer
+    kind = obsmod.TRUE_VELOCITY if o.type == "none" else obsmod.HIGH_GAIN
+    limit = np.inf if o.saturation is None else o.saturation
+    return obsmod.Observer(kind, np.array([o.kappa1, o.kappa2, o.eps, limit], dtype=float))
+
+
+def build_system(scenario: Scenario) -> System:
+    """Pack a scenario into the kernel's arrays (raises InputError for an unusable P)."""
+    n = scenario.robot.joints
+    spec = get_model(scenario.robot.model)
+    theta, alpha = parameter_table(scenario.robot.model, [
+        {**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads
+    ])
+    plant = Plant(spec.model_id, theta.shape[1], theta, alpha)
+    trajectory = build_trajectory(scenario)
+    P = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else np.eye(2 * n)
+    x0 = np.zeros(state_size(n))
+    q0 = np.asarray(scenario.initial.q, dtype=float)
+    dq0 = np.zeros(n) if scenario.initial.dq is None else np.asarray(scenario.initial.dq, dtype=float)
+    qd0 = trajectory.offset + (trajectory.amplitude * np.sin(trajectory.phase)).sum(axis=1)
+    dqd0 = (trajectory.amplitude * trajectory.frequency * np.cos(trajectory.phase)).sum(axis=1)
+    x0[:n] = q0
+    x0[n : 2 * n] = dq0
+    if scenario.observer.type == "none":
+        x0[2 * n : 3 * n] = q0 - qd0
+        x0[3 * n : 4 * n] = dq0 - dqd0
+    elif scenario.observer.initial == "measured":
+        x0[2 * n : 3 * n] = q0 - qd0  # e(0) is measured; ê2(0) = 0
+    x0[4 * n] = scenario.controller.estimate0 if scenario.controller.type in ctl.ADAPTIVE else 0.0
+    return System(
+        plant, trajectory, build_disturbance(scenario), build_observer(scenario),
+        build_controller(scenario, P), build_switching(scenario), x0, P,
+    )
+
+
+def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
+    """Run one scenario and return its trace (partial if it diverged)."""
+    from robtrack.kernel import integrate
+
+    system = build_system(scenario) if system is None else system
+    sim = scenario.simulation
+    n = scenario.robot.joints
+    work = make_work(n, system.plant.n_theta)
+    sw = system.switching
+    start = _time.perf_counter()
+    times, states, q_d, tau, omega, sigma, steps, diverged = integrate(
+        system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps, sw.switch_loads,
+        system.plant, system.trajectory, system.disturbance, system.observer, system.controller,
+        sim.position_bound, work,
+    )
+    wall = _time.perf_counter() - start
+    t_end = steps * sim.dt
+    switch_times = sw.switching_times(sim.dt)
+    switch_times = switch_times[switch_times <= t_end + 0.5 * sim.dt]
+    trace = Trace(
+        time=times,
+        q=states[:, :n],
+        dq=states[:, n : 2 * n],
+        q_d=q_d,
+        e=states[:, :n] - q_d,
+        e_hat=states[:, 2 * n : 3 * n],
+        de_hat=states[:, 3 * n : 4 * n],
+        tau=tau,
+        omega=omega,
+        sigma=sigma,
+        estimate=states[:, 4 * n],
+        switch_times=switch_times,
+        scenario_yaml=scenario.to_yaml(),
+        robtrack_version=__version__,
+        created=datetime.now(UTC).isoformat(timespec="seconds"),
+        P=system.P,
+        non_realizable=non_realizable_labels(scenario),
+        diverged=bool(diverged),
+    )
+    return SimulationResult(trace, int(steps), bool(diverged), float(t_end), wall, system)
