@@ -27,7 +27,9 @@ app = typer.Typer(
 
 SetOption = Annotated[
     list[str] | None,
-    typer.Option("--set", help="Override a scenario key: dotted.path=value (YAML-parsed). Repeatable."),
+    typer.Option(
+        "--set", help="Override a scenario key: dotted.path=value (YAML-parsed). Repeatable."
+    ),
 ]
 
 
@@ -54,6 +56,18 @@ def _guard(action: Callable[[], int | None]) -> None:
         raise typer.Exit(status or EXIT_OK)
 
 
+def _in_file(path: Path, action: Callable[[], Any]) -> Any:
+    """Run ``action``; an InputError that does not name ``path`` yet gets it as a prefix."""
+    from robtrack.errors import InputError
+
+    try:
+        return action()
+    except InputError as exc:
+        if str(exc).startswith(str(path)):
+            raise
+        raise InputError(f"{path}: {exc}") from None
+
+
 def _version(value: bool) -> None:
     if value:
         typer.echo(f"robtrack {__version__}")
@@ -62,7 +76,9 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")] = False,
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
 ) -> None:
     """robtrack: reproduce, check and extend the paper's switched-load tracking controllers."""
 
@@ -70,7 +86,9 @@ def _root(
 @app.command()
 def run(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
-    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default results/<name>/).")] = None,
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Output folder (default results/<name>/).")
+    ] = None,
     set_: SetOption = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="Skip the figures.")] = False,
 ) -> None:
@@ -80,20 +98,28 @@ def run(
         from robtrack.experiment import run_scenario
         from robtrack.scenario import load_scenario
 
-        sc = load_scenario(scenario, set_ or [])
-        outcome = run_scenario(sc, out, plots=False if no_plots else None, announce=True)
+        sc = _in_file(scenario, lambda: load_scenario(scenario, set_ or []))
+        outcome = _in_file(
+            scenario,
+            lambda: run_scenario(sc, out, plots=False if no_plots else None, announce=True),
+        )
         s = outcome.summary
         err = ", ".join(f"{v:.4g}" for v in s["max_abs_error_final"])
         torque = ", ".join(f"{v:.4g}" for v in s["peak_torque"])
-        typer.echo(f"{sc.name}: {s['steps']} steps in {s['wall_time_s']:.3f} s; "
-                   f"max|e| over the last {s['final_window_s']:g} s = [{err}] rad; "
-                   f"peak |tau| = [{torque}] N*m; estimate(end) = {s['final_estimate']:.4g}")
+        typer.echo(
+            f"{sc.name}: {s['steps']} steps in {s['wall_time_s']:.3f} s; "
+            f"max|e| over the last {s['final_window_s']:g} s = [{err}] rad; "
+            f"peak |tau| = [{torque}] N*m; estimate(end) = {s['final_estimate']:.4g}"
+        )
         for label in s["non_realizable"]:
             typer.echo(f"note: {label}")
         typer.echo(f"wrote {outcome.out_dir}/")
         if s["diverged"]:
-            typer.echo(f"robtrack: the simulation diverged at t = {s['t_end']:.4f} s "
-                       "(partial trace and summary written)", err=True)
+            typer.echo(
+                f"robtrack: the simulation diverged at t = {s['t_end']:.4f} s "
+                "(partial trace and summary written)",
+                err=True,
+            )
             return EXIT_DIVERGED
         return EXIT_OK
 
@@ -105,7 +131,9 @@ def solve_p(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
     set_: SetOption = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-    check: Annotated[bool, typer.Option("--check", help="Verify the scenario's own P instead of solving.")] = False,
+    check: Annotated[
+        bool, typer.Option("--check", help="Verify the scenario's own P instead of solving.")
+    ] = False,
 ) -> None:
     """Solve inequality (13) (Theorem 1) or (24) (Theorem 2) for P, or check the scenario's P."""
 
@@ -114,11 +142,11 @@ def solve_p(
         from robtrack.errors import InputError
         from robtrack.scenario import load_scenario
 
-        sc = load_scenario(scenario, set_ or [])
+        sc = _in_file(scenario, lambda: load_scenario(scenario, set_ or []))
         if check:
-            result = lmi.checked_given_P(sc)
+            result = _in_file(scenario, lambda: lmi.checked_given_P(sc))
         else:
-            result = lmi.solve_for_scenario(sc)
+            result = _in_file(scenario, lambda: lmi.solve_for_scenario(sc))
         extra: dict[str, Any] = {}
         if result.inequality == "13":
             m = lmi.scenario_matrices(sc)
@@ -147,12 +175,12 @@ def validate(
     def body() -> int:
         from robtrack.errors import InputError
         from robtrack.scenario import load_scenario
-        from robtrack.simulate import build_system
+        from robtrack.simulation import build_system
 
         failed = 0
         for path in files:
             try:
-                build_system(load_scenario(path, set_ or []))
+                _in_file(path, lambda p=path: build_system(load_scenario(p, set_ or [])))
             except InputError as exc:
                 typer.echo(f"robtrack: error: {exc}", err=True)
                 failed += 1
@@ -166,7 +194,10 @@ def validate(
 @app.command()
 def plot(
     trace: Annotated[Path, typer.Argument(help="A trace.h5 written by robtrack run.")],
-    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: figures/ beside the trace).")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output folder (default: figures/ beside the trace)."),
+    ] = None,
 ) -> None:
     """Figures from a saved trace."""
 

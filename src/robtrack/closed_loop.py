@@ -75,8 +75,19 @@ def closed_loop_rhs(t, x, load_index, plant, traj, dist, obs, ctrl, work, dx, ta
         work.de[j] = dq[j] - work.dqd[j]
     velocity_estimate(obs, e_hat2, work.de, work.s_hat)
     d_estimate = control_law(
-        ctrl, plant.model_id, plant.n_theta, t, q, work.e, work.s_hat,
-        work.qd, work.dqd, work.ddqd, estimate, work.control, tau,
+        ctrl,
+        plant.model_id,
+        plant.n_theta,
+        t,
+        q,
+        work.e,
+        work.s_hat,
+        work.qd,
+        work.dqd,
+        work.ddqd,
+        estimate,
+        work.control,
+        tau,
     )
     disturbance(dist, t, omega)
 

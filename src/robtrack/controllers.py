@@ -68,8 +68,13 @@ def make_control_work(n: int, n_theta: int) -> ControlWork:
     """Allocate the control law's scratch buffers for n joints and m = ``n_theta``."""
     p = n_theta + 3 * n
     return ControlWork(
-        np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n),
-        np.zeros((n, p)), np.zeros((n, p)), np.zeros(p),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros(n),
+        np.zeros((n, p)),
+        np.zeros((n, p)),
+        np.zeros(p),
     )
 
 
@@ -135,7 +140,9 @@ def control_law(ctrl, model_id, n_theta, t, q, e, s_hat, qd, dqd, ddqd, estimate
             for i in range(n):
                 norm2 += z[i] * z[i]
         norm = math.sqrt(norm2)
-        boundary = max(ctrl.params[DELTA] * math.exp(-ctrl.params[UPSILON] * t), ctrl.params[DELTA0])
+        boundary = max(
+            ctrl.params[DELTA] * math.exp(-ctrl.params[UPSILON] * t), ctrl.params[DELTA0]
+        )
         denominator = estimate * norm + boundary
         gain = estimate * estimate / denominator if denominator > 0.0 else 0.0
         for i in range(n):

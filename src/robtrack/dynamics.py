@@ -72,7 +72,9 @@ def friction(dq, alpha, out):
     """Friction torque F(q̇) [N·m] of eq. (2); α = [α0_1, α1_1, α2_1, α0_2, …]."""
     for j in range(dq.shape[0]):
         a = abs(dq[j])
-        out[j] = _sign(dq[j]) * (alpha[3 * j] - alpha[3 * j + 1] * math.sqrt(a) + alpha[3 * j + 2] * a)
+        out[j] = _sign(dq[j]) * (
+            alpha[3 * j] - alpha[3 * j + 1] * math.sqrt(a) + alpha[3 * j + 2] * a
+        )
 
 
 @nb.njit(cache=True)
@@ -133,24 +135,42 @@ def solve_spd(A, b, out):
 def mass_matrix(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """M(q) as a new array: a convenience for Python callers and tests."""
     out = np.empty((q.shape[0], q.shape[0]))
-    inertia(model_id, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(theta, dtype=float), out)
+    inertia(
+        model_id,
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(theta, dtype=float),
+        out,
+    )
     return out
 
 
 def coriolis_matrix(model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """C(q, q̇) as a new array."""
     out = np.empty((q.shape[0], q.shape[0]))
-    coriolis(model_id, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(dq, dtype=float),
-             np.ascontiguousarray(theta, dtype=float), out)
+    coriolis(
+        model_id,
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(dq, dtype=float),
+        np.ascontiguousarray(theta, dtype=float),
+        out,
+    )
     return out
 
 
-def regressor_matrix(model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, n_theta: int) -> np.ndarray:
+def regressor_matrix(
+    model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, n_theta: int
+) -> np.ndarray:
     """W(q, q̇, q̈) = [Y, f] as a new (n, m + 3n) array."""
     n = q.shape[0]
     out = np.empty((n, n_theta + 3 * n))
-    full_regressor(model_id, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(dq, dtype=float),
-                   np.ascontiguousarray(ddq, dtype=float), n_theta, out)
+    full_regressor(
+        model_id,
+        np.ascontiguousarray(q, dtype=float),
+        np.ascontiguousarray(dq, dtype=float),
+        np.ascontiguousarray(ddq, dtype=float),
+        n_theta,
+        out,
+    )
     return out
 
 

@@ -8,7 +8,3 @@ class InputError(Exception):
 
     The message is one line that names the file and the field.
     """
-
-
-class SimulationDiverged(Exception):
-    """Raised by callers that want an exception for a diverged run. Exit status 3."""

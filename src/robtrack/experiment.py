@@ -10,7 +10,7 @@ from typing import Any
 from robtrack.io import write_json, write_text, write_trace
 from robtrack.metrics import summarize
 from robtrack.scenario import Scenario
-from robtrack.simulate import SimulationResult, build_system, simulate
+from robtrack.simulation import SimulationResult, build_system, simulate
 
 
 @dataclass
@@ -27,7 +27,10 @@ def default_out_dir(scenario: Scenario) -> Path:
 
 
 def run_scenario(
-    scenario: Scenario, out_dir: str | Path | None = None, plots: bool | None = None, announce: bool = False
+    scenario: Scenario,
+    out_dir: str | Path | None = None,
+    plots: bool | None = None,
+    announce: bool = False,
 ) -> RunOutcome:
     """Simulate ``scenario`` and write trace.h5, summary.json, scenario.yaml and figures.
 
@@ -40,11 +43,14 @@ def run_scenario(
         from robtrack.kernel import is_compiled_on_disk
 
         if not is_compiled_on_disk():
-            print("robtrack: compiling the simulation kernel (first run only, about 20 s)...",
-                  file=sys.stderr, flush=True)
+            print(
+                "robtrack: compiling the simulation kernel (first run only, about 20 s)...",
+                file=sys.stderr,
+                flush=True,
+            )
     result = simulate(scenario, system)
     trace = result.trace
-    summary = summarize(trace, result.steps, result.t_end, result.wall_time_s, scenario.output.final_window)
+    summary = summarize(result, scenario.output.final_window)
     summary["scenario"] = scenario.name
     summary["controller"] = scenario.controller.type
     summary["realizable"] = not trace.non_realizable

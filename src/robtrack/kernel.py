@@ -17,8 +17,22 @@ from robtrack.closed_loop import closed_loop_rhs
 
 
 @nb.njit(cache=True)
-def integrate(x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads,
-              plant, traj, dist, obs, ctrl, position_bound, work):
+def integrate(
+    x0,
+    dt,
+    n_steps,
+    stride,
+    initial_load,
+    switch_steps,
+    switch_loads,
+    plant,
+    traj,
+    dist,
+    obs,
+    ctrl,
+    position_bound,
+    work,
+):
     """Run the closed loop from x0 for ``n_steps`` RK4 steps of ``dt`` [s].
 
     Returns
@@ -95,8 +109,16 @@ def integrate(x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads,
         if bad:
             diverged = True
             break
-    return (times[:i_rec], states[:i_rec], desired_rec[:i_rec], torques[:i_rec],
-            disturbances[:i_rec], loads[:i_rec], steps_done, diverged)
+    return (
+        times[:i_rec],
+        states[:i_rec],
+        desired_rec[:i_rec],
+        torques[:i_rec],
+        disturbances[:i_rec],
+        loads[:i_rec],
+        steps_done,
+        diverged,
+    )
 
 
 def is_compiled_on_disk() -> bool:

@@ -131,7 +131,9 @@ def _solve(problem: Any) -> str:
     return str(problem.status)
 
 
-def evaluate_13(P: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float, **meta: Any) -> PResult:
+def evaluate_13(
+    P: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float, **meta: Any
+) -> PResult:
     """Check P against (13) with numpy eigenvalues (independently of any solver)."""
     margin = margin_13(P, A, B, Q, c)
     unweighted = float(np.linalg.eigvalsh(riccati_lhs(P, A, B, np.zeros_like(Q), c)).max())
@@ -148,12 +150,18 @@ def evaluate_24(P: np.ndarray, A: np.ndarray, H: np.ndarray, **meta: Any) -> PRe
     pd = bool(np.linalg.eigvalsh(0.5 * (P + P.T)).min() > 0)
     meta.setdefault("solver", "numpy")
     meta.setdefault("status", "checked")
-    return PResult(P, pd and margin > 0, margin, 0.0, "24", lambda_max_unweighted=unweighted, **meta)
+    return PResult(
+        P, pd and margin > 0, margin, 0.0, "24", lambda_max_unweighted=unweighted, **meta
+    )
 
 
 def solve_13(
-    A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float,
-    objective: Objective = "min_trace", margin: float = 1e-6,
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    c: float,
+    objective: Objective = "min_trace",
+    margin: float = 1e-6,
 ) -> PResult:
     """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
 
@@ -206,11 +214,22 @@ def solve_13(
     value = 0.5 * (variable.value + variable.value.T)
     P_value = np.linalg.inv(value) if c < 0 else value
     P_value = 0.5 * (P_value + P_value.T)
-    return evaluate_13(P_value, A, B, Q, c, solver="CLARABEL", status=status,
-                       objective=objective, solve_time_s=elapsed)
+    return evaluate_13(
+        P_value,
+        A,
+        B,
+        Q,
+        c,
+        solver="CLARABEL",
+        status=status,
+        objective=objective,
+        solve_time_s=elapsed,
+    )
 
 
-def solve_24(A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6) -> PResult:
+def solve_24(
+    A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
+) -> PResult:
     """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0."""
     cp = _cvxpy()
     N = A.shape[0]
@@ -233,14 +252,26 @@ def solve_24(A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", m
     status = _solve(problem)
     elapsed = perf_counter() - start
     if P.value is None:
-        return PResult(np.full((N, N), np.nan), False, float("-inf"), 0.0, "24", "CLARABEL", status,
-                       objective, elapsed)
+        return PResult(
+            np.full((N, N), np.nan),
+            False,
+            float("-inf"),
+            0.0,
+            "24",
+            "CLARABEL",
+            status,
+            objective,
+            elapsed,
+        )
     value = 0.5 * (P.value + P.value.T)
-    return evaluate_24(value, A, H, solver="CLARABEL", status=status, objective=objective,
-                       solve_time_s=elapsed)
+    return evaluate_24(
+        value, A, H, solver="CLARABEL", status=status, objective=objective, solve_time_s=elapsed
+    )
 
 
-def minimum_rho(A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, slack: float = 1e-3) -> tuple[float, PResult]:
+def minimum_rho(
+    A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, slack: float = 1e-3
+) -> tuple[float, PResult]:
     """The smallest damping level ρ* for which (13) is feasible for this r and Q.
 
     Smaller ρ means larger c = 1/ρ² − 1/r; with s = 1/c the Schur form is an LMI in (P, s), so
@@ -319,7 +350,10 @@ def solve_for_scenario(scenario: Scenario) -> PResult:
             detail = f"best margin found {result.margin:.4g}"
         else:
             detail = "no P found"
-        raise InputError(f"controller.P: inequality {which} is infeasible: {detail} (solver status {result.status})")
+        raise InputError(
+            f"controller.P: inequality {which} is infeasible: {detail} "
+            f"(solver status {result.status})"
+        )
     return result
 
 
@@ -331,7 +365,9 @@ def given_P(scenario: Scenario) -> np.ndarray:
         raise InputError("controller.P: 'solve' states no P to check")
     if isinstance(spec, str):
         if n != 2:
-            raise InputError(f"controller.P: 'paper' is the paper's 4×4 P, but the robot has {n} joints")
+            raise InputError(
+                f"controller.P: 'paper' is the paper's 4×4 P, but the robot has {n} joints"
+            )
         return PAPER_P.copy()
     return np.asarray(spec, dtype=float)
 
@@ -357,7 +393,9 @@ def format_report(result: PResult, scenario: Scenario, extra: dict[str, Any] | N
         lhs = "AᵀP + PA"
     lines = [
         f"inequality ({result.inequality}): {form}",
-        f"  c = 1/ρ² − 1/r = {result.c:.6g} (ρ = {ctrl.rho:g}, r = {ctrl.r:g})" if result.inequality == "13" else "",
+        f"  c = 1/ρ² − 1/r = {result.c:.6g} (ρ = {ctrl.rho:g}, r = {ctrl.r:g})"
+        if result.inequality == "13"
+        else "",
         f"  {weight} = {getattr(ctrl.lmi, weight)!r}; objective: {result.objective}",
         f"P ({'checked' if result.objective == 'check' else 'solved'}):",
         np.array2string(result.P, precision=6, suppress_small=True, max_line_width=120),
@@ -368,6 +406,8 @@ def format_report(result: PResult, scenario: Scenario, extra: dict[str, Any] | N
         f"solver: {result.solver}, status: {result.status}, time {result.solve_time_s:.3f} s",
     ]
     if extra.get("rho_min") is not None:
-        lines.append(f"smallest attainable ρ for these gains, r and Q: ρ* = {extra['rho_min']:.6g} "
-                     f"(scenario ρ = {ctrl.rho:g})")
+        lines.append(
+            f"smallest attainable ρ for these gains, r and Q: ρ* = {extra['rho_min']:.6g} "
+            f"(scenario ρ = {ctrl.rho:g})"
+        )
     return "\n".join(line for line in lines if line)

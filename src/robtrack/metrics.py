@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from robtrack.trace import Trace
+if TYPE_CHECKING:
+    from robtrack.simulation import SimulationResult
 
 
 def _rms(x: np.ndarray) -> list[float]:
@@ -21,12 +22,13 @@ def _max_abs(x: np.ndarray) -> list[float]:
     return np.max(np.abs(x), axis=0).tolist()
 
 
-def summarize(trace: Trace, steps: int, t_end: float, wall_time_s: float, final_window: float = 5.0) -> dict[str, Any]:
+def summarize(result: SimulationResult, final_window: float = 5.0) -> dict[str, Any]:
     """The summary of a run.
 
     ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
     whole run if it is shorter). ``wall_time_s`` is the kernel's own time.
     """
+    trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
     final = trace.time >= t_end - final_window - 1e-12
     summary: dict[str, Any] = {
         "final_window_s": float(final_window),

@@ -60,8 +60,13 @@ def _save(fig, path: Path) -> Path:
 def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
     """The paper's layout: (a) tracking error [rad], (b) control effort [N·m], (c) σ."""
     plt = _pyplot()
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 6.0),
-                             gridspec_kw={"height_ratios": [3, 3, 1.3]})
+    fig, axes = plt.subplots(
+        3,
+        1,
+        sharex=True,
+        figsize=(2 * COLUMN_WIDTH, 6.0),
+        gridspec_kw={"height_ratios": [3, 3, 1.3]},
+    )
     for j in range(trace.joints):
         axes[0].plot(trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$")
         axes[1].plot(trace.time, trace.tau[:, j], lw=0.6, label=rf"$\tau_{j + 1}$")
@@ -77,7 +82,9 @@ def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
         ax.text(0.005, 0.97, f"({label})", transform=ax.transAxes, va="top", fontsize=9)
     axes[0].legend(loc="upper right", fontsize=8)
     axes[1].legend(loc="upper right", fontsize=8)
-    axes[0].set_title(_title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9)
+    axes[0].set_title(
+        _title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9
+    )
     fig.tight_layout()
     return _save(fig, path)
 

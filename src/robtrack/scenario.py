@@ -61,7 +61,9 @@ class Robot(Strict):
                 raise ValueError(f"loads.{i}: unknown field {unknown[0]!r} for model {self.model}")
             n = spec.joints(load.model_extra or {})
             if len(load.alpha) != 3 * n:
-                raise ValueError(f"loads.{i}.alpha: needs 3n = {3 * n} values, got {len(load.alpha)}")
+                raise ValueError(
+                    f"loads.{i}.alpha: needs 3n = {3 * n} values, got {len(load.alpha)}"
+                )
             joints.add(n)
         if len(joints) > 1:
             raise ValueError("loads: all loads must have the same number of joints")
@@ -101,7 +103,8 @@ class DisturbanceTerm(Strict):
     """One term of ω(t) [N·m].
 
     ``constant``: value; ``sine``: amplitude·sin(frequency t + phase); ``decaying_sine``:
-    amplitude·exp(−decay t)·sin(frequency t + phase); ``square``: amplitude·sgn(sin(frequency t + phase)).
+    amplitude·exp(−decay t)·sin(frequency t + phase); ``square``:
+    amplitude·sgn(sin(frequency t + phase)).
     """
 
     kind: Literal["constant", "sine", "decaying_sine", "square"]
@@ -167,8 +170,12 @@ class Observer(Strict):
 class LMISettings(Strict):
     """How P is solved or checked (inequalities (13) and (24))."""
 
-    Q: float | Vector | Matrix = Field(0.5, description="(13)'s weight: scalar (× I), diagonal or matrix")
-    H: float | Vector | Matrix = Field(0.5, description="(24)'s weight: scalar (× I), diagonal or matrix")
+    Q: float | Vector | Matrix = Field(
+        0.5, description="(13)'s weight: scalar (× I), diagonal or matrix"
+    )
+    H: float | Vector | Matrix = Field(
+        0.5, description="(24)'s weight: scalar (× I), diagonal or matrix"
+    )
     objective: Literal["min_trace", "max_margin", "min_condition"] = "min_trace"
     margin: NonNegative = Field(1e-6, description="strictness: the inequality is ≤ −margin·I")
     allow_violation: bool = Field(False, description="run with a P that violates its inequality")
@@ -190,7 +197,9 @@ class Controller(Strict):
     lmi: LMISettings = LMISettings()
     estimate0: NonNegative = Field(0.7, description="φ̂(0) or Ŷ(0)")
     projection: Positive | None = Field(None, description="φ_max: the estimate stops there")
-    leakage: NonNegative = Field(0.0, description="σ-modification: estimate' = γ(‖·‖ − leakage·estimate)")
+    leakage: NonNegative = Field(
+        0.0, description="σ-modification: estimate' = γ(‖·‖ − leakage·estimate)"
+    )
     boundary_floor: NonNegative = Field(0.0, description="δ0 in b(t) = max(δ e^{−υt}, δ0)")
     regressor: Literal["estimated", "desired"] = "estimated"
     linear_gain: Literal["rho", "r"] = Field("rho", description="Theorem 1's z/(2ρ²) or z/(2r)")
@@ -201,7 +210,9 @@ class Simulation(Strict):
     t_final: Positive = Field(20.0, description="[s]")
     dt: Positive = Field(2e-4, description="RK4 step [s]")
     record_dt: Positive = Field(1e-3, description="recording interval [s], a multiple of dt")
-    position_bound: Positive = Field(100.0, description="|q_j| beyond this [rad] counts as divergence")
+    position_bound: Positive = Field(
+        100.0, description="|q_j| beyond this [rad] counts as divergence"
+    )
 
     @model_validator(mode="after")
     def _check_grid(self) -> Simulation:
@@ -212,11 +223,11 @@ class Simulation(Strict):
 
     @property
     def n_steps(self) -> int:
-        return int(round(self.t_final / self.dt))
+        return round(self.t_final / self.dt)
 
     @property
     def stride(self) -> int:
-        return int(round(self.record_dt / self.dt))
+        return round(self.record_dt / self.dt)
 
 
 class Output(Strict):
@@ -263,7 +274,7 @@ class Scenario(Strict):
                 if bad:
                     raise ValueError(f"disturbance.{i}.joints: joint {bad[0]} outside 1..{n}")
         sw = self.switching
-        loads = list(sw.loads or []) + [sw.initial_load]
+        loads = [*(sw.loads or []), sw.initial_load]
         bad_loads = [k for k in loads if not 1 <= k <= n_loads]
         if bad_loads:
             raise ValueError(f"switching: load {bad_loads[0]} outside 1..{n_loads} (robot.loads)")
@@ -296,7 +307,9 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     try:
         value = yaml.safe_load(raw) if raw.strip() else None
     except yaml.YAMLError as exc:
-        raise InputError(f"--set {key}: value is not valid YAML ({exc.__class__.__name__})") from None
+        raise InputError(
+            f"--set {key}: value is not valid YAML ({exc.__class__.__name__})"
+        ) from None
     return parts, value
 
 
@@ -333,14 +346,16 @@ def _check_path(model: type[BaseModel], parts: list[str], key: str) -> None:
 
 
 def apply_override(tree: dict[str, Any], parts: list[str], value: Any, key: str) -> None:
-    """Set ``tree[parts[0]][parts[1]]… = value`` in the raw scenario, creating mappings as needed."""
+    """Set ``tree[parts[0]][parts[1]]… = value`` in the raw tree, creating mappings as needed."""
     _check_path(Scenario, parts, key)
     node: Any = tree
     for depth, part in enumerate(parts[:-1]):
         if isinstance(node, list):
             index = int(part)
             if not -len(node) <= index < len(node):
-                raise InputError(f"--set {key}: index {index} out of range at {'.'.join(parts[:depth])}")
+                raise InputError(
+                    f"--set {key}: index {index} out of range at {'.'.join(parts[:depth])}"
+                )
             node = node[index]
         else:
             if not isinstance(node.get(part), dict | list):
@@ -368,7 +383,9 @@ def format_validation_error(source: str, exc: ValidationError) -> str:
     return f"{source}: {loc or '(top level)'}: {msg}{more}"
 
 
-def scenario_from_dict(tree: dict[str, Any], source: str = "<scenario>", overrides: Iterable[str] = ()) -> Scenario:
+def scenario_from_dict(
+    tree: dict[str, Any], source: str = "<scenario>", overrides: Iterable[str] = ()
+) -> Scenario:
     """Validate a raw scenario tree (after applying ``--set`` overrides)."""
     if not isinstance(tree, dict):
         raise InputError(f"{source}: the top level must be a mapping")

@@ -20,7 +20,10 @@ SQUARE_TERM = 1  # offset + amplitude · sgn(sin(frequency t + phase))
 
 
 class Trajectory(NamedTuple):
-    """q_d,j(t) = offset_j + Σ_k amplitude_jk sin(frequency_jk t + phase_jk)  [rad], ω in [rad/s]."""
+    """q_d,j(t) = offset_j + Σ_k amplitude_jk sin(frequency_jk t + phase_jk) [rad].
+
+    Frequencies in [rad/s], phases in [rad].
+    """
 
     offset: np.ndarray  # (n,)
     amplitude: np.ndarray  # (n, K)
@@ -74,7 +77,9 @@ def disturbance(dist, t, out):
             out[j] += dist.mask[k, j] * value
 
 
-def evaluate_trajectory(traj: Trajectory, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate_trajectory(
+    traj: Trajectory, times: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q_d, q̇_d, q̈_d at each time, as (len(times), n) arrays (for Python callers and plots)."""
     n = traj.offset.shape[0]
     out = [np.empty((len(times), n)) for _ in range(3)]
@@ -115,14 +120,18 @@ class SwitchingSignal(NamedTuple):
         return loads[idx]
 
 
-def snap_schedule(times: np.ndarray, loads: np.ndarray, initial_load: int, dt: float, n_steps: int) -> SwitchingSignal:
+def snap_schedule(
+    times: np.ndarray, loads: np.ndarray, initial_load: int, dt: float, n_steps: int
+) -> SwitchingSignal:
     """Snap switch instants [s] to the grid, dropping those past the horizon or changing nothing.
 
     Two instants that land on the same step keep the later load. Step 0 may switch (σ(0) is then
     that load).
     """
     last_load_at_step: dict[int, int] = {}
-    for step, load in zip(np.rint(np.asarray(times, dtype=float) / dt).astype(np.int64), loads, strict=True):
+    for step, load in zip(
+        np.rint(np.asarray(times, dtype=float) / dt).astype(np.int64), loads, strict=True
+    ):
         if 0 <= step <= n_steps:
             last_load_at_step[int(step)] = int(load)
     kept_steps: list[int] = []
@@ -139,7 +148,9 @@ def snap_schedule(times: np.ndarray, loads: np.ndarray, initial_load: int, dt: f
             kept_loads.append(load)
         current = load
     return SwitchingSignal(
-        int(initial_load), np.array(kept_steps, dtype=np.int64), np.array(kept_loads, dtype=np.int64)
+        int(initial_load),
+        np.array(kept_steps, dtype=np.int64),
+        np.array(kept_loads, dtype=np.int64),
     )
 
 

@@ -64,7 +64,9 @@ def get_model(name: str) -> ModelSpec:
         raise KeyError(f"unknown robot model {name!r}; known: {', '.join(MODELS)}") from None
 
 
-def parameter_table(name: str, loads: Sequence[Mapping[str, object]]) -> tuple[np.ndarray, np.ndarray]:
+def parameter_table(
+    name: str, loads: Sequence[Mapping[str, object]]
+) -> tuple[np.ndarray, np.ndarray]:
     """θ and friction α for every load, as (N, m) and (N, 3n) arrays (load σ is row σ − 1)."""
     spec = get_model(name)
     theta = np.array([spec.theta_from_load(load) for load in loads], dtype=float)

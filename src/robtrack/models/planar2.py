@@ -27,9 +27,7 @@ LOAD_FIELDS = ("m1", "r1", "l1", "m2", "r2")
 def theta_from_load(load: Mapping[str, float]) -> np.ndarray:
     """Rigid-body parameters θ = [J1, J2, a] from Table 1's masses [kg] and lengths [m]."""
     m1, r1, l1, m2, r2 = (float(load[k]) for k in LOAD_FIELDS)
-    return np.array(
-        [4.0 / 3.0 * m1 * r1**2 + m2 * l1**2, 4.0 / 3.0 * m2 * r2**2, m2 * r2 * l1]
-    )
+    return np.array([4.0 / 3.0 * m1 * r1**2 + m2 * l1**2, 4.0 / 3.0 * m2 * r2**2, m2 * r2 * l1])
 
 
 @nb.njit(cache=True)

@@ -114,7 +114,12 @@ def build_switching(scenario: Scenario) -> SwitchingSignal:
         times, loads = np.asarray(sw.times, dtype=float), np.asarray(sw.loads, dtype=np.int64)
     else:
         times, loads = random_switching(
-            len(scenario.robot.loads), sw.mean_dwell, sim.t_final, sw.seed, sw.order, sw.initial_load
+            len(scenario.robot.loads),
+            sw.mean_dwell,
+            sim.t_final,
+            sw.seed,
+            sw.order,
+            sw.initial_load,
         )
     return snap_schedule(times, loads, sw.initial_load, sim.dt, sim.n_steps)
 
@@ -133,7 +138,8 @@ def resolve_P(scenario: Scenario) -> np.ndarray:
     if not result.feasible and not scenario.controller.lmi.allow_violation:
         raise InputError(
             f"controller.P: violates inequality ({result.inequality}) with the scenario's weights: "
-            f"margin {result.margin:.4g} <= 0 (set controller.lmi.allow_violation: true to run anyway)"
+            f"margin {result.margin:.4g} <= 0 "
+            "(set controller.lmi.allow_violation: true to run anyway)"
         )
     return result.P
 
@@ -176,15 +182,18 @@ def build_system(scenario: Scenario) -> System:
     """Pack a scenario into the kernel's arrays (raises InputError for an unusable P)."""
     n = scenario.robot.joints
     spec = get_model(scenario.robot.model)
-    theta, alpha = parameter_table(scenario.robot.model, [
-        {**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads
-    ])
+    theta, alpha = parameter_table(
+        scenario.robot.model,
+        [{**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads],
+    )
     plant = Plant(spec.model_id, theta.shape[1], theta, alpha)
     trajectory = build_trajectory(scenario)
     P = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else np.eye(2 * n)
     x0 = np.zeros(state_size(n))
     q0 = np.asarray(scenario.initial.q, dtype=float)
-    dq0 = np.zeros(n) if scenario.initial.dq is None else np.asarray(scenario.initial.dq, dtype=float)
+    dq0 = (
+        np.zeros(n) if scenario.initial.dq is None else np.asarray(scenario.initial.dq, dtype=float)
+    )
     qd0 = trajectory.offset + (trajectory.amplitude * np.sin(trajectory.phase)).sum(axis=1)
     dqd0 = (trajectory.amplitude * trajectory.frequency * np.cos(trajectory.phase)).sum(axis=1)
     x0[:n] = q0
@@ -196,8 +205,14 @@ def build_system(scenario: Scenario) -> System:
         x0[2 * n : 3 * n] = q0 - qd0  # e(0) is measured; ê2(0) = 0
     x0[4 * n] = scenario.controller.estimate0 if scenario.controller.type in ctl.ADAPTIVE else 0.0
     return System(
-        plant, trajectory, build_disturbance(scenario), build_observer(scenario),
-        build_controller(scenario, P), build_switching(scenario), x0, P,
+        plant,
+        trajectory,
+        build_disturbance(scenario),
+        build_observer(scenario),
+        build_controller(scenario, P),
+        build_switching(scenario),
+        x0,
+        P,
     )
 
 
@@ -212,9 +227,20 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     sw = system.switching
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, diverged = integrate(
-        system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps, sw.switch_loads,
-        system.plant, system.trajectory, system.disturbance, system.observer, system.controller,
-        sim.position_bound, work,
+        system.x0,
+        sim.dt,
+        sim.n_steps,
+        sim.stride,
+        sw.initial_load,
+        sw.switch_steps,
+        sw.switch_loads,
+        system.plant,
+        system.trajectory,
+        system.disturbance,
+        system.observer,
+        system.controller,
+        sim.position_bound,
+        work,
     )
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt

@@ -1,0 +1,80 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
+
+TABLE1 = [
+    {
+        "m1": 1.0,
+        "r1": 1.0,
+        "l1": 2.0,
+        "m2": 1.0,
+        "r2": 1.0,
+        "alpha": [1.0, 0.2, 0.1, 0.8, 0.1, 0.06],
+    },
+    {
+        "m1": 1.0,
+        "r1": 1.0,
+        "l1": 2.0,
+        "m2": 2.0,
+        "r2": 1.5,
+        "alpha": [2.0, 0.3, 0.15, 1.9, 0.27, 0.1],
+    },
+]
+
+
+def planar2_numpy(q, dq, ddq, load):
+    """Independent numpy statement of the spec's planar2 model: M, C, F and W."""
+    m1, r1, l1, m2, r2 = (load[k] for k in ("m1", "r1", "l1", "m2", "r2"))
+    J1 = 4 / 3 * m1 * r1**2 + m2 * l1**2
+    J2 = 4 / 3 * m2 * r2**2
+    a = m2 * r2 * l1
+    c, s = np.cos(q[1] - q[0]), np.sin(q[1] - q[0])
+    M = np.array([[J1, a * c], [a * c, J2]])
+    C = a * s * np.array([[0.0, -dq[1]], [dq[0], 0.0]])
+    alpha = np.asarray(load["alpha"])
+    f = np.zeros((2, 6))
+    for j in range(2):
+        sg = np.sign(dq[j])
+        f[j, 3 * j : 3 * j + 3] = sg * np.array([1.0, -np.sqrt(abs(dq[j])), abs(dq[j])])
+    F = f @ alpha
+    Y = np.array(
+        [
+            [ddq[0], 0.0, c * ddq[1] - s * dq[1] ** 2],
+            [0.0, ddq[1], c * ddq[0] + s * dq[0] ** 2],
+        ]
+    )
+    W = np.hstack([Y, f])
+    phi = np.concatenate([[J1, J2, a], alpha])
+    return M, C, F, W, phi
+
+
+@pytest.fixture
+def case1_tree():
+    from robtrack.scenario import read_yaml
+
+    return read_yaml(CONFIGS / "case1.yaml")
+
+
+def linear_scenario(**over):
+    """A point-mass scenario whose closed loop is linear (pd law, no friction, no disturbance)."""
+    from robtrack.scenario import scenario_from_dict
+
+    tree = {
+        "name": "linear",
+        "robot": {"model": "point_masses", "loads": [{"masses": [2.0, 0.5], "alpha": [0.0] * 6}]},
+        "initial": {"q": [0.3, -0.2], "dq": [0.1, 0.4]},
+        "trajectory": {"joints": [{"constant": 0.0}, {"constant": 0.0}]},
+        "switching": {"type": "none"},
+        "observer": {"type": "none"},
+        "controller": {"type": "pd", "kp": [4.0, 9.0], "kv": [3.0, 2.0]},
+        "simulation": {"t_final": 2.0, "dt": 0.01, "record_dt": 0.01},
+        "output": {"plots": False},
+    }
+    overrides = [f"{k.replace('__', '.')}={v}" for k, v in over.items()]
+    return scenario_from_dict(tree, "<linear>", overrides)

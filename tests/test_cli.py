@@ -1,0 +1,231 @@
+"""The command line end to end: outputs, reference values, exit statuses, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from tests.conftest import CONFIGS, ROOT
+
+REFERENCE = ROOT / "results" / "reference"
+
+
+def robtrack(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    return subprocess.run(
+        [sys.executable, "-m", "robtrack", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=600,
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["case1", "case2"])
+def test_paper_case_runs_20s_and_matches_reference(name, tmp_path):
+    out = tmp_path / name
+    proc = robtrack("run", CONFIGS / f"{name}.yaml", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    ref = json.loads((REFERENCE / f"{name}.json").read_text())
+    assert not summary["diverged"]
+    assert summary["t_end"] == pytest.approx(20.0)
+    assert summary["steps"] == 100_000
+    assert summary["switches"] == ref["switches"]
+    # 1 %: loose enough for another CPU's rounding, tight enough for a sign or a default change
+    np.testing.assert_allclose(
+        summary["max_abs_error_final"], ref["max_abs_error_final"], rtol=1e-2
+    )
+    np.testing.assert_allclose(summary["peak_torque"], ref["peak_torque"], rtol=1e-2)
+    np.testing.assert_allclose(summary["final_estimate"], ref["final_estimate"], rtol=1e-2)
+    for key in ("final_window_s", "rms_error", "rms_error_final", "rms_torque", "wall_time_s"):
+        assert key in summary
+    with h5py.File(out / "trace.h5") as f:
+        for ds in (
+            "time",
+            "q",
+            "dq",
+            "q_d",
+            "e",
+            "e_hat",
+            "de_hat",
+            "tau",
+            "omega",
+            "sigma",
+            "estimate",
+            "switch_times",
+        ):
+            assert "units" in f[ds].attrs
+        assert f["time"].shape == (20001,)
+        assert f["q"].shape == (20001, 2)
+        assert f.attrs["robtrack_version"]
+        resolved = yaml.safe_load(f.attrs["scenario"])
+        assert resolved["controller"]["type"] == ("theorem1" if name == "case1" else "theorem2")
+        np.testing.assert_allclose(np.asarray(f["e"]), np.asarray(f["q"]) - np.asarray(f["q_d"]))
+    for fig in ("tracking", "estimate", "observer"):
+        assert (out / "figures" / f"{fig}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert yaml.safe_load((out / "scenario.yaml").read_text())["name"] == name
+
+
+def test_resolved_scenario_reproduces_the_run(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert (
+        robtrack(
+            "run",
+            CONFIGS / "case1.yaml",
+            "--out",
+            a,
+            "--no-plots",
+            "--set",
+            "simulation.t_final=1",
+            "--set",
+            "switching.seed=5",
+        ).returncode
+        == 0
+    )
+    assert robtrack("run", a / "scenario.yaml", "--out", b, "--no-plots").returncode == 0
+    with h5py.File(a / "trace.h5") as fa, h5py.File(b / "trace.h5") as fb:
+        np.testing.assert_array_equal(np.asarray(fa["e"]), np.asarray(fb["e"]))
+        np.testing.assert_array_equal(
+            np.asarray(fa["switch_times"]), np.asarray(fb["switch_times"])
+        )
+
+
+def test_true_velocity_is_labelled_non_realizable(tmp_path):
+    proc = robtrack(
+        "run",
+        CONFIGS / "case1.yaml",
+        "--out",
+        tmp_path,
+        "--no-plots",
+        "--set",
+        "simulation.t_final=0.5",
+        "--set",
+        "observer.type=none",
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["realizable"] is False and "true velocity" in summary["non_realizable"][0]
+    with h5py.File(tmp_path / "trace.h5") as f:
+        assert "true velocity" in f.attrs["non_realizable"]
+    assert "non-realizable" in proc.stdout
+
+
+def test_divergence_exits_3_and_keeps_partial_outputs(tmp_path):
+    proc = robtrack(
+        "run",
+        CONFIGS / "case1.yaml",
+        "--out",
+        tmp_path,
+        "--no-plots",
+        "--set",
+        "controller.type=pd",
+        "--set",
+        "controller.kv=[-30, -30]",
+        "--set",
+        "simulation.position_bound=5",
+    )
+    assert proc.returncode == 3, proc.stderr
+    assert "diverged at t =" in proc.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["diverged"] and summary["t_end"] < 20.0
+    with h5py.File(tmp_path / "trace.h5") as f:
+        assert 0 < f["time"][-1] <= summary["t_end"]
+
+
+BAD_INPUTS = [
+    ("misspelled key", {"controller": {"gama": 0.7}}, [], "controller.gama"),
+    ("wrong type", {"controller": {"gamma": "fast"}}, [], "controller.gamma"),
+    (
+        "loads of the wrong length",
+        {"robot": {"loads": [{"m1": 1, "r1": 1, "l1": 2, "m2": 1, "r2": 1, "alpha": [1, 2, 3]}]}},
+        [],
+        "alpha",
+    ),
+    ("unknown --set path", {}, ["--set", "controller.gamm=3"], "controller.gamm"),
+    ("unknown --set section", {}, ["--set", "simulatoin.dt=1"], "simulatoin"),
+    ("q0 of the wrong length", {"initial": {"q": [0.1, 0.2, 0.3]}}, [], "initial.q"),
+    ("bad record_dt", {"simulation": {"dt": 2e-4, "record_dt": 3e-4}}, [], "record_dt"),
+    ("unstable gains", {"controller": {"kv": [-1, 12]}}, [], "Hurwitz"),
+    (
+        "indefinite P",
+        {"controller": {"P": [[1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}},
+        [],
+        "positive definite",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("label", "change", "extra", "needle"), BAD_INPUTS, ids=[b[0] for b in BAD_INPUTS]
+)
+def test_bad_input_exits_2_with_one_line_and_touches_nothing(
+    label, change, extra, needle, tmp_path, case1_tree
+):
+    tree = case1_tree
+    for section, values in change.items():
+        tree[section] = {**tree.get(section, {}), **values}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    out = tmp_path / "existing"
+    out.mkdir()
+    (out / "summary.json").write_text("keep me")
+    proc = robtrack("run", path, "--out", out, *extra)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert needle in lines[0]
+    if not extra:
+        assert str(path) in lines[0]
+    assert (out / "summary.json").read_text() == "keep me"
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+
+
+def test_missing_file_exits_2(tmp_path):
+    proc = robtrack("run", tmp_path / "nope.yaml")
+    assert proc.returncode == 2
+    assert "nope.yaml: file not found" in proc.stderr
+
+
+def test_validate_reports_each_file(tmp_path, case1_tree):
+    bad = tmp_path / "bad.yaml"
+    case1_tree["observer"]["epsilon"] = 0.1
+    bad.write_text(yaml.safe_dump(case1_tree))
+    proc = robtrack("validate", CONFIGS / "case1.yaml", CONFIGS / "case2.yaml", bad)
+    assert proc.returncode == 2
+    assert proc.stdout.count(": ok") == 2
+    assert "observer.epsilon" in proc.stderr
+
+
+def test_plot_from_saved_trace(tmp_path):
+    assert (
+        robtrack(
+            "run",
+            CONFIGS / "case2.yaml",
+            "--out",
+            tmp_path,
+            "--no-plots",
+            "--set",
+            "simulation.t_final=1",
+        ).returncode
+        == 0
+    )
+    proc = robtrack("plot", tmp_path / "trace.h5", "--out", tmp_path / "figs")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "figs" / "tracking.png").stat().st_size > 10_000
+
+
+def test_help_and_version():
+    assert robtrack("--help").returncode == 0
+    proc = robtrack("--version")
+    assert proc.returncode == 0 and proc.stdout.startswith("robtrack ")
