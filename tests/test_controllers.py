@@ -10,7 +10,7 @@ from tests.conftest import planar2_numpy
 from robtrack import controllers as ctl
 from robtrack.lmi import PAPER_P
 from robtrack.scenario import scenario_from_dict
-from robtrack.simulation import build_controller
+from robtrack.simulation import build_controller, build_plant
 
 finite = st.floats(-3, 3, allow_nan=False)
 vec2 = st.lists(finite, min_size=2, max_size=2).map(np.array)
@@ -94,10 +94,10 @@ def test_compiled_law_matches_numpy(kind, opts, t, q, e, s, qd, dqd, ddqd, est, 
             **{k: v for k, v in opts.items()},
         },
     }
-    ctrl = build_controller(scenario_from_dict(tree), PAPER_P)
-    work = ctl.make_control_work(2, 3)
-    tau = np.empty(2)
-    d_est = ctl.control_law(ctrl, 0, 3, t, q, e, s, qd, dqd, ddqd, est, work, tau)
+    scenario = scenario_from_dict(tree)
+    ctrl = build_controller(scenario, PAPER_P)
+    plant = build_plant(scenario)
+    tau, d_est = ctl.evaluate_control_law(plant, ctrl, t, q, e, s, qd, dqd, ddqd, est)
     tau_ref, d_est_ref = reference_law(
         kind, opts, t, q, e, s, qd, dqd, ddqd, est, PAPER_P, M0, kp, kv
     )
@@ -106,9 +106,11 @@ def test_compiled_law_matches_numpy(kind, opts, t, q, e, s, qd, dqd, ddqd, est, 
 
 
 def test_observer_saturation_limits_the_velocity_estimate():
-    from robtrack.observer import HIGH_GAIN, Observer, velocity_estimate
+    from robtrack.observer import HIGH_GAIN, TRUE_VELOCITY, Observer, estimate_velocity
 
-    out = np.empty(3)
     obs = Observer(HIGH_GAIN, np.array([2.0, 1.0, 0.005, 10.0]))
-    velocity_estimate(obs, np.array([-50.0, 3.0, 12.0]), np.zeros(3), out)
+    out = estimate_velocity(obs, np.array([-50.0, 3.0, 12.0]), np.zeros(3))
     np.testing.assert_array_equal(out, [-10.0, 3.0, 10.0])
+    reference = Observer(TRUE_VELOCITY, obs.params)
+    true_de = np.array([1.0, -2.0, 30.0])
+    np.testing.assert_array_equal(estimate_velocity(reference, np.zeros(3), true_de), true_de)

@@ -77,9 +77,13 @@ def test_friction_sign_at_rest_is_zero():
 )
 def test_solve_spd_matches_numpy(diag, b):
     A = np.array([[diag[0] + 1.0, 0.5], [0.5, diag[1] + 1.0]])
-    out = np.empty(2)
-    assert dynamics.solve_spd(A.copy(), np.array(b), out)
-    np.testing.assert_allclose(out, np.linalg.solve(A, b), rtol=1e-12, atol=1e-12)
+    x = dynamics.solve_spd_system(A, np.array(b))
+    np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12, atol=1e-12)
+
+
+def test_solve_spd_refuses_an_indefinite_matrix():
+    with pytest.raises(ValueError):
+        dynamics.solve_spd_system(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))
 
 
 @pytest.mark.parametrize("k", [0, 1])

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
-from robtrack.controllers import ControlWork, control_law, make_control_work
+from robtrack import layout as L  # noqa: N812
+from robtrack._jit import jit
+from robtrack.controllers import control_law
 from robtrack.dynamics import coriolis, friction, gravity, inertia, solve_spd
 from robtrack.observer import TRUE_VELOCITY, observer_rhs, velocity_estimate
-from robtrack.signals import desired, disturbance
+from robtrack.signals import desired_into, disturbance_into
 
 
 class Plant(NamedTuple):
@@ -26,91 +27,97 @@ class Plant(NamedTuple):
     alpha: np.ndarray  # (N, 3n)
 
 
-class Work(NamedTuple):
-    """Scratch buffers of the right-hand side, allocated once per run."""
-
-    qd: np.ndarray
-    dqd: np.ndarray
-    ddqd: np.ndarray
-    e: np.ndarray
-    de: np.ndarray
-    s_hat: np.ndarray
-    ddq: np.ndarray
-    force: np.ndarray
-    bias: np.ndarray
-    M: np.ndarray
-    C: np.ndarray
-    control: ControlWork
-
-
 def state_size(n: int) -> int:
     """Length of the closed-loop state for n joints."""
     return 4 * n + 1
 
 
-def make_work(n: int, n_theta: int) -> Work:
-    """Allocate the right-hand side's scratch buffers."""
-    vectors = [np.zeros(n) for _ in range(9)]
-    return Work(*vectors, np.zeros((n, n)), np.zeros((n, n)), make_control_work(n, n_theta))
-
-
-@nb.njit(cache=True)
-def closed_loop_rhs(t, x, load_index, plant, traj, dist, obs, ctrl, work, dx, tau, omega):
+@jit
+def closed_loop_rhs(t, load_index, par, lay, w):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
-    Also writes the applied torque τ [N·m] and the disturbance ω [N·m] at (t, x). Returns False
-    if M(q) is not positive definite (a broken model), True otherwise.
+    ``par``, ``lay`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
+    read from w[lay[X]] and dx/dt written to w[lay[DX]]. Also leaves the applied torque τ [N·m]
+    and the disturbance ω [N·m] at (t, x) in w[lay[TAU]], w[lay[OMEGA]].
+    Returns False if M(q) is not positive definite (a broken model), True otherwise.
     """
-    n = tau.shape[0]
-    q = x[0:n]
-    dq = x[n : 2 * n]
-    e_hat1 = x[2 * n : 3 * n]
-    e_hat2 = x[3 * n : 4 * n]
-    estimate = x[4 * n]
-    theta = plant.theta[load_index]
-
-    desired(traj, t, work.qd, work.dqd, work.ddqd)
+    n = lay[L.N]
+    m = lay[L.N_THETA]
+    model = lay[L.MODEL]
+    q, dq, e_hat1, e_hat2 = lay[L.Q], lay[L.DQ], lay[L.E_HAT1], lay[L.E_HAT2]
+    qd, dqd, ddqd, e, de = lay[L.QD], lay[L.DQD], lay[L.DDQD], lay[L.E], lay[L.DE]
+    theta, alpha = lay[L.THETA], lay[L.ALPHA]
+    x, dx = lay[L.X], lay[L.DX]
     for j in range(n):
-        work.e[j] = q[j] - work.qd[j]
-        work.de[j] = dq[j] - work.dqd[j]
-    velocity_estimate(obs, e_hat2, work.de, work.s_hat)
-    d_estimate = control_law(
-        ctrl,
-        plant.model_id,
-        plant.n_theta,
-        t,
-        q,
-        work.e,
-        work.s_hat,
-        work.qd,
-        work.dqd,
-        work.ddqd,
-        estimate,
-        work.control,
-        tau,
+        w[q + j] = w[x + j]
+        w[dq + j] = w[x + n + j]
+        w[e_hat1 + j] = w[x + 2 * n + j]
+        w[e_hat2 + j] = w[x + 3 * n + j]
+    estimate = w[x + 4 * n]
+    if w[lay[L.LOAD_ROW]] != load_index:
+        for k in range(m):
+            w[theta + k] = par[lay[L.THETA_TABLE] + load_index * m + k]
+        for k in range(3 * n):
+            w[alpha + k] = par[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
+        w[lay[L.LOAD_ROW]] = load_index
+
+    if w[lay[L.SIGNAL_TIME]] != t:
+        desired_into(
+            n,
+            lay[L.N_TRAJ_TERMS],
+            par,
+            lay[L.TRAJ_OFFSET],
+            lay[L.TRAJ_AMPLITUDE],
+            lay[L.TRAJ_FREQUENCY],
+            lay[L.TRAJ_PHASE],
+            t,
+            w,
+            qd,
+            dqd,
+            ddqd,
+        )
+        disturbance_into(
+            n, lay[L.N_DIST_TERMS], par, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, lay[L.OMEGA]
+        )
+        w[lay[L.SIGNAL_TIME]] = t
+    for j in range(n):
+        w[e + j] = w[q + j] - w[qd + j]
+        w[de + j] = w[dq + j] - w[dqd + j]
+    velocity_estimate(lay[L.OBS_KIND], par, lay[L.OBS_PARAMS], w, e_hat2, de, lay[L.S_HAT], n)
+    d_estimate = control_law(par, lay, t, w, estimate)
+
+    mass, cor, bias, force, ddq = (
+        lay[L.MASS],
+        lay[L.CORIOLIS],
+        lay[L.BIAS],
+        lay[L.FORCE],
+        lay[L.DDQ],
     )
-    disturbance(dist, t, omega)
-
-    inertia(plant.model_id, q, theta, work.M)
-    coriolis(plant.model_id, q, dq, theta, work.C)
-    gravity(plant.model_id, q, theta, work.bias)
-    friction(dq, plant.alpha[load_index], work.force)
+    tau, omega = lay[L.TAU], lay[L.OMEGA]
+    inertia(model, w, q, theta, mass, n)
+    coriolis(model, w, q, dq, theta, cor, n)
+    gravity(model, w, q, theta, bias, n)
+    friction(w, dq, alpha, force, n)
     for i in range(n):
-        acc = tau[i] + omega[i] - work.bias[i] - work.force[i]
+        acc = w[tau + i] + w[omega + i] - w[bias + i] - w[force + i]
         for j in range(n):
-            acc -= work.C[i, j] * dq[j]
-        work.force[i] = acc
-    ok = solve_spd(work.M, work.force, work.ddq)
+            acc -= w[cor + i * n + j] * w[dq + j]
+        w[force + i] = acc
+    ok = solve_spd(w, mass, force, ddq, n)
 
     for j in range(n):
-        dx[j] = dq[j]
-        dx[n + j] = work.ddq[j]
-    if obs.kind == TRUE_VELOCITY:
+        w[dx + j] = w[dq + j]
+        w[dx + n + j] = w[ddq + j]
+    if lay[L.OBS_KIND] == TRUE_VELOCITY:
         # The reference "observer" copies the true error so its recorded states are exact.
         for j in range(n):
-            dx[2 * n + j] = work.de[j]
-            dx[3 * n + j] = work.ddq[j] - work.ddqd[j]
+            w[dx + 2 * n + j] = w[de + j]
+            w[dx + 3 * n + j] = w[ddq + j] - w[ddqd + j]
     else:
-        observer_rhs(obs, work.e, e_hat1, e_hat2, dx[2 * n : 3 * n], dx[3 * n : 4 * n])
-    dx[4 * n] = d_estimate
+        d1, d2 = lay[L.D_E_HAT1], lay[L.D_E_HAT2]
+        observer_rhs(par, lay[L.OBS_PARAMS], w, e, e_hat1, e_hat2, d1, d2, n)
+        for j in range(n):
+            w[dx + 2 * n + j] = w[d1 + j]
+            w[dx + 3 * n + j] = w[d2 + j]
+    w[dx + 4 * n] = d_estimate
     return ok

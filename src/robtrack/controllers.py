@@ -20,9 +20,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
+from robtrack import layout as L  # noqa: N812
+from robtrack._jit import inline_jit
 from robtrack.dynamics import full_regressor
 
 #: controller kinds
@@ -52,120 +53,135 @@ class Controller(NamedTuple):
     P22: np.ndarray  # (n, n)
 
 
-class ControlWork(NamedTuple):
-    """Scratch buffers of the control law, allocated once per run."""
+@inline_jit
+def control_law(par, lay, t, w, estimate):
+    """Evaluate τ [N·m] into w[lay[TAU]] and return the estimate's time derivative [1/s].
 
-    z: np.ndarray  # (n,)
-    v: np.ndarray  # (n,)
-    dq_hat: np.ndarray  # (n,)
-    robust: np.ndarray  # (n,)
-    W: np.ndarray  # (n, p)
-    Psi: np.ndarray  # (n, p)
-    Psi_T_z: np.ndarray  # (p,)
-
-
-def make_control_work(n: int, n_theta: int) -> ControlWork:
-    """Allocate the control law's scratch buffers for n joints and m = ``n_theta``."""
-    p = n_theta + 3 * n
-    return ControlWork(
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros(n),
-        np.zeros((n, p)),
-        np.zeros((n, p)),
-        np.zeros(p),
-    )
-
-
-@nb.njit(cache=True)
-def control_law(ctrl, model_id, n_theta, t, q, e, s_hat, qd, dqd, ddqd, estimate, work, tau):
-    """Evaluate τ [N·m] into ``tau`` and return the estimate's time derivative [1/s].
-
-    Parameters
-    ----------
-    ctrl : Controller
-    model_id, n_theta : int
-        The robot model (for the regressor W) and its number of rigid-body parameters m.
-    t : float
-        Time [s].
-    q, e, s_hat : ndarray (n,)
-        Measured position [rad], tracking error q − q_d [rad], velocity-error estimate [rad/s].
-    qd, dqd, ddqd : ndarray (n,)
-        Desired position, velocity, acceleration.
-    estimate : float
-        φ̂ (Theorem 1) or Ŷ (Theorem 2).
-    work : ControlWork
-    tau : ndarray (n,)
-        Output.
+    Reads e, ŝ, q, q_d, q̇_d, q̈_d from the scratch ``w`` and the controller's settings from
+    ``par`` at the offsets in ``lay`` (see :mod:`robtrack.layout`); ``t`` [s] is the time and
+    ``estimate`` the current φ̂ (Theorem 1) or Ŷ (Theorem 2).
     """
-    n = q.shape[0]
-    z = work.z
-    v = work.v
+    n = lay[L.N]
+    kind = lay[L.CTRL_KIND]
+    prm = lay[L.CTRL_PARAMS]
+    kp, kv, M0, M0_inv = lay[L.KP], lay[L.KV], lay[L.M0], lay[L.M0_INV]
+    P21, P22 = lay[L.P21], lay[L.P22]
+    e, s_hat, q = lay[L.E], lay[L.S_HAT], lay[L.Q]
+    qd, dqd, ddqd = lay[L.QD], lay[L.DQD], lay[L.DDQD]
+    z, v, dq_hat, robust = lay[L.Z], lay[L.V], lay[L.DQ_HAT], lay[L.ROBUST]
     for i in range(n):
         zi = 0.0
-        vi = ddqd[i]
+        vi = w[ddqd + i]
         for j in range(n):
-            zi += ctrl.P21[i, j] * e[j] + ctrl.P22[i, j] * s_hat[j]
-            vi -= ctrl.kp[i, j] * e[j] + ctrl.kv[i, j] * s_hat[j]
-        z[i] = zi
-        v[i] = vi
-        work.dq_hat[i] = dqd[i] + s_hat[i]
+            ij = i * n + j
+            zi += par[P21 + ij] * w[e + j] + par[P22 + ij] * w[s_hat + j]
+            vi -= par[kp + ij] * w[e + j] + par[kv + ij] * w[s_hat + j]
+        w[z + i] = zi
+        w[v + i] = vi
+        w[dq_hat + i] = w[dqd + i] + w[s_hat + i]
+        w[robust + i] = 0.0
 
-    robust = work.robust
-    robust[:] = 0.0
     d_estimate = 0.0
-    if ctrl.kind != PD:
-        if ctrl.regressor_on_desired == 1:
-            full_regressor(model_id, qd, dqd, ddqd, n_theta, work.W)
+    if kind != PD:
+        n_theta = lay[L.N_THETA]
+        p = lay[L.N_REG]
+        W, y, u, g = lay[L.W], lay[L.Y], lay[L.U], lay[L.PSI_T_Z]
+        if lay[L.REG_DESIRED] == 1:
+            full_regressor(lay[L.MODEL], w, qd, dqd, ddqd, W, n, n_theta)
         else:
-            full_regressor(model_id, q, work.dq_hat, v, n_theta, work.W)
-        p = work.W.shape[1]
-        Psi = work.Psi
-        for i in range(n):
-            for k in range(p):
-                acc = 0.0
-                for j in range(n):
-                    acc += ctrl.M0_inv[i, j] * work.W[j, k]
-                Psi[i, k] = acc
+            full_regressor(lay[L.MODEL], w, q, dq_hat, v, W, n, n_theta)
+        # Ψ = M0⁻¹ W is never formed: Ψᵀz = Wᵀ (M0⁻ᵀ z) and Ψ Ψᵀz = M0⁻¹ (W Ψᵀz), which
+        # costs 2n² + 2np multiplications instead of n²p + 2np.
+        for j in range(n):
+            acc = 0.0
+            for i in range(n):
+                acc += par[M0_inv + i * n + j] * w[z + i]
+            w[y + j] = acc
         norm2 = 0.0
         for k in range(p):
             acc = 0.0
-            for i in range(n):
-                acc += Psi[i, k] * z[i]
-            work.Psi_T_z[k] = acc
+            for j in range(n):
+                acc += w[W + j * p + k] * w[y + j]
+            w[g + k] = acc
             norm2 += acc * acc
-        if ctrl.kind == THEOREM2:
+        for j in range(n):
+            acc = 0.0
+            for k in range(p):
+                acc += w[W + j * p + k] * w[g + k]
+            w[u + j] = acc
+        if kind == THEOREM2:
             # Ψ_a = [Ψ, I]: Ψ_aᵀ z = [Ψᵀ z; z] and Ψ_a Ψ_aᵀ z = Ψ Ψᵀ z + z.
             for i in range(n):
-                norm2 += z[i] * z[i]
+                norm2 += w[z + i] * w[z + i]
         norm = math.sqrt(norm2)
-        boundary = max(
-            ctrl.params[DELTA] * math.exp(-ctrl.params[UPSILON] * t), ctrl.params[DELTA0]
-        )
+        if w[lay[L.BOUNDARY_TIME]] != t:
+            w[lay[L.BOUNDARY]] = max(
+                par[prm + DELTA] * math.exp(-par[prm + UPSILON] * t), par[prm + DELTA0]
+            )
+            w[lay[L.BOUNDARY_TIME]] = t
+        boundary = w[lay[L.BOUNDARY]]
         denominator = estimate * norm + boundary
         gain = estimate * estimate / denominator if denominator > 0.0 else 0.0
         for i in range(n):
             acc = 0.0
-            for k in range(p):
-                acc += Psi[i, k] * work.Psi_T_z[k]
-            if ctrl.kind == THEOREM2:
-                acc += z[i]
-            robust[i] = gain * acc
-            if ctrl.kind == THEOREM1:
-                robust[i] += ctrl.params[LINEAR_GAIN] * z[i]
-        d_estimate = ctrl.params[GAMMA] * (norm - ctrl.params[LEAKAGE] * estimate)
-        if estimate >= ctrl.params[ESTIMATE_MAX] and d_estimate > 0.0:
+            for j in range(n):
+                acc += par[M0_inv + i * n + j] * w[u + j]
+            if kind == THEOREM2:
+                acc += w[z + i]
+            r = gain * acc
+            if kind == THEOREM1:
+                r += par[prm + LINEAR_GAIN] * w[z + i]
+            w[robust + i] = r
+        d_estimate = par[prm + GAMMA] * (norm - par[prm + LEAKAGE] * estimate)
+        if estimate >= par[prm + ESTIMATE_MAX] and d_estimate > 0.0:
             d_estimate = 0.0
 
-    limit = ctrl.params[TORQUE_LIMIT]
+    limit = par[prm + TORQUE_LIMIT]
+    tau = lay[L.TAU]
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += ctrl.M0[i, j] * (v[j] - robust[j])
+            acc += par[M0 + i * n + j] * (w[v + j] - w[robust + j])
         if acc > limit:
             acc = limit
         elif acc < -limit:
             acc = -limit
-        tau[i] = acc
+        w[tau + i] = acc
     return d_estimate
+
+
+def evaluate_control_law(
+    plant,
+    ctrl: Controller,
+    t: float,
+    q: np.ndarray,
+    e: np.ndarray,
+    s_hat: np.ndarray,
+    qd: np.ndarray,
+    dqd: np.ndarray,
+    ddqd: np.ndarray,
+    estimate: float,
+) -> tuple[np.ndarray, float]:
+    """τ [N·m] and the estimate's derivative at one instant, by the compiled law.
+
+    ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor.
+    """
+    from robtrack.observer import HIGH_GAIN, Observer
+    from robtrack.signals import Disturbance, Trajectory
+
+    n = len(q)
+    traj = Trajectory(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
+    dist = Disturbance(np.zeros((1, 6)), np.zeros((1, n)))
+    obs = Observer(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
+    par, lay, w = L.pack(plant, traj, dist, obs, ctrl)
+    for index, value in (
+        (L.Q, q),
+        (L.E, e),
+        (L.S_HAT, s_hat),
+        (L.QD, qd),
+        (L.DQD, dqd),
+        (L.DDQD, ddqd),
+    ):
+        w[lay[index] : lay[index] + n] = value
+    d_estimate = control_law(par, lay, float(t), w, float(estimate))
+    return w[lay[L.TAU] : lay[L.TAU] + n].copy(), float(d_estimate)

@@ -5,16 +5,17 @@ The friction model is the paper's eq. (2) for every joint j,
     F_j = sgn(q̇_j) (α0_j − α1_j |q̇_j|^½ + α2_j |q̇_j|),   sgn(0) = 0,
 
 in regressor form F = f(q̇) α (eq. 3). The full regressor is W = [Y, f] with W φ = M q̈ + C q̇ + G + F
-and φ = [θ; α] (eq. 6).
+and φ = [θ; α] (eq. 6). Compiled functions work on the flat scratch array ``w`` at integer
+offsets (see :mod:`robtrack.layout`); the functions at the end wrap them for Python callers.
 """
 
 from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from robtrack._jit import jit
 from robtrack.models import planar2, point_masses
 
 # Model ids, as registered in robtrack.models.MODELS.
@@ -22,43 +23,34 @@ PLANAR2 = 0
 POINT_MASSES = 1
 
 
-@nb.njit(cache=True)
-def inertia(model_id, q, theta, out):
-    """M(q) [kg·m²] of the model, written into ``out`` (n, n)."""
+@jit
+def inertia(model_id, w, q, theta, out, n):
+    """M(q) [kg·m²] of the model into w[out : out + n²]."""
     if model_id == PLANAR2:
-        planar2.inertia(q, theta, out)
+        planar2.inertia(w, q, theta, out, n)
     else:
-        point_masses.inertia(q, theta, out)
+        point_masses.inertia(w, q, theta, out, n)
 
 
-@nb.njit(cache=True)
-def coriolis(model_id, q, dq, theta, out):
-    """C(q, q̇) [kg·m²/s], written into ``out`` (n, n)."""
+@jit
+def coriolis(model_id, w, q, dq, theta, out, n):
+    """C(q, q̇) [kg·m²/s] into w[out : out + n²]."""
     if model_id == PLANAR2:
-        planar2.coriolis(q, dq, theta, out)
+        planar2.coriolis(w, q, dq, theta, out, n)
     else:
-        point_masses.coriolis(q, dq, theta, out)
+        point_masses.coriolis(w, q, dq, theta, out, n)
 
 
-@nb.njit(cache=True)
-def gravity(model_id, q, theta, out):
-    """G(q) [N·m], written into ``out`` (n,)."""
+@jit
+def gravity(model_id, w, q, theta, out, n):
+    """G(q) [N·m] into w[out : out + n]."""
     if model_id == PLANAR2:
-        planar2.gravity(q, theta, out)
+        planar2.gravity(w, q, theta, out, n)
     else:
-        point_masses.gravity(q, theta, out)
+        point_masses.gravity(w, q, theta, out, n)
 
 
-@nb.njit(cache=True)
-def rigid_regressor(model_id, q, dq, ddq, out):
-    """Y(q, q̇, q̈) (n, m) with Y θ = M q̈ + C q̇ + G."""
-    if model_id == PLANAR2:
-        planar2.regressor(q, dq, ddq, out)
-    else:
-        point_masses.regressor(q, dq, ddq, out)
-
-
-@nb.njit(cache=True)
+@jit
 def _sign(x):
     if x > 0.0:
         return 1.0
@@ -67,115 +59,127 @@ def _sign(x):
     return 0.0
 
 
-@nb.njit(cache=True)
-def friction(dq, alpha, out):
+@jit
+def friction(w, dq, alpha, out, n):
     """Friction torque F(q̇) [N·m] of eq. (2); α = [α0_1, α1_1, α2_1, α0_2, …]."""
-    for j in range(dq.shape[0]):
-        a = abs(dq[j])
-        out[j] = _sign(dq[j]) * (
-            alpha[3 * j] - alpha[3 * j + 1] * math.sqrt(a) + alpha[3 * j + 2] * a
+    for j in range(n):
+        a = abs(w[dq + j])
+        w[out + j] = _sign(w[dq + j]) * (
+            w[alpha + 3 * j] - w[alpha + 3 * j + 1] * math.sqrt(a) + w[alpha + 3 * j + 2] * a
         )
 
 
-@nb.njit(cache=True)
-def friction_regressor(dq, out):
-    """f(q̇) (n, 3n) of eq. (3): blockdiag_j sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|]."""
-    n = dq.shape[0]
-    for i in range(n):
-        for k in range(3 * n):
-            out[i, k] = 0.0
-        a = abs(dq[i])
-        s = _sign(dq[i])
-        out[i, 3 * i] = s
-        out[i, 3 * i + 1] = -s * math.sqrt(a)
-        out[i, 3 * i + 2] = s * a
+@jit
+def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta):
+    """W = [Y(q, q̇, q̈), f(q̇)] (n × (m + 3n), row-major) into w[out …].
 
-
-@nb.njit(cache=True)
-def full_regressor(model_id, q, dq, ddq, n_theta, out):
-    """W = [Y(q, q̇, q̈), f(q̇)] (n, m + 3n), written into ``out``."""
-    rigid_regressor(model_id, q, dq, ddq, out[:, :n_theta])
-    friction_regressor(dq, out[:, n_theta:])
-
-
-@nb.njit(cache=True)
-def solve_spd(A, b, out):
-    """Solve A x = b for symmetric positive definite A (n, n) by Cholesky, in place.
-
-    ``A`` is overwritten with its Cholesky factor; returns False if A is not positive definite.
-    Written out by hand so that the kernel calls no LAPACK per step.
+    f(q̇) = blockdiag_j sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|] fills columns m … m + 3n − 1.
     """
-    n = A.shape[0]
+    p = n_theta + 3 * n
+    if model_id == PLANAR2:
+        planar2.regressor(w, q, dq, ddq, out, n, p)
+    else:
+        point_masses.regressor(w, q, dq, ddq, out, n, p)
+    for i in range(n):
+        row = out + i * p + n_theta
+        for k in range(3 * n):
+            w[row + k] = 0.0
+        a = abs(w[dq + i])
+        s = _sign(w[dq + i])
+        w[row + 3 * i] = s
+        w[row + 3 * i + 1] = -s * math.sqrt(a)
+        w[row + 3 * i + 2] = s * a
+
+
+@jit
+def solve_spd(w, a, b, out, n):
+    """Solve A x = b for symmetric positive definite A (n × n at w[a]) by Cholesky, in place.
+
+    A is overwritten with its Cholesky factor (lower triangle); returns False if A is not
+    positive definite. Written out by hand so that the kernel calls no LAPACK per step.
+    """
     for j in range(n):
-        d = A[j, j]
+        d = w[a + j * n + j]
         for k in range(j):
-            d -= A[j, k] * A[j, k]
+            d -= w[a + j * n + k] * w[a + j * n + k]
         if not d > 0.0:
             return False
         d = math.sqrt(d)
-        A[j, j] = d
+        w[a + j * n + j] = d
         for i in range(j + 1, n):
-            s = A[i, j]
+            s = w[a + i * n + j]
             for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
+                s -= w[a + i * n + k] * w[a + j * n + k]
+            w[a + i * n + j] = s / d
     for i in range(n):
-        s = b[i]
+        s = w[b + i]
         for k in range(i):
-            s -= A[i, k] * out[k]
-        out[i] = s / A[i, i]
+            s -= w[a + i * n + k] * w[out + k]
+        w[out + i] = s / w[a + i * n + i]
     for i in range(n - 1, -1, -1):
-        s = out[i]
+        s = w[out + i]
         for k in range(i + 1, n):
-            s -= A[k, i] * out[k]
-        out[i] = s / A[i, i]
+            s -= w[a + k * n + i] * w[out + k]
+        w[out + i] = s / w[a + i * n + i]
     return True
 
 
+# --- Python conveniences: new arrays in, new arrays out ---------------------------------------
+
+
+def _flat(*vectors: np.ndarray, extra: int) -> tuple[np.ndarray, list[int]]:
+    parts = [np.ascontiguousarray(v, dtype=float).ravel() for v in vectors]
+    offsets = list(np.cumsum([0] + [p.size for p in parts]))
+    return np.concatenate([*parts, np.zeros(extra)]), [int(o) for o in offsets]
+
+
 def mass_matrix(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """M(q) as a new array: a convenience for Python callers and tests."""
-    out = np.empty((q.shape[0], q.shape[0]))
-    inertia(
-        model_id,
-        np.ascontiguousarray(q, dtype=float),
-        np.ascontiguousarray(theta, dtype=float),
-        out,
-    )
-    return out
+    """M(q) as a new (n, n) array."""
+    n = len(q)
+    w, (oq, ot, out) = _flat(q, theta, extra=n * n)
+    inertia(model_id, w, oq, ot, out, n)
+    return w[out:].reshape(n, n).copy()
 
 
 def coriolis_matrix(model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """C(q, q̇) as a new array."""
-    out = np.empty((q.shape[0], q.shape[0]))
-    coriolis(
-        model_id,
-        np.ascontiguousarray(q, dtype=float),
-        np.ascontiguousarray(dq, dtype=float),
-        np.ascontiguousarray(theta, dtype=float),
-        out,
-    )
-    return out
+    """C(q, q̇) as a new (n, n) array."""
+    n = len(q)
+    w, (oq, odq, ot, out) = _flat(q, dq, theta, extra=n * n)
+    coriolis(model_id, w, oq, odq, ot, out, n)
+    return w[out:].reshape(n, n).copy()
+
+
+def gravity_vector(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """G(q) as a new (n,) array."""
+    n = len(q)
+    w, (oq, ot, out) = _flat(q, theta, extra=n)
+    gravity(model_id, w, oq, ot, out, n)
+    return w[out:].copy()
 
 
 def regressor_matrix(
     model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, n_theta: int
 ) -> np.ndarray:
     """W(q, q̇, q̈) = [Y, f] as a new (n, m + 3n) array."""
-    n = q.shape[0]
-    out = np.empty((n, n_theta + 3 * n))
-    full_regressor(
-        model_id,
-        np.ascontiguousarray(q, dtype=float),
-        np.ascontiguousarray(dq, dtype=float),
-        np.ascontiguousarray(ddq, dtype=float),
-        n_theta,
-        out,
-    )
-    return out
+    n = len(q)
+    p = n_theta + 3 * n
+    w, (oq, odq, oddq, out) = _flat(q, dq, ddq, extra=n * p)
+    full_regressor(model_id, w, oq, odq, oddq, out, n, n_theta)
+    return w[out:].reshape(n, p).copy()
 
 
 def friction_torque(dq: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """F(q̇) as a new array."""
-    out = np.empty(dq.shape[0])
-    friction(np.ascontiguousarray(dq, dtype=float), np.ascontiguousarray(alpha, dtype=float), out)
-    return out
+    """F(q̇) as a new (n,) array."""
+    n = len(dq)
+    w, (odq, oa, out) = _flat(dq, alpha, extra=n)
+    friction(w, odq, oa, out, n)
+    return w[out:].copy()
+
+
+def solve_spd_system(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b for SPD A, by the kernel's Cholesky (ValueError if A is not SPD)."""
+    n = len(b)
+    w, (oa, ob, out) = _flat(A, b, extra=n)
+    if not solve_spd(w, oa, ob, out, n):
+        raise ValueError("matrix is not positive definite")
+    return w[out:].copy()

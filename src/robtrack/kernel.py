@@ -10,30 +10,25 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from robtrack import layout as L  # noqa: N812
+from robtrack._jit import jit
 from robtrack.closed_loop import closed_loop_rhs
 
+#: classical RK4: stage times c_s and weights b_s
+_RK4_C = (0.0, 0.5, 0.5, 1.0)
+_RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 
-@nb.njit(cache=True)
+
+@jit
 def integrate(
-    x0,
-    dt,
-    n_steps,
-    stride,
-    initial_load,
-    switch_steps,
-    switch_loads,
-    plant,
-    traj,
-    dist,
-    obs,
-    ctrl,
-    position_bound,
-    work,
+    x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, par, lay, w, position_bound
 ):
     """Run the closed loop from x0 for ``n_steps`` RK4 steps of ``dt`` [s].
+
+    ``par``, ``lay``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
+    ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``.
 
     Returns
     -------
@@ -46,7 +41,8 @@ def integrate(
     diverged : bool
     """
     dim = x0.shape[0]
-    n = plant.alpha.shape[1] // 3
+    n = lay[L.N]
+    tau, omega, qd = lay[L.TAU], lay[L.OMEGA], lay[L.QD]
     n_rec = n_steps // stride + 1
     times = np.empty(n_rec)
     states = np.empty((n_rec, dim))
@@ -56,13 +52,8 @@ def integrate(
     loads = np.empty(n_rec, dtype=np.int64)
 
     x = x0.copy()
-    xs = np.empty(dim)
-    k1 = np.empty(dim)
-    k2 = np.empty(dim)
-    k3 = np.empty(dim)
-    k4 = np.empty(dim)
-    tau = np.empty(n)
-    omega = np.empty(n)
+    increment = np.empty(dim)
+    xs, dx = lay[L.X], lay[L.DX]  # the stage state and its derivative live in w
 
     load = initial_load
     next_switch = 0
@@ -70,36 +61,47 @@ def integrate(
     i_rec = 0
     steps_done = 0
     diverged = False
-    half = 0.5 * dt
     for k in range(n_steps + 1):
         t = k * dt
         while next_switch < n_switches and switch_steps[next_switch] <= k:
             load = switch_loads[next_switch]
             next_switch += 1
         row = load - 1
-        closed_loop_rhs(t, x, row, plant, traj, dist, obs, ctrl, work, k1, tau, omega)
-        if k % stride == 0:
-            times[i_rec] = t
-            states[i_rec] = x
-            desired_rec[i_rec] = work.qd
-            torques[i_rec] = tau
-            disturbances[i_rec] = omega
-            loads[i_rec] = load
-            i_rec += 1
+        for i in range(dim):
+            w[xs + i] = x[i]
+            increment[i] = 0.0
+        for stage in range(4):
+            # Stage 4's time is computed as the next step's, so the time-signal cache hits.
+            t_stage = (k + 1) * dt if stage == 3 else t + _RK4_C[stage] * dt
+            closed_loop_rhs(t_stage, row, par, lay, w)
+            if stage == 0:
+                # The first stage is evaluated at the recorded state: record τ and ω from it.
+                if k % stride == 0:
+                    times[i_rec] = t
+                    for i in range(dim):
+                        states[i_rec, i] = x[i]
+                    for j in range(n):
+                        desired_rec[i_rec, j] = w[qd + j]
+                        torques[i_rec, j] = w[tau + j]
+                        disturbances[i_rec, j] = w[omega + j]
+                    loads[i_rec] = load
+                    i_rec += 1
+                if k == n_steps:
+                    break
+            weight = _RK4_B[stage]
+            if stage < 3:
+                advance = _RK4_C[stage + 1] * dt
+                for i in range(dim):
+                    increment[i] += weight * w[dx + i]
+                    w[xs + i] = x[i] + advance * w[dx + i]
+            else:
+                for i in range(dim):
+                    increment[i] += weight * w[dx + i]
         if k == n_steps:
             break
-        for i in range(dim):
-            xs[i] = x[i] + half * k1[i]
-        closed_loop_rhs(t + half, xs, row, plant, traj, dist, obs, ctrl, work, k2, tau, omega)
-        for i in range(dim):
-            xs[i] = x[i] + half * k2[i]
-        closed_loop_rhs(t + half, xs, row, plant, traj, dist, obs, ctrl, work, k3, tau, omega)
-        for i in range(dim):
-            xs[i] = x[i] + dt * k3[i]
-        closed_loop_rhs(t + dt, xs, row, plant, traj, dist, obs, ctrl, work, k4, tau, omega)
         bad = False
         for i in range(dim):
-            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            x[i] += dt * increment[i]
             if not math.isfinite(x[i]):
                 bad = True
         for j in range(n):

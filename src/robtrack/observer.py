@@ -14,8 +14,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
+
+from robtrack._jit import jit
 
 #: observer kinds
 TRUE_VELOCITY = 0  # non-realizable reference: ŝ = ė
@@ -31,29 +32,42 @@ class Observer(NamedTuple):
     params: np.ndarray
 
 
-@nb.njit(cache=True)
-def velocity_estimate(obs, e_hat2, true_de, out):
-    """ŝ: sat_L(ê2) for the high-gain observer, the true ė for the reference."""
-    if obs.kind == TRUE_VELOCITY:
-        out[:] = true_de
+@jit
+def velocity_estimate(kind, par, params, w, e_hat2, true_de, out, n):
+    """ŝ into w[out]: sat_L(ê2) for the high-gain observer, the true ė for the reference.
+
+    ``params`` is the offset in ``par`` of an :class:`Observer`'s params; the others are offsets
+    into the scratch ``w``.
+    """
+    if kind == TRUE_VELOCITY:
+        for j in range(n):
+            w[out + j] = w[true_de + j]
         return
-    limit = obs.params[SATURATION]
-    for j in range(out.shape[0]):
-        s = e_hat2[j]
+    limit = par[params + SATURATION]
+    for j in range(n):
+        s = w[e_hat2 + j]
         if s > limit:
             s = limit
         elif s < -limit:
             s = -limit
-        out[j] = s
+        w[out + j] = s
 
 
-@nb.njit(cache=True)
-def observer_rhs(obs, e, e_hat1, e_hat2, d_e_hat1, d_e_hat2):
-    """Time derivatives of the high-gain observer's states (eq. 10)."""
-    eps = obs.params[EPS]
-    g1 = obs.params[KAPPA1] / eps
-    g2 = obs.params[KAPPA2] / (eps * eps)
-    for j in range(e.shape[0]):
-        innovation = e[j] - e_hat1[j]
-        d_e_hat1[j] = e_hat2[j] + g1 * innovation
-        d_e_hat2[j] = g2 * innovation
+@jit
+def observer_rhs(par, params, w, e, e_hat1, e_hat2, d_e_hat1, d_e_hat2, n):
+    """Time derivatives of the observer states (eq. 10) into w[d_e_hat1], w[d_e_hat2]."""
+    eps = par[params + EPS]
+    g1 = par[params + KAPPA1] / eps
+    g2 = par[params + KAPPA2] / (eps * eps)
+    for j in range(n):
+        innovation = w[e + j] - w[e_hat1 + j]
+        w[d_e_hat1 + j] = w[e_hat2 + j] + g1 * innovation
+        w[d_e_hat2 + j] = g2 * innovation
+
+
+def estimate_velocity(obs: Observer, e_hat2: np.ndarray, true_de: np.ndarray) -> np.ndarray:
+    """ŝ for given ê2 and ė [rad/s] (a convenience for Python callers)."""
+    n = len(e_hat2)
+    w = np.concatenate([e_hat2, true_de, np.zeros(n)]).astype(float)
+    velocity_estimate(obs.kind, obs.params.astype(float), 0, w, 0, n, 2 * n, n)
+    return w[2 * n :].copy()

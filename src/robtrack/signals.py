@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
+
+from robtrack._jit import jit
 
 #: disturbance term kinds (column 0 of Disturbance.terms)
 SMOOTH_TERM = 0  # offset + amplitude · exp(−decay t) · sin(frequency t + phase)
@@ -38,66 +39,73 @@ class Disturbance(NamedTuple):
     mask: np.ndarray  # (T, n)
 
 
-@nb.njit(cache=True)
-def desired(traj, t, qd, dqd, ddqd):
-    """Evaluate q_d, q̇_d, q̈_d at time t [s] into the given (n,) arrays."""
-    n = traj.offset.shape[0]
+@jit
+def desired_into(n, n_terms, par, offset, amplitude, frequency, phase, t, w, qd, dqd, ddqd):
+    """q_d, q̇_d, q̈_d at time t [s] into w[qd], w[dqd], w[ddqd] (n each).
+
+    ``offset`` … ``phase`` are offsets into ``par`` of a :class:`Trajectory`'s fields
+    (amplitude, frequency and phase row-major, n × ``n_terms``).
+    """
     for j in range(n):
-        p = traj.offset[j]
-        v = 0.0
-        a = 0.0
-        for k in range(traj.amplitude.shape[1]):
-            amp = traj.amplitude[j, k]
-            w = traj.frequency[j, k]
-            arg = w * t + traj.phase[j, k]
+        pos = par[offset + j]
+        vel = 0.0
+        acc = 0.0
+        for k in range(n_terms):
+            i = j * n_terms + k
+            amp = par[amplitude + i]
+            omega = par[frequency + i]
+            arg = omega * t + par[phase + i]
             s = math.sin(arg)
-            p += amp * s
-            v += amp * w * math.cos(arg)
-            a -= amp * w * w * s
-        qd[j] = p
-        dqd[j] = v
-        ddqd[j] = a
+            pos += amp * s
+            vel += amp * omega * math.cos(arg)
+            acc -= amp * omega * omega * s
+        w[qd + j] = pos
+        w[dqd + j] = vel
+        w[ddqd + j] = acc
 
 
-@nb.njit(cache=True)
-def disturbance(dist, t, out):
-    """Evaluate ω(t) [N·m] into ``out`` (n,)."""
-    out[:] = 0.0
-    for k in range(dist.terms.shape[0]):
-        kind = dist.terms[k, 0]
-        offset = dist.terms[k, 1]
-        amp = dist.terms[k, 2]
-        decay = dist.terms[k, 3]
-        s = math.sin(dist.terms[k, 4] * t + dist.terms[k, 5])
+@jit
+def disturbance_into(n, n_terms, par, terms, mask, t, w, out):
+    """ω(t) [N·m] into w[out : out + n]; ``terms`` (T × 6) and ``mask`` (T × n) offsets in par."""
+    for j in range(n):
+        w[out + j] = 0.0
+    for k in range(n_terms):
+        row = terms + 6 * k
+        kind = par[row]
+        s = math.sin(par[row + 4] * t + par[row + 5])
         if kind == SQUARE_TERM:
-            value = offset + amp * (1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0))
+            value = par[row + 1] + par[row + 2] * (1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0))
         else:
-            value = offset + amp * math.exp(-decay * t) * s
-        for j in range(out.shape[0]):
-            out[j] += dist.mask[k, j] * value
+            value = par[row + 1] + par[row + 2] * math.exp(-par[row + 3] * t) * s
+        for j in range(n):
+            w[out + j] += par[mask + k * n + j] * value
 
 
 def evaluate_trajectory(
     traj: Trajectory, times: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """q_d, q̇_d, q̈_d at each time, as (len(times), n) arrays (for Python callers and plots)."""
-    n = traj.offset.shape[0]
-    out = [np.empty((len(times), n)) for _ in range(3)]
-    buf = [np.empty(n) for _ in range(3)]
+    """q_d, q̇_d, q̈_d at each time, as (len(times), n) arrays, by the kernel's own code."""
+    n, n_terms = traj.amplitude.shape
+    par = np.concatenate([np.ravel(a) for a in traj]).astype(float)
+    o_amp = n
+    o_freq, o_phase = o_amp + n * n_terms, o_amp + 2 * n * n_terms
+    out = np.empty((len(times), 3, n))
+    w = np.empty(3 * n)
     for i, t in enumerate(np.asarray(times, dtype=float)):
-        desired(traj, float(t), *buf)
-        for o, b in zip(out, buf, strict=True):
-            o[i] = b
-    return out[0], out[1], out[2]
+        desired_into(n, n_terms, par, 0, o_amp, o_freq, o_phase, float(t), w, 0, n, 2 * n)
+        out[i] = w.reshape(3, n)
+    return out[:, 0], out[:, 1], out[:, 2]
 
 
 def evaluate_disturbance(dist: Disturbance, times: np.ndarray, n: int) -> np.ndarray:
-    """ω at each time, as a (len(times), n) array."""
+    """ω at each time, as a (len(times), n) array, by the kernel's own code."""
+    par = np.concatenate([dist.terms.ravel(), dist.mask.ravel()]).astype(float)
+    n_terms = dist.terms.shape[0]
     out = np.empty((len(times), n))
-    buf = np.empty(n)
+    w = np.empty(n)
     for i, t in enumerate(np.asarray(times, dtype=float)):
-        disturbance(dist, float(t), buf)
-        out[i] = buf
+        disturbance_into(n, n_terms, par, 0, 6 * n_terms, float(t), w, 0)
+        out[i] = w
     return out
 
 

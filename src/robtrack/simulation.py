@@ -18,8 +18,9 @@ import numpy as np
 from robtrack import __version__
 from robtrack import controllers as ctl
 from robtrack import observer as obsmod
-from robtrack.closed_loop import Plant, make_work, state_size
+from robtrack.closed_loop import Plant, state_size
 from robtrack.errors import InputError
+from robtrack.layout import pack
 from robtrack.lmi import as_matrix
 from robtrack.models import get_model, parameter_table
 from robtrack.scenario import Scenario
@@ -178,15 +179,18 @@ def build_observer(scenario: Scenario) -> obsmod.Observer:
     return obsmod.Observer(kind, np.array([o.kappa1, o.kappa2, o.eps, limit], dtype=float))
 
 
+def build_plant(scenario: Scenario) -> Plant:
+    """The switched plant: θ and α of every load of ``robot.loads``."""
+    spec = get_model(scenario.robot.model)
+    loads = [{**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads]
+    theta, alpha = parameter_table(scenario.robot.model, loads)
+    return Plant(spec.model_id, theta.shape[1], theta, alpha)
+
+
 def build_system(scenario: Scenario) -> System:
     """Pack a scenario into the kernel's arrays (raises InputError for an unusable P)."""
     n = scenario.robot.joints
-    spec = get_model(scenario.robot.model)
-    theta, alpha = parameter_table(
-        scenario.robot.model,
-        [{**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads],
-    )
-    plant = Plant(spec.model_id, theta.shape[1], theta, alpha)
+    plant = build_plant(scenario)
     trajectory = build_trajectory(scenario)
     P = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else np.eye(2 * n)
     x0 = np.zeros(state_size(n))
@@ -223,24 +227,15 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
     n = scenario.robot.joints
-    work = make_work(n, system.plant.n_theta)
+    par, lay, w = pack(
+        system.plant, system.trajectory, system.disturbance, system.observer, system.controller
+    )
     sw = system.switching
+    args = (sw.initial_load, sw.switch_steps, sw.switch_loads, par, lay, w, sim.position_bound)
+    integrate(system.x0, sim.dt, 0, 1, *args)  # loads the compiled kernel outside the timing
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, diverged = integrate(
-        system.x0,
-        sim.dt,
-        sim.n_steps,
-        sim.stride,
-        sw.initial_load,
-        sw.switch_steps,
-        sw.switch_loads,
-        system.plant,
-        system.trajectory,
-        system.disturbance,
-        system.observer,
-        system.controller,
-        sim.position_bound,
-        work,
+        system.x0, sim.dt, sim.n_steps, sim.stride, *args
     )
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt

@@ -1,10 +1,17 @@
 """Robot models robtrack can simulate.
 
-Each model is a module with numba functions ``inertia``, ``coriolis``, ``gravity`` and
-``regressor`` (the rigid-body regressor Y with Y θ = M q̈ + C q̇ + G) and a Python function
-``theta_from_load`` that turns one load's physical parameters into θ. To add a robot: write its
-module, give it an id in :data:`MODELS`, and add its branch to the dispatch in
-:mod:`robtrack.dynamics`. The simulator and the controllers never name a model.
+Each model is a module with a Python function ``theta_from_load`` (one load's physical
+parameters → θ) and four compiled functions that read and write the flat scratch array ``w`` at
+integer offsets (n joints, matrices row-major):
+
+- ``inertia(w, q, theta, out, n)``: M(q) (n × n) at ``out``;
+- ``coriolis(w, q, dq, theta, out, n)``: C(q, q̇) (n × n) at ``out``;
+- ``gravity(w, q, theta, out, n)``: G(q) (n) at ``out``;
+- ``regressor(w, q, dq, ddq, out, n, row_stride)``: the m columns of Y(q, q̇, q̈), with
+  Y θ = M q̈ + C q̇ + G, into rows of length ``row_stride`` starting at ``out``.
+
+To add a robot: write its module, give it an id in :data:`MODELS`, and add its branch to the
+dispatch in :mod:`robtrack.dynamics`. The simulator and the controllers never name a model.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-"""Decoupled unit-free point masses: M = diag(m), C = 0, G = 0, for any number of joints.
+"""Decoupled point masses: M = diag(m), C = 0, G = 0, for any number of joints.
 
-Not a robot of the paper: it makes the closed loop linear (with the `pd` controller and no
+Not a robot of the paper: it makes the closed loop linear (with the ``pd`` controller and no
 friction), so the simulator can be checked against closed-form solutions, and it exercises the
 model interface for n ≠ 2. θ = [m_1, …, m_n] [kg].
 """
@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import numba as nb
 import numpy as np
+
+from robtrack._jit import jit
 
 LOAD_FIELDS = ("masses",)
 
@@ -20,33 +21,33 @@ def theta_from_load(load: Mapping[str, object]) -> np.ndarray:
     return np.asarray(load["masses"], dtype=float).copy()
 
 
-@nb.njit(cache=True)
-def inertia(q, theta, out):
+@jit
+def inertia(w, q, theta, out, n):
     """M = diag(θ) [kg]."""
-    n = q.shape[0]
     for i in range(n):
         for j in range(n):
-            out[i, j] = 0.0
-        out[i, i] = theta[i]
+            w[out + i * n + j] = 0.0
+        w[out + i * n + i] = w[theta + i]
 
 
-@nb.njit(cache=True)
-def coriolis(q, dq, theta, out):
+@jit
+def coriolis(w, q, dq, theta, out, n):
     """C = 0."""
-    out[:, :] = 0.0
+    for k in range(n * n):
+        w[out + k] = 0.0
 
 
-@nb.njit(cache=True)
-def gravity(q, theta, out):
+@jit
+def gravity(w, q, theta, out, n):
     """G = 0."""
-    out[:] = 0.0
+    for k in range(n):
+        w[out + k] = 0.0
 
 
-@nb.njit(cache=True)
-def regressor(q, dq, ddq, out):
+@jit
+def regressor(w, q, dq, ddq, out, n, row_stride):
     """Y = diag(q̈), so that Y θ = M q̈."""
-    n = q.shape[0]
     for i in range(n):
         for j in range(n):
-            out[i, j] = 0.0
-        out[i, i] = ddq[i]
+            w[out + i * row_stride + j] = 0.0
+        w[out + i * row_stride + i] = w[ddq + i]

@@ -1,0 +1,58 @@
+"""The one numba decorator every compiled function uses, and where its cache lives.
+
+``cache=True`` keeps the compiled code on disk so only the first run pays the JIT;
+``error_model='numpy'`` makes division follow IEEE rules instead of raising, which removes a
+branch from every division in the hot loop (the kernel detects non-finite states itself).
+
+numba invalidates a cached function only when *its own* source file changes, not when a function
+it calls does. The cache therefore lives in a folder named after a hash of all of robtrack's
+compiled modules, so an edit anywhere in the kernel's call tree (or an upgrade) recompiles.
+``NUMBA_CACHE_DIR`` still wins when the user sets it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba as nb
+
+_PACKAGE = Path(__file__).resolve().parent
+_COMPILED_MODULES = (
+    "_jit.py",
+    "layout.py",
+    "dynamics.py",
+    "signals.py",
+    "observer.py",
+    "controllers.py",
+    "closed_loop.py",
+    "kernel.py",
+    "models/planar2.py",
+    "models/point_masses.py",
+)
+
+
+def _source_hash() -> str:
+    digest = hashlib.sha256()
+    for name in _COMPILED_MODULES:
+        path = _PACKAGE / name
+        if path.exists():
+            digest.update(name.encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where the compiled kernel is cached (``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack)."""
+    base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
+    return base / f"numba-{_source_hash()}"
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    nb.config.CACHE_DIR = str(cache_dir())
+
+jit = nb.njit(cache=True, error_model="numpy")
+#: for the few non-leaf functions of the hot loop: inlined into their caller by numba itself, so
+#: their array arguments cost no reference-count updates per call
+inline_jit = nb.njit(cache=True, error_model="numpy", inline="always")
