@@ -33,16 +33,14 @@ def state_size(n: int) -> int:
 
 
 @jit
-def closed_loop_rhs(t, load_index, par, lay, w):
+def closed_loop_rhs(t, load_index, lay, w, n, m):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
-    ``par``, ``lay`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
+    ``lay`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
     read from w[lay[X]] and dx/dt written to w[lay[DX]]. Also leaves the applied torque τ [N·m]
     and the disturbance ω [N·m] at (t, x) in w[lay[TAU]], w[lay[OMEGA]].
     Returns False if M(q) is not positive definite (a broken model), True otherwise.
     """
-    n = lay[L.N]
-    m = lay[L.N_THETA]
     model = lay[L.MODEL]
     q, dq, e_hat1, e_hat2 = lay[L.Q], lay[L.DQ], lay[L.E_HAT1], lay[L.E_HAT2]
     qd, dqd, ddqd, e, de = lay[L.QD], lay[L.DQD], lay[L.DDQD], lay[L.E], lay[L.DE]
@@ -56,16 +54,16 @@ def closed_loop_rhs(t, load_index, par, lay, w):
     estimate = w[x + 4 * n]
     if w[lay[L.LOAD_ROW]] != load_index:
         for k in range(m):
-            w[theta + k] = par[lay[L.THETA_TABLE] + load_index * m + k]
+            w[theta + k] = w[lay[L.THETA_TABLE] + load_index * m + k]
         for k in range(3 * n):
-            w[alpha + k] = par[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
+            w[alpha + k] = w[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
         w[lay[L.LOAD_ROW]] = load_index
 
     if w[lay[L.SIGNAL_TIME]] != t:
         desired_into(
             n,
             lay[L.N_TRAJ_TERMS],
-            par,
+            w,
             lay[L.TRAJ_OFFSET],
             lay[L.TRAJ_AMPLITUDE],
             lay[L.TRAJ_FREQUENCY],
@@ -77,14 +75,14 @@ def closed_loop_rhs(t, load_index, par, lay, w):
             ddqd,
         )
         disturbance_into(
-            n, lay[L.N_DIST_TERMS], par, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, lay[L.OMEGA]
+            n, lay[L.N_DIST_TERMS], w, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, lay[L.OMEGA]
         )
         w[lay[L.SIGNAL_TIME]] = t
     for j in range(n):
         w[e + j] = w[q + j] - w[qd + j]
         w[de + j] = w[dq + j] - w[dqd + j]
-    velocity_estimate(lay[L.OBS_KIND], par, lay[L.OBS_PARAMS], w, e_hat2, de, lay[L.S_HAT], n)
-    d_estimate = control_law(par, lay, t, w, estimate)
+    velocity_estimate(lay[L.OBS_KIND], w, lay[L.OBS_PARAMS], w, e_hat2, de, lay[L.S_HAT], n)
+    d_estimate = control_law(lay, t, w, estimate, n, m)
 
     mass, cor, bias, force, ddq = (
         lay[L.MASS],
@@ -94,9 +92,10 @@ def closed_loop_rhs(t, load_index, par, lay, w):
         lay[L.DDQ],
     )
     tau, omega = lay[L.TAU], lay[L.OMEGA]
-    inertia(model, w, q, theta, mass, n)
-    coriolis(model, w, q, dq, theta, cor, n)
-    gravity(model, w, q, theta, bias, n)
+    aux = lay[L.MODEL_AUX]
+    inertia(model, w, q, theta, mass, n, aux)
+    coriolis(model, w, q, dq, theta, cor, n, aux)
+    gravity(model, w, q, theta, bias, n, aux)
     friction(w, dq, alpha, force, n)
     for i in range(n):
         acc = w[tau + i] + w[omega + i] - w[bias + i] - w[force + i]
@@ -115,7 +114,7 @@ def closed_loop_rhs(t, load_index, par, lay, w):
             w[dx + 3 * n + j] = w[ddq + j] - w[ddqd + j]
     else:
         d1, d2 = lay[L.D_E_HAT1], lay[L.D_E_HAT2]
-        observer_rhs(par, lay[L.OBS_PARAMS], w, e, e_hat1, e_hat2, d1, d2, n)
+        observer_rhs(w, lay[L.OBS_PARAMS], w, e, e_hat1, e_hat2, d1, d2, n)
         for j in range(n):
             w[dx + 2 * n + j] = w[d1 + j]
             w[dx + 3 * n + j] = w[d2 + j]

@@ -54,14 +54,13 @@ class Controller(NamedTuple):
 
 
 @inline_jit
-def control_law(par, lay, t, w, estimate):
+def control_law(lay, t, w, estimate, n, n_theta):
     """Evaluate τ [N·m] into w[lay[TAU]] and return the estimate's time derivative [1/s].
 
     Reads e, ŝ, q, q_d, q̇_d, q̈_d from the scratch ``w`` and the controller's settings from
-    ``par`` at the offsets in ``lay`` (see :mod:`robtrack.layout`); ``t`` [s] is the time and
+    ``w`` too, at the offsets in ``lay`` (see :mod:`robtrack.layout`); ``t`` [s] is the time and
     ``estimate`` the current φ̂ (Theorem 1) or Ŷ (Theorem 2).
     """
-    n = lay[L.N]
     kind = lay[L.CTRL_KIND]
     prm = lay[L.CTRL_PARAMS]
     kp, kv, M0, M0_inv = lay[L.KP], lay[L.KV], lay[L.M0], lay[L.M0_INV]
@@ -74,8 +73,8 @@ def control_law(par, lay, t, w, estimate):
         vi = w[ddqd + i]
         for j in range(n):
             ij = i * n + j
-            zi += par[P21 + ij] * w[e + j] + par[P22 + ij] * w[s_hat + j]
-            vi -= par[kp + ij] * w[e + j] + par[kv + ij] * w[s_hat + j]
+            zi += w[P21 + ij] * w[e + j] + w[P22 + ij] * w[s_hat + j]
+            vi -= w[kp + ij] * w[e + j] + w[kv + ij] * w[s_hat + j]
         w[z + i] = zi
         w[v + i] = vi
         w[dq_hat + i] = w[dqd + i] + w[s_hat + i]
@@ -83,19 +82,18 @@ def control_law(par, lay, t, w, estimate):
 
     d_estimate = 0.0
     if kind != PD:
-        n_theta = lay[L.N_THETA]
-        p = lay[L.N_REG]
+        p = n_theta + 3 * n
         W, y, u, g = lay[L.W], lay[L.Y], lay[L.U], lay[L.PSI_T_Z]
         if lay[L.REG_DESIRED] == 1:
-            full_regressor(lay[L.MODEL], w, qd, dqd, ddqd, W, n, n_theta)
+            full_regressor(lay[L.MODEL], w, qd, dqd, ddqd, W, n, n_theta, lay[L.MODEL_AUX])
         else:
-            full_regressor(lay[L.MODEL], w, q, dq_hat, v, W, n, n_theta)
+            full_regressor(lay[L.MODEL], w, q, dq_hat, v, W, n, n_theta, lay[L.MODEL_AUX])
         # Ψ = M0⁻¹ W is never formed: Ψᵀz = Wᵀ (M0⁻ᵀ z) and Ψ Ψᵀz = M0⁻¹ (W Ψᵀz), which
         # costs 2n² + 2np multiplications instead of n²p + 2np.
         for j in range(n):
             acc = 0.0
             for i in range(n):
-                acc += par[M0_inv + i * n + j] * w[z + i]
+                acc += w[M0_inv + i * n + j] * w[z + i]
             w[y + j] = acc
         norm2 = 0.0
         for k in range(p):
@@ -116,7 +114,7 @@ def control_law(par, lay, t, w, estimate):
         norm = math.sqrt(norm2)
         if w[lay[L.BOUNDARY_TIME]] != t:
             w[lay[L.BOUNDARY]] = max(
-                par[prm + DELTA] * math.exp(-par[prm + UPSILON] * t), par[prm + DELTA0]
+                w[prm + DELTA] * math.exp(-w[prm + UPSILON] * t), w[prm + DELTA0]
             )
             w[lay[L.BOUNDARY_TIME]] = t
         boundary = w[lay[L.BOUNDARY]]
@@ -125,23 +123,23 @@ def control_law(par, lay, t, w, estimate):
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += par[M0_inv + i * n + j] * w[u + j]
+                acc += w[M0_inv + i * n + j] * w[u + j]
             if kind == THEOREM2:
                 acc += w[z + i]
             r = gain * acc
             if kind == THEOREM1:
-                r += par[prm + LINEAR_GAIN] * w[z + i]
+                r += w[prm + LINEAR_GAIN] * w[z + i]
             w[robust + i] = r
-        d_estimate = par[prm + GAMMA] * (norm - par[prm + LEAKAGE] * estimate)
-        if estimate >= par[prm + ESTIMATE_MAX] and d_estimate > 0.0:
+        d_estimate = w[prm + GAMMA] * (norm - w[prm + LEAKAGE] * estimate)
+        if estimate >= w[prm + ESTIMATE_MAX] and d_estimate > 0.0:
             d_estimate = 0.0
 
-    limit = par[prm + TORQUE_LIMIT]
+    limit = w[prm + TORQUE_LIMIT]
     tau = lay[L.TAU]
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += par[M0 + i * n + j] * (w[v + j] - w[robust + j])
+            acc += w[M0 + i * n + j] * (w[v + j] - w[robust + j])
         if acc > limit:
             acc = limit
         elif acc < -limit:
@@ -173,7 +171,7 @@ def evaluate_control_law(
     traj = Trajectory(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
     dist = Disturbance(np.zeros((1, 6)), np.zeros((1, n)))
     obs = Observer(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
-    par, lay, w = L.pack(plant, traj, dist, obs, ctrl)
+    lay, w = L.pack(plant, traj, dist, obs, ctrl)
     for index, value in (
         (L.Q, q),
         (L.E, e),
@@ -183,5 +181,5 @@ def evaluate_control_law(
         (L.DDQD, ddqd),
     ):
         w[lay[index] : lay[index] + n] = value
-    d_estimate = control_law(par, lay, float(t), w, float(estimate))
+    d_estimate = control_law(lay, float(t), w, float(estimate), n, plant.n_theta)
     return w[lay[L.TAU] : lay[L.TAU] + n].copy(), float(d_estimate)

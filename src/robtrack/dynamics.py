@@ -24,30 +24,30 @@ POINT_MASSES = 1
 
 
 @jit
-def inertia(model_id, w, q, theta, out, n):
+def inertia(model_id, w, q, theta, out, n, aux):
     """M(q) [kg·m²] of the model into w[out : out + n²]."""
     if model_id == PLANAR2:
-        planar2.inertia(w, q, theta, out, n)
+        planar2.inertia(w, q, theta, out, n, aux)
     else:
-        point_masses.inertia(w, q, theta, out, n)
+        point_masses.inertia(w, q, theta, out, n, aux)
 
 
 @jit
-def coriolis(model_id, w, q, dq, theta, out, n):
+def coriolis(model_id, w, q, dq, theta, out, n, aux):
     """C(q, q̇) [kg·m²/s] into w[out : out + n²]."""
     if model_id == PLANAR2:
-        planar2.coriolis(w, q, dq, theta, out, n)
+        planar2.coriolis(w, q, dq, theta, out, n, aux)
     else:
-        point_masses.coriolis(w, q, dq, theta, out, n)
+        point_masses.coriolis(w, q, dq, theta, out, n, aux)
 
 
 @jit
-def gravity(model_id, w, q, theta, out, n):
+def gravity(model_id, w, q, theta, out, n, aux):
     """G(q) [N·m] into w[out : out + n]."""
     if model_id == PLANAR2:
-        planar2.gravity(w, q, theta, out, n)
+        planar2.gravity(w, q, theta, out, n, aux)
     else:
-        point_masses.gravity(w, q, theta, out, n)
+        point_masses.gravity(w, q, theta, out, n, aux)
 
 
 @jit
@@ -70,16 +70,16 @@ def friction(w, dq, alpha, out, n):
 
 
 @jit
-def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta):
+def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
     """W = [Y(q, q̇, q̈), f(q̇)] (n × (m + 3n), row-major) into w[out …].
 
     f(q̇) = blockdiag_j sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|] fills columns m … m + 3n − 1.
     """
     p = n_theta + 3 * n
     if model_id == PLANAR2:
-        planar2.regressor(w, q, dq, ddq, out, n, p)
+        planar2.regressor(w, q, dq, ddq, out, n, p, aux)
     else:
-        point_masses.regressor(w, q, dq, ddq, out, n, p)
+        point_masses.regressor(w, q, dq, ddq, out, n, p, aux)
     for i in range(n):
         row = out + i * p + n_theta
         for k in range(3 * n):
@@ -127,34 +127,41 @@ def solve_spd(w, a, b, out, n):
 # --- Python conveniences: new arrays in, new arrays out ---------------------------------------
 
 
-def _flat(*vectors: np.ndarray, extra: int) -> tuple[np.ndarray, list[int]]:
+#: scratch a model may keep at ``aux`` (see robtrack.models), NaN until first used
+MODEL_AUX_SIZE = 8
+
+
+def _flat(*vectors: np.ndarray, extra: int) -> tuple[np.ndarray, list[int], int]:
+    """Vectors and ``extra`` zeros in one array, their offsets, and the model's aux offset."""
     parts = [np.ascontiguousarray(v, dtype=float).ravel() for v in vectors]
     offsets = list(np.cumsum([0] + [p.size for p in parts]))
-    return np.concatenate([*parts, np.zeros(extra)]), [int(o) for o in offsets]
+    aux = offsets[-1] + extra
+    w = np.concatenate([*parts, np.zeros(extra), np.full(MODEL_AUX_SIZE, np.nan)])
+    return w, [int(o) for o in offsets], int(aux)
 
 
 def mass_matrix(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """M(q) as a new (n, n) array."""
     n = len(q)
-    w, (oq, ot, out) = _flat(q, theta, extra=n * n)
-    inertia(model_id, w, oq, ot, out, n)
-    return w[out:].reshape(n, n).copy()
+    w, (oq, ot, out), aux = _flat(q, theta, extra=n * n)
+    inertia(model_id, w, oq, ot, out, n, aux)
+    return w[out:aux].reshape(n, n).copy()
 
 
 def coriolis_matrix(model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """C(q, q̇) as a new (n, n) array."""
     n = len(q)
-    w, (oq, odq, ot, out) = _flat(q, dq, theta, extra=n * n)
-    coriolis(model_id, w, oq, odq, ot, out, n)
-    return w[out:].reshape(n, n).copy()
+    w, (oq, odq, ot, out), aux = _flat(q, dq, theta, extra=n * n)
+    coriolis(model_id, w, oq, odq, ot, out, n, aux)
+    return w[out:aux].reshape(n, n).copy()
 
 
 def gravity_vector(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """G(q) as a new (n,) array."""
     n = len(q)
-    w, (oq, ot, out) = _flat(q, theta, extra=n)
-    gravity(model_id, w, oq, ot, out, n)
-    return w[out:].copy()
+    w, (oq, ot, out), aux = _flat(q, theta, extra=n)
+    gravity(model_id, w, oq, ot, out, n, aux)
+    return w[out:aux].copy()
 
 
 def regressor_matrix(
@@ -163,23 +170,23 @@ def regressor_matrix(
     """W(q, q̇, q̈) = [Y, f] as a new (n, m + 3n) array."""
     n = len(q)
     p = n_theta + 3 * n
-    w, (oq, odq, oddq, out) = _flat(q, dq, ddq, extra=n * p)
-    full_regressor(model_id, w, oq, odq, oddq, out, n, n_theta)
-    return w[out:].reshape(n, p).copy()
+    w, (oq, odq, oddq, out), aux = _flat(q, dq, ddq, extra=n * p)
+    full_regressor(model_id, w, oq, odq, oddq, out, n, n_theta, aux)
+    return w[out:aux].reshape(n, p).copy()
 
 
 def friction_torque(dq: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """F(q̇) as a new (n,) array."""
     n = len(dq)
-    w, (odq, oa, out) = _flat(dq, alpha, extra=n)
+    w, (odq, oa, out), aux = _flat(dq, alpha, extra=n)
     friction(w, odq, oa, out, n)
-    return w[out:].copy()
+    return w[out:aux].copy()
 
 
 def solve_spd_system(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with A x = b for SPD A, by the kernel's Cholesky (ValueError if A is not SPD)."""
     n = len(b)
-    w, (oa, ob, out) = _flat(A, b, extra=n)
+    w, (oa, ob, out), aux = _flat(A, b, extra=n)
     if not solve_spd(w, oa, ob, out, n):
         raise ValueError("matrix is not positive definite")
-    return w[out:].copy()
+    return w[out:aux].copy()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import literally
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import jit
@@ -23,12 +24,25 @@ _RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
 
 @jit
 def integrate(
-    x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, par, lay, w, position_bound
+    x0,
+    dt,
+    n_steps,
+    stride,
+    initial_load,
+    switch_steps,
+    switch_loads,
+    lay,
+    w,
+    position_bound,
+    n,
+    m,
 ):
     """Run the closed loop from x0 for ``n_steps`` RK4 steps of ``dt`` [s].
 
-    ``par``, ``lay``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
-    ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``.
+    ``lay``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
+    ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``. The number of
+    joints ``n`` and of rigid-body parameters ``m`` are compile-time constants (numba compiles
+    one kernel per (n, m)), so every small loop of the closed loop is unrolled.
 
     Returns
     -------
@@ -40,8 +54,9 @@ def integrate(
     steps_done : int
     diverged : bool
     """
+    literally(n)
+    literally(m)
     dim = x0.shape[0]
-    n = lay[L.N]
     tau, omega, qd = lay[L.TAU], lay[L.OMEGA], lay[L.QD]
     n_rec = n_steps // stride + 1
     times = np.empty(n_rec)
@@ -73,7 +88,7 @@ def integrate(
         for stage in range(4):
             # Stage 4's time is computed as the next step's, so the time-signal cache hits.
             t_stage = (k + 1) * dt if stage == 3 else t + _RK4_C[stage] * dt
-            closed_loop_rhs(t_stage, row, par, lay, w)
+            closed_loop_rhs(t_stage, row, lay, w, n, m)
             if stage == 0:
                 # The first stage is evaluated at the recorded state: record τ and ω from it.
                 if k % stride == 0:

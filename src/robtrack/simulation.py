@@ -227,11 +227,20 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
     n = scenario.robot.joints
-    par, lay, w = pack(
+    lay, w = pack(
         system.plant, system.trajectory, system.disturbance, system.observer, system.controller
     )
     sw = system.switching
-    args = (sw.initial_load, sw.switch_steps, sw.switch_loads, par, lay, w, sim.position_bound)
+    sizes = (n, system.plant.n_theta)
+    args = (
+        sw.initial_load,
+        sw.switch_steps,
+        sw.switch_loads,
+        lay,
+        w,
+        sim.position_bound,
+        *sizes,
+    )
     integrate(system.x0, sim.dt, 0, 1, *args)  # loads the compiled kernel outside the timing
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, diverged = integrate(

@@ -4,11 +4,14 @@ Each model is a module with a Python function ``theta_from_load`` (one load's ph
 parameters → θ) and four compiled functions that read and write the flat scratch array ``w`` at
 integer offsets (n joints, matrices row-major):
 
-- ``inertia(w, q, theta, out, n)``: M(q) (n × n) at ``out``;
-- ``coriolis(w, q, dq, theta, out, n)``: C(q, q̇) (n × n) at ``out``;
-- ``gravity(w, q, theta, out, n)``: G(q) (n) at ``out``;
-- ``regressor(w, q, dq, ddq, out, n, row_stride)``: the m columns of Y(q, q̇, q̈), with
-  Y θ = M q̈ + C q̇ + G, into rows of length ``row_stride`` starting at ``out``.
+- ``inertia(w, q, theta, out, n, aux)``: M(q) (n × n) at ``out``;
+- ``coriolis(w, q, dq, theta, out, n, aux)``: C(q, q̇) (n × n) at ``out``;
+- ``gravity(w, q, theta, out, n, aux)``: G(q) (n) at ``out``;
+- ``regressor(w, q, dq, ddq, out, n, row_stride, aux)``: the m columns of Y(q, q̇, q̈), with
+  Y θ = M q̈ + C q̇ + G, into rows of length ``row_stride`` starting at ``out``;
+
+and ``AUX_SIZE``, the scratch at ``aux`` (at most :data:`robtrack.layout.MODEL_AUX_SIZE`) the
+functions may keep between calls, e.g. trigonometric terms of q (initially NaN).
 
 To add a robot: write its module, give it an id in :data:`MODELS`, and add its branch to the
 dispatch in :mod:`robtrack.dynamics`. The simulator and the controllers never name a model.

@@ -20,6 +20,8 @@ from robtrack._jit import jit
 
 #: names of the per-load fields in a scenario (Table 1's columns)
 LOAD_FIELDS = ("m1", "r1", "l1", "m2", "r2")
+#: scratch the compiled functions may use at ``aux`` (the angle q2 − q1, its cos and sin)
+AUX_SIZE = 3
 
 
 def theta_from_load(load: Mapping[str, float]) -> np.ndarray:
@@ -29,9 +31,23 @@ def theta_from_load(load: Mapping[str, float]) -> np.ndarray:
 
 
 @jit
-def inertia(w, q, theta, out, n):
+def _trig(w, q, aux):
+    """cos and sin of q2 − q1 at w[aux + 1], w[aux + 2], recomputed only when the angle changes.
+
+    One right-hand side needs them four times at the same q (M, C and the controller's W).
+    """
+    angle = w[q + 1] - w[q]
+    if w[aux] != angle:
+        w[aux] = angle
+        w[aux + 1] = math.cos(angle)
+        w[aux + 2] = math.sin(angle)
+
+
+@jit
+def inertia(w, q, theta, out, n, aux):
     """M(q) [kg·m²] = [[J1, a cos(q2−q1)], [a cos(q2−q1), J2]] into w[out : out + 4]."""
-    c = w[theta + 2] * math.cos(w[q + 1] - w[q])
+    _trig(w, q, aux)
+    c = w[theta + 2] * w[aux + 1]
     w[out] = w[theta]
     w[out + 1] = c
     w[out + 2] = c
@@ -39,9 +55,10 @@ def inertia(w, q, theta, out, n):
 
 
 @jit
-def coriolis(w, q, dq, theta, out, n):
+def coriolis(w, q, dq, theta, out, n, aux):
     """C(q, q̇) [kg·m²/s] = a sin(q2−q1) [[0, −q̇2], [q̇1, 0]] into w[out : out + 4]."""
-    s = w[theta + 2] * math.sin(w[q + 1] - w[q])
+    _trig(w, q, aux)
+    s = w[theta + 2] * w[aux + 2]
     w[out] = 0.0
     w[out + 1] = -s * w[dq + 1]
     w[out + 2] = s * w[dq]
@@ -49,20 +66,21 @@ def coriolis(w, q, dq, theta, out, n):
 
 
 @jit
-def gravity(w, q, theta, out, n):
+def gravity(w, q, theta, out, n, aux):
     """G(q) [N·m]: zero, the arm moves in a horizontal plane."""
     w[out] = 0.0
     w[out + 1] = 0.0
 
 
 @jit
-def regressor(w, q, dq, ddq, out, n, row_stride):
+def regressor(w, q, dq, ddq, out, n, row_stride, aux):
     """Y(q, q̇, q̈) with Y θ = M q̈ + C q̇ (row 2's sign corrected, errata (33)).
 
     Writes the 3 columns of Y into rows of length ``row_stride`` starting at w[out].
     """
-    c = math.cos(w[q + 1] - w[q])
-    s = math.sin(w[q + 1] - w[q])
+    _trig(w, q, aux)
+    c = w[aux + 1]
+    s = w[aux + 2]
     w[out] = w[ddq]
     w[out + 1] = 0.0
     w[out + 2] = c * w[ddq + 1] - s * w[dq + 1] * w[dq + 1]

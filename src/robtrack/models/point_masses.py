@@ -14,6 +14,7 @@ import numpy as np
 from robtrack._jit import jit
 
 LOAD_FIELDS = ("masses",)
+AUX_SIZE = 0
 
 
 def theta_from_load(load: Mapping[str, object]) -> np.ndarray:
@@ -22,7 +23,7 @@ def theta_from_load(load: Mapping[str, object]) -> np.ndarray:
 
 
 @jit
-def inertia(w, q, theta, out, n):
+def inertia(w, q, theta, out, n, aux):
     """M = diag(θ) [kg]."""
     for i in range(n):
         for j in range(n):
@@ -31,21 +32,21 @@ def inertia(w, q, theta, out, n):
 
 
 @jit
-def coriolis(w, q, dq, theta, out, n):
+def coriolis(w, q, dq, theta, out, n, aux):
     """C = 0."""
     for k in range(n * n):
         w[out + k] = 0.0
 
 
 @jit
-def gravity(w, q, theta, out, n):
+def gravity(w, q, theta, out, n, aux):
     """G = 0."""
     for k in range(n):
         w[out + k] = 0.0
 
 
 @jit
-def regressor(w, q, dq, ddq, out, n, row_stride):
+def regressor(w, q, dq, ddq, out, n, row_stride, aux):
     """Y = diag(q̈), so that Y θ = M q̈."""
     for i in range(n):
         for j in range(n):
