@@ -33,7 +33,7 @@ def state_size(n: int) -> int:
 
 
 @jit
-def closed_loop_rhs(t, load_index, lay, w, n, m):
+def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
     ``lay`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
@@ -41,25 +41,25 @@ def closed_loop_rhs(t, load_index, lay, w, n, m):
     and the disturbance ω [N·m] at (t, x) in w[lay[TAU]], w[lay[OMEGA]].
     Returns False if M(q) is not positive definite (a broken model), True otherwise.
     """
-    model = lay[L.MODEL]
-    q, dq, e_hat1, e_hat2 = lay[L.Q], lay[L.DQ], lay[L.E_HAT1], lay[L.E_HAT2]
-    qd, dqd, ddqd, e, de = lay[L.QD], lay[L.DQD], lay[L.DDQD], lay[L.E], lay[L.DE]
-    theta, alpha = lay[L.THETA], lay[L.ALPHA]
-    x, dx = lay[L.X], lay[L.DX]
+    o = L.scratch_offsets(n, m)
+    q, dq, e_hat1, e_hat2 = o.Q, o.DQ, o.E_HAT1, o.E_HAT2
+    qd, dqd, ddqd, e, de = o.QD, o.DQD, o.DDQD, o.E, o.DE
+    theta, alpha = o.THETA, o.ALPHA
+    x, dx = o.X, o.DX
     for j in range(n):
         w[q + j] = w[x + j]
         w[dq + j] = w[x + n + j]
         w[e_hat1 + j] = w[x + 2 * n + j]
         w[e_hat2 + j] = w[x + 3 * n + j]
     estimate = w[x + 4 * n]
-    if w[lay[L.LOAD_ROW]] != load_index:
+    if w[o.LOAD_ROW] != load_index:
         for k in range(m):
             w[theta + k] = w[lay[L.THETA_TABLE] + load_index * m + k]
         for k in range(3 * n):
             w[alpha + k] = w[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
-        w[lay[L.LOAD_ROW]] = load_index
+        w[o.LOAD_ROW] = load_index
 
-    if w[lay[L.SIGNAL_TIME]] != t:
+    if w[o.SIGNAL_TIME] != t:
         desired_into(
             n,
             lay[L.N_TRAJ_TERMS],
@@ -75,24 +75,24 @@ def closed_loop_rhs(t, load_index, lay, w, n, m):
             ddqd,
         )
         disturbance_into(
-            n, lay[L.N_DIST_TERMS], w, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, lay[L.OMEGA]
+            n, lay[L.N_DIST_TERMS], w, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, o.OMEGA
         )
-        w[lay[L.SIGNAL_TIME]] = t
+        w[o.SIGNAL_TIME] = t
     for j in range(n):
         w[e + j] = w[q + j] - w[qd + j]
         w[de + j] = w[dq + j] - w[dqd + j]
-    velocity_estimate(lay[L.OBS_KIND], w, lay[L.OBS_PARAMS], w, e_hat2, de, lay[L.S_HAT], n)
-    d_estimate = control_law(lay, t, w, estimate, n, m)
+    velocity_estimate(obs_kind, w, lay[L.OBS_PARAMS], w, e_hat2, de, o.S_HAT, n)
+    d_estimate = control_law(lay, t, w, estimate, n, m, model, ctrl_kind)
 
     mass, cor, bias, force, ddq = (
-        lay[L.MASS],
-        lay[L.CORIOLIS],
-        lay[L.BIAS],
-        lay[L.FORCE],
-        lay[L.DDQ],
+        o.MASS,
+        o.CORIOLIS,
+        o.BIAS,
+        o.FORCE,
+        o.DDQ,
     )
-    tau, omega = lay[L.TAU], lay[L.OMEGA]
-    aux = lay[L.MODEL_AUX]
+    tau, omega = o.TAU, o.OMEGA
+    aux = o.MODEL_AUX
     inertia(model, w, q, theta, mass, n, aux)
     coriolis(model, w, q, dq, theta, cor, n, aux)
     gravity(model, w, q, theta, bias, n, aux)
@@ -107,13 +107,13 @@ def closed_loop_rhs(t, load_index, lay, w, n, m):
     for j in range(n):
         w[dx + j] = w[dq + j]
         w[dx + n + j] = w[ddq + j]
-    if lay[L.OBS_KIND] == TRUE_VELOCITY:
+    if obs_kind == TRUE_VELOCITY:
         # The reference "observer" copies the true error so its recorded states are exact.
         for j in range(n):
             w[dx + 2 * n + j] = w[de + j]
             w[dx + 3 * n + j] = w[ddq + j] - w[ddqd + j]
     else:
-        d1, d2 = lay[L.D_E_HAT1], lay[L.D_E_HAT2]
+        d1, d2 = o.D_E_HAT1, o.D_E_HAT2
         observer_rhs(w, lay[L.OBS_PARAMS], w, e, e_hat1, e_hat2, d1, d2, n)
         for j in range(n):
             w[dx + 2 * n + j] = w[d1 + j]

@@ -54,20 +54,20 @@ class Controller(NamedTuple):
 
 
 @inline_jit
-def control_law(lay, t, w, estimate, n, n_theta):
+def control_law(lay, t, w, estimate, n, n_theta, model, kind):
     """Evaluate τ [N·m] into w[lay[TAU]] and return the estimate's time derivative [1/s].
 
     Reads e, ŝ, q, q_d, q̇_d, q̈_d from the scratch ``w`` and the controller's settings from
     ``w`` too, at the offsets in ``lay`` (see :mod:`robtrack.layout`); ``t`` [s] is the time and
     ``estimate`` the current φ̂ (Theorem 1) or Ŷ (Theorem 2).
     """
-    kind = lay[L.CTRL_KIND]
+    o = L.scratch_offsets(n, n_theta)
     prm = lay[L.CTRL_PARAMS]
     kp, kv, M0, M0_inv = lay[L.KP], lay[L.KV], lay[L.M0], lay[L.M0_INV]
     P21, P22 = lay[L.P21], lay[L.P22]
-    e, s_hat, q = lay[L.E], lay[L.S_HAT], lay[L.Q]
-    qd, dqd, ddqd = lay[L.QD], lay[L.DQD], lay[L.DDQD]
-    z, v, dq_hat, robust = lay[L.Z], lay[L.V], lay[L.DQ_HAT], lay[L.ROBUST]
+    e, s_hat, q = o.E, o.S_HAT, o.Q
+    qd, dqd, ddqd = o.QD, o.DQD, o.DDQD
+    z, v, dq_hat, robust = o.Z, o.V, o.DQ_HAT, o.ROBUST
     for i in range(n):
         zi = 0.0
         vi = w[ddqd + i]
@@ -83,11 +83,11 @@ def control_law(lay, t, w, estimate, n, n_theta):
     d_estimate = 0.0
     if kind != PD:
         p = n_theta + 3 * n
-        W, y, u, g = lay[L.W], lay[L.Y], lay[L.U], lay[L.PSI_T_Z]
+        W, y, u, g = o.W, o.Y, o.U, o.PSI_T_Z
         if lay[L.REG_DESIRED] == 1:
-            full_regressor(lay[L.MODEL], w, qd, dqd, ddqd, W, n, n_theta, lay[L.MODEL_AUX])
+            full_regressor(model, w, qd, dqd, ddqd, W, n, n_theta, o.MODEL_AUX)
         else:
-            full_regressor(lay[L.MODEL], w, q, dq_hat, v, W, n, n_theta, lay[L.MODEL_AUX])
+            full_regressor(model, w, q, dq_hat, v, W, n, n_theta, o.MODEL_AUX)
         # Ψ = M0⁻¹ W is never formed: Ψᵀz = Wᵀ (M0⁻ᵀ z) and Ψ Ψᵀz = M0⁻¹ (W Ψᵀz), which
         # costs 2n² + 2np multiplications instead of n²p + 2np.
         for j in range(n):
@@ -112,12 +112,10 @@ def control_law(lay, t, w, estimate, n, n_theta):
             for i in range(n):
                 norm2 += w[z + i] * w[z + i]
         norm = math.sqrt(norm2)
-        if w[lay[L.BOUNDARY_TIME]] != t:
-            w[lay[L.BOUNDARY]] = max(
-                w[prm + DELTA] * math.exp(-w[prm + UPSILON] * t), w[prm + DELTA0]
-            )
-            w[lay[L.BOUNDARY_TIME]] = t
-        boundary = w[lay[L.BOUNDARY]]
+        if w[o.BOUNDARY_TIME] != t:
+            w[o.BOUNDARY] = max(w[prm + DELTA] * math.exp(-w[prm + UPSILON] * t), w[prm + DELTA0])
+            w[o.BOUNDARY_TIME] = t
+        boundary = w[o.BOUNDARY]
         denominator = estimate * norm + boundary
         gain = estimate * estimate / denominator if denominator > 0.0 else 0.0
         for i in range(n):
@@ -135,7 +133,7 @@ def control_law(lay, t, w, estimate, n, n_theta):
             d_estimate = 0.0
 
     limit = w[prm + TORQUE_LIMIT]
-    tau = lay[L.TAU]
+    tau = o.TAU
     for i in range(n):
         acc = 0.0
         for j in range(n):
@@ -172,14 +170,17 @@ def evaluate_control_law(
     dist = Disturbance(np.zeros((1, 6)), np.zeros((1, n)))
     obs = Observer(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
     lay, w = L.pack(plant, traj, dist, obs, ctrl)
-    for index, value in (
-        (L.Q, q),
-        (L.E, e),
-        (L.S_HAT, s_hat),
-        (L.QD, qd),
-        (L.DQD, dqd),
-        (L.DDQD, ddqd),
+    o = L.scratch_offsets(n, plant.n_theta)
+    for offset, value in (
+        (o.Q, q),
+        (o.E, e),
+        (o.S_HAT, s_hat),
+        (o.QD, qd),
+        (o.DQD, dqd),
+        (o.DDQD, ddqd),
     ):
-        w[lay[index] : lay[index] + n] = value
-    d_estimate = control_law(lay, float(t), w, float(estimate), n, plant.n_theta)
-    return w[lay[L.TAU] : lay[L.TAU] + n].copy(), float(d_estimate)
+        w[offset : offset + n] = value
+    d_estimate = control_law(
+        lay, float(t), w, float(estimate), n, plant.n_theta, plant.model_id, ctrl.kind
+    )
+    return w[o.TAU : o.TAU + n].copy(), float(d_estimate)

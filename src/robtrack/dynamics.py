@@ -93,34 +93,39 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
 
 @jit
 def solve_spd(w, a, b, out, n):
-    """Solve A x = b for symmetric positive definite A (n × n at w[a]) by Cholesky, in place.
+    """Solve A x = b for symmetric positive definite A (n × n at w[a]) by LDLᵀ, in place.
 
-    A is overwritten with its Cholesky factor (lower triangle); returns False if A is not
-    positive definite. Written out by hand so that the kernel calls no LAPACK per step.
+    A's strict lower triangle is overwritten with the unit factor L and its diagonal with D;
+    returns False if A is not positive definite. LDLᵀ rather than Cholesky: no square roots on
+    the hot loop's critical path (and no LAPACK call per step).
     """
     for j in range(n):
         d = w[a + j * n + j]
         for k in range(j):
-            d -= w[a + j * n + k] * w[a + j * n + k]
+            ljk = w[a + j * n + k]
+            d -= ljk * ljk * w[a + k * n + k]
         if not d > 0.0:
             return False
-        d = math.sqrt(d)
         w[a + j * n + j] = d
+        inv_d = 1.0 / d
         for i in range(j + 1, n):
             s = w[a + i * n + j]
             for k in range(j):
-                s -= w[a + i * n + k] * w[a + j * n + k]
-            w[a + i * n + j] = s / d
+                s -= w[a + i * n + k] * w[a + j * n + k] * w[a + k * n + k]
+            w[a + i * n + j] = s * inv_d
+    # Forward (unit L), diagonal (D), backward (unit Lᵀ).
     for i in range(n):
         s = w[b + i]
         for k in range(i):
             s -= w[a + i * n + k] * w[out + k]
-        w[out + i] = s / w[a + i * n + i]
+        w[out + i] = s
+    for i in range(n):
+        w[out + i] /= w[a + i * n + i]
     for i in range(n - 1, -1, -1):
         s = w[out + i]
         for k in range(i + 1, n):
             s -= w[a + k * n + i] * w[out + k]
-        w[out + i] = s / w[a + i * n + i]
+        w[out + i] = s
     return True
 
 

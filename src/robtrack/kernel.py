@@ -36,13 +36,17 @@ def integrate(
     position_bound,
     n,
     m,
+    model,
+    obs_kind,
+    ctrl_kind,
 ):
     """Run the closed loop from x0 for ``n_steps`` RK4 steps of ``dt`` [s].
 
     ``lay``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
     ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``. The number of
-    joints ``n`` and of rigid-body parameters ``m`` are compile-time constants (numba compiles
-    one kernel per (n, m)), so every small loop of the closed loop is unrolled.
+    joints ``n``, of rigid-body parameters ``m``, the ``model`` id and the observer's and
+    controller's kinds are compile-time constants: numba compiles one kernel per combination
+    (cached on disk), every small loop is unrolled and unused branches vanish.
 
     Returns
     -------
@@ -54,10 +58,14 @@ def integrate(
     steps_done : int
     diverged : bool
     """
+    o = L.scratch_offsets(n, m)
     literally(n)
     literally(m)
+    literally(model)
+    literally(obs_kind)
+    literally(ctrl_kind)
     dim = x0.shape[0]
-    tau, omega, qd = lay[L.TAU], lay[L.OMEGA], lay[L.QD]
+    tau, omega, qd = o.TAU, o.OMEGA, o.QD
     n_rec = n_steps // stride + 1
     times = np.empty(n_rec)
     states = np.empty((n_rec, dim))
@@ -68,7 +76,7 @@ def integrate(
 
     x = x0.copy()
     increment = np.empty(dim)
-    xs, dx = lay[L.X], lay[L.DX]  # the stage state and its derivative live in w
+    xs, dx = o.X, o.DX  # the stage state and its derivative live in w
 
     load = initial_load
     next_switch = 0
@@ -88,7 +96,7 @@ def integrate(
         for stage in range(4):
             # Stage 4's time is computed as the next step's, so the time-signal cache hits.
             t_stage = (k + 1) * dt if stage == 3 else t + _RK4_C[stage] * dt
-            closed_loop_rhs(t_stage, row, lay, w, n, m)
+            closed_loop_rhs(t_stage, row, lay, w, n, m, model, obs_kind, ctrl_kind)
             if stage == 0:
                 # The first stage is evaluated at the recorded state: record τ and ω from it.
                 if k % stride == 0:

@@ -231,7 +231,8 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         system.plant, system.trajectory, system.disturbance, system.observer, system.controller
     )
     sw = system.switching
-    sizes = (n, system.plant.n_theta)
+    variant = (n, system.plant.n_theta, system.plant.model_id, system.observer.kind,
+               system.controller.kind)  # fmt: skip
     args = (
         sw.initial_load,
         sw.switch_steps,
@@ -239,7 +240,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         lay,
         w,
         sim.position_bound,
-        *sizes,
+        *variant,
     )
     integrate(system.x0, sim.dt, 0, 1, *args)  # loads the compiled kernel outside the timing
     start = _time.perf_counter()
