@@ -111,7 +111,7 @@ def run(
             f"max|e| over the last {s['final_window_s']:g} s = [{err}] rad; "
             f"peak |tau| = [{torque}] N*m; estimate(end) = {s['final_estimate']:.4g}"
         )
-        for label in s["non_realizable"]:
+        for label in s["non_realizable"] + s["notes"]:
             typer.echo(f"note: {label}")
         typer.echo(f"wrote {outcome.out_dir}/")
         if s["diverged"]:

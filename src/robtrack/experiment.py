@@ -56,6 +56,7 @@ def run_scenario(
     summary["realizable"] = not trace.non_realizable
     summary["non_realizable"] = trace.non_realizable
     summary["P"] = trace.P.tolist() if trace.P is not None else None
+    summary["notes"] = trace.notes
     summary["robtrack_version"] = trace.robtrack_version
     out.mkdir(parents=True, exist_ok=True)
     write_trace(out / "trace.h5", trace)

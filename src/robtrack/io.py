@@ -71,6 +71,7 @@ def write_trace(path: str | Path, trace: Trace) -> None:
         f.attrs["created"] = trace.created
         f.attrs["diverged"] = bool(trace.diverged)
         f.attrs["non_realizable"] = json.dumps(trace.non_realizable)
+        f.attrs["notes"] = json.dumps(trace.notes)
 
 
 def read_trace(path: str | Path) -> Trace:
@@ -86,6 +87,7 @@ def read_trace(path: str | Path) -> Trace:
             created=str(f.attrs.get("created", "")),
             P=np.asarray(f["P"]) if "P" in f else None,
             non_realizable=json.loads(f.attrs.get("non_realizable", "[]")),
+            notes=json.loads(f.attrs.get("notes", "[]")),
             diverged=bool(f.attrs.get("diverged", False)),
         )
 

@@ -109,6 +109,13 @@ class PResult:
         return out
 
 
+def _clean(P: np.ndarray) -> np.ndarray:
+    """Symmetrise and drop solver round-off far below P's scale (entries of 1e-23 next to 1)."""
+    P = 0.5 * (P + P.T)
+    P[np.abs(P) < 1e-13 * np.abs(P).max()] = 0.0
+    return P
+
+
 def _require_hurwitz(A: np.ndarray, where: str) -> None:
     eig = np.linalg.eigvals(A)
     if np.max(eig.real) >= 0:
@@ -155,6 +162,15 @@ def evaluate_24(P: np.ndarray, A: np.ndarray, H: np.ndarray, **meta: Any) -> PRe
     )
 
 
+def _minimum_trace_floor(result: PResult, c: float) -> float | None:
+    """λ_min of a minimum-trace solution in the solver's variable (P, or X = P⁻¹ for c < 0)."""
+    if not result.feasible:
+        return None
+    variable = np.linalg.inv(result.P) if c < 0 else result.P
+    # half of it leaves the solver room (on the boundary itself Clarabel can fail)
+    return 0.5 * float(np.linalg.eigvalsh(variable).min())
+
+
 def solve_13(
     A: np.ndarray,
     B: np.ndarray,
@@ -196,7 +212,13 @@ def solve_13(
         variable = P
     constraints.append(variable >> margin * eye)
     if objective == "min_condition":
-        constraints += [variable >> eye, variable << kappa * eye]
+        # (13) is not homogeneous in P (Q fixes a scale), so "I ≤ P ≤ κI" could exclude every
+        # solution. The floor comes from the minimum-trace solution instead (half its smallest
+        # eigenvalue), so that solution stays admissible and κ* ≤ 2 cond(P_min_trace).
+        floor = _minimum_trace_floor(solve_13(A, B, Q, c, "min_trace", margin), c)
+        if floor is None:
+            return solve_13(A, B, Q, c, "min_trace", margin)
+        constraints += [variable >> floor * eye, variable << kappa * floor * eye]
         goal = cp.Minimize(kappa)
     elif objective == "max_margin":
         constraints += [variable << _SCALE_BOUND * eye, t >= 0]
@@ -213,7 +235,7 @@ def solve_13(
         return PResult(nan, False, float("-inf"), c, "13", "CLARABEL", status, objective, elapsed)
     value = 0.5 * (variable.value + variable.value.T)
     P_value = np.linalg.inv(value) if c < 0 else value
-    P_value = 0.5 * (P_value + P_value.T)
+    P_value = _clean(P_value)
     return evaluate_13(
         P_value,
         A,
@@ -240,8 +262,12 @@ def solve_24(
     extra = t if t is not None else margin
     constraints = [A.T @ P + P @ A + H + extra * eye << 0, P >> margin * eye]
     if objective == "min_condition":
+        # (24) is homogeneous but for H: same floor as in solve_13.
+        floor = _minimum_trace_floor(solve_24(A, H, "min_trace", margin), 0.0)
+        if floor is None:
+            return solve_24(A, H, "min_trace", margin)
         kappa = cp.Variable()
-        constraints += [P >> eye, P << kappa * eye]
+        constraints += [P >> floor * eye, P << kappa * floor * eye]
         goal = cp.Minimize(kappa)
     elif objective == "max_margin":
         constraints += [P << _SCALE_BOUND * eye, t >= 0]
@@ -263,7 +289,7 @@ def solve_24(
             objective,
             elapsed,
         )
-    value = 0.5 * (P.value + P.value.T)
+    value = _clean(P.value)
     return evaluate_24(
         value, A, H, solver="CLARABEL", status=status, objective=objective, solve_time_s=elapsed
     )
@@ -290,7 +316,7 @@ def minimum_rho(
         raise InputError(f"minimum rho: the solver found no solution ({status})")
     c_star = 1.0 / (max(float(s.value), 1e-12) * (1.0 + slack))
     rho_star = float((c_star + 1.0 / r) ** -0.5)
-    proof = solve_13(A, B, Q, riccati_coefficient(rho_star, r), margin=0.0)
+    proof = solve_13(A, B, Q, riccati_coefficient(rho_star, r), objective="max_margin", margin=0.0)
     return rho_star, proof
 
 
@@ -311,6 +337,17 @@ def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
         "c": riccati_coefficient(ctrl.rho, ctrl.r),
         "inequality": "24" if ctrl.type == "theorem2" else "13",
     }
+
+
+def _require_attenuation_order(scenario: Scenario, m: dict[str, Any]) -> None:
+    """Theorem 1's proof needs ρ² ≤ r (c ≥ 0); refuse ρ² > r unless violations are allowed."""
+    ctrl = scenario.controller
+    if m["inequality"] == "13" and m["c"] < 0 and not ctrl.lmi.allow_violation:
+        raise InputError(
+            f"controller.rho: ρ² = {ctrl.rho**2:.4g} > r = {ctrl.r:.4g} makes c = 1/ρ² − 1/r "
+            f"= {m['c']:.4g} < 0, but Theorem 1's proof needs ρ² ≤ r "
+            "(set controller.lmi.allow_violation: true to solve it anyway)"
+        )
 
 
 def check_P(scenario: Scenario, P: np.ndarray) -> PResult:
@@ -340,6 +377,7 @@ def solve_for_scenario(scenario: Scenario) -> PResult:
     m = scenario_matrices(scenario)
     settings = scenario.controller.lmi
     _require_hurwitz(m["A"], "controller.kp/kv")
+    _require_attenuation_order(scenario, m)
     if m["inequality"] == "24":
         result = solve_24(m["A"], m["H"], settings.objective, settings.margin)
     else:
@@ -376,7 +414,9 @@ def checked_given_P(scenario: Scenario) -> PResult:
     """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality."""
     P = given_P(scenario)
     validate_P_matrix(P)
-    _require_hurwitz(scenario_matrices(scenario)["A"], "controller.kp/kv")
+    m = scenario_matrices(scenario)
+    _require_hurwitz(m["A"], "controller.kp/kv")
+    _require_attenuation_order(scenario, m)
     return check_P(scenario, P)
 
 

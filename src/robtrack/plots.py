@@ -44,11 +44,13 @@ def _shade_loads(ax, trace: Trace) -> None:
 
 
 def _title(trace: Trace, text: str) -> str:
-    if trace.non_realizable:
-        return f"{text}\n[non-realizable: {'; '.join(trace.non_realizable)}]"
+    lines = [text]
     if trace.diverged:
-        return f"{text} [diverged at t = {trace.time[-1]:.3f} s]"
-    return text
+        lines[0] += f" [diverged at t = {trace.time[-1]:.3f} s]"
+    if trace.non_realizable:
+        lines.append(f"[non-realizable: {'; '.join(trace.non_realizable)}]")
+    lines += [note for note in trace.notes if note.startswith("WARNING")]
+    return "\n".join(lines)
 
 
 def _save(fig, path: Path) -> Path:

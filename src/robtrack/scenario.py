@@ -170,11 +170,13 @@ class Observer(Strict):
 class LMISettings(Strict):
     """How P is solved or checked (inequalities (13) and (24))."""
 
+    # The paper gives neither Q nor H. 0.05·I is a round weight that the paper's P satisfies for
+    # both printed kv: margins 0.798 (kv = diag(12, 12)) and 0.014 (kv = diag(12, 2)).
     Q: float | Vector | Matrix = Field(
-        0.5, description="(13)'s weight: scalar (× I), diagonal or matrix"
+        0.05, description="(13)'s weight: scalar (× I), diagonal or matrix"
     )
     H: float | Vector | Matrix = Field(
-        0.5, description="(24)'s weight: scalar (× I), diagonal or matrix"
+        0.05, description="(24)'s weight: scalar (× I), diagonal or matrix"
     )
     objective: Literal["min_trace", "max_margin", "min_condition"] = "min_trace"
     margin: NonNegative = Field(1e-6, description="strictness: the inequality is ≤ −margin·I")

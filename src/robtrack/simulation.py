@@ -21,7 +21,7 @@ from robtrack import observer as obsmod
 from robtrack.closed_loop import Plant, state_size
 from robtrack.errors import InputError
 from robtrack.layout import pack
-from robtrack.lmi import as_matrix
+from robtrack.lmi import PResult, as_matrix
 from robtrack.models import get_model, parameter_table
 from robtrack.scenario import Scenario
 from robtrack.signals import (
@@ -47,6 +47,7 @@ class System(NamedTuple):
     switching: SwitchingSignal
     x0: np.ndarray
     P: np.ndarray
+    p_check: PResult | None  # P against its inequality (None for controllers without P)
 
 
 @dataclass
@@ -125,8 +126,8 @@ def build_switching(scenario: Scenario) -> SwitchingSignal:
     return snap_schedule(times, loads, sw.initial_load, sim.dt, sim.n_steps)
 
 
-def resolve_P(scenario: Scenario) -> np.ndarray:
-    """The P the controller uses: the paper's, the scenario's matrix, or a solved one.
+def resolve_P(scenario: Scenario) -> PResult:
+    """The P the controller uses (the paper's, the scenario's matrix, or a solved one), checked.
 
     A stated P must be symmetric positive definite and satisfy the controller's inequality
     ((13) or (24)) unless ``controller.lmi.allow_violation`` is set.
@@ -134,7 +135,7 @@ def resolve_P(scenario: Scenario) -> np.ndarray:
     from robtrack import lmi
 
     if scenario.controller.P == "solve":
-        return lmi.solve_for_scenario(scenario).P
+        return lmi.solve_for_scenario(scenario)
     result = lmi.checked_given_P(scenario)
     if not result.feasible and not scenario.controller.lmi.allow_violation:
         raise InputError(
@@ -142,7 +143,21 @@ def resolve_P(scenario: Scenario) -> np.ndarray:
             f"margin {result.margin:.4g} <= 0 "
             "(set controller.lmi.allow_violation: true to run anyway)"
         )
-    return result.P
+    return result
+
+
+def run_notes(scenario: Scenario, p_check: PResult | None) -> list[str]:
+    """What every output of this run must say besides its numbers (P provenance, violations)."""
+    if p_check is None:
+        return []
+    source = "solved" if scenario.controller.P == "solve" else "given"
+    notes = [f"P {source}: inequality ({p_check.inequality}) margin {p_check.margin:.4g}"]
+    if not p_check.feasible:
+        notes.append(
+            f"WARNING: P violates inequality ({p_check.inequality}) (margin {p_check.margin:.4g}); "
+            "run anyway because controller.lmi.allow_violation is set"
+        )
+    return notes
 
 
 def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
@@ -192,7 +207,8 @@ def build_system(scenario: Scenario) -> System:
     n = scenario.robot.joints
     plant = build_plant(scenario)
     trajectory = build_trajectory(scenario)
-    P = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else np.eye(2 * n)
+    p_check = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else None
+    P = p_check.P if p_check is not None else np.eye(2 * n)
     x0 = np.zeros(state_size(n))
     q0 = np.asarray(scenario.initial.q, dtype=float)
     dq0 = (
@@ -217,6 +233,7 @@ def build_system(scenario: Scenario) -> System:
         build_switching(scenario),
         x0,
         P,
+        p_check,
     )
 
 
@@ -269,6 +286,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         created=datetime.now(UTC).isoformat(timespec="seconds"),
         P=system.P,
         non_realizable=non_realizable_labels(scenario),
+        notes=run_notes(scenario, system.p_check),
         diverged=bool(diverged),
     )
     return SimulationResult(trace, int(steps), bool(diverged), float(t_end), wall, system)

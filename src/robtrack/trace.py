@@ -48,6 +48,8 @@ class Trace:
     P: np.ndarray | None = None
     #: labels of non-realizable ingredients (true velocity, …); empty for a realizable loop
     non_realizable: list[str] = field(default_factory=list)
+    #: provenance and warnings every output repeats (P solved or given, P violating its LMI)
+    notes: list[str] = field(default_factory=list)
     diverged: bool = False
 
     @property

@@ -1,0 +1,197 @@
+"""Inequalities (13) and (24): checks, solutions re-verified with numpy, CARE, minimum ρ, errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.linalg import solve_continuous_are
+from tests.conftest import CONFIGS
+from tests.test_cli import robtrack
+
+from robtrack import lmi
+
+
+def _check_json(config: str, *extra: str) -> dict:
+    proc = robtrack("solve-p", CONFIGS / config, "--check", "--json", *extra)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
+
+
+@pytest.mark.parametrize(
+    ("config", "expected"), [("case1.yaml", -0.848), ("case1_kv12-2.yaml", -0.064)]
+)
+def test_paper_P_margin_is_reproduced(config, expected):
+    result = _check_json(config)
+    assert round(result["lambda_max_unweighted"], 3) == expected
+    assert result["feasible"] and result["inequality"] == "13"
+    assert result["c"] == pytest.approx(1 / 0.7**2 - 1 / 0.5)
+    # margin = −λ_max(AᵀP + PA + Q + cPBBᵀP) with the default Q = 0.05 I
+    assert result["margin"] == pytest.approx(-expected - 0.05, abs=1e-3)
+    for key in ("P", "feasible", "margin", "c", "inequality", "solver", "status"):
+        assert key in result
+
+
+@st.composite
+def stable_gains(draw):
+    n = draw(st.integers(1, 4))
+    kp = np.diag(draw(st.lists(st.floats(0.5, 30), min_size=n, max_size=n)))
+    kv = np.diag(draw(st.lists(st.floats(0.5, 30), min_size=n, max_size=n)))
+    if draw(st.booleans()):  # a full (still positive definite) kp
+        R = np.eye(n) + 0.2 * np.tril(np.ones((n, n)), -1)
+        kp = R @ kp @ R.T
+    return kp, kv
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    gains=stable_gains(),
+    c=st.sampled_from([0.0408, 0.5, 0.0, -0.5, -3.0]),
+    q=st.floats(0.01, 1.0),
+    objective=st.sampled_from(["min_trace", "max_margin", "min_condition"]),
+)
+def test_every_solution_satisfies_13_by_numpy_eigenvalues(gains, c, q, objective):
+    kp, kv = gains
+    A, B = lmi.closed_loop_matrices(kp, kv)
+    Q = q * np.eye(A.shape[0])
+    res = lmi.solve_13(A, B, Q, c, objective=objective)
+    if not res.feasible:
+        # c > 0 can be infeasible for weak gains: then no P may pass the check either
+        assert c > 0
+        return
+    P = res.P
+    np.testing.assert_allclose(P, P.T, atol=1e-12)
+    assert np.linalg.eigvalsh(P).min() > 0
+    lam = np.linalg.eigvalsh(A.T @ P + P @ A + Q + c * P @ B @ B.T @ P).max()
+    assert lam < 0
+    assert res.margin == pytest.approx(-lam, rel=1e-9, abs=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(gains=stable_gains(), h=st.floats(0.01, 2.0))
+def test_every_solution_satisfies_24(gains, h):
+    kp, kv = gains
+    A, _ = lmi.closed_loop_matrices(kp, kv)
+    H = h * np.eye(A.shape[0])
+    res = lmi.solve_24(A, H)
+    assert res.feasible
+    assert np.linalg.eigvalsh(A.T @ res.P + res.P @ A + H).max() < 0
+    assert np.linalg.eigvalsh(res.P).min() > 0
+
+
+@pytest.mark.parametrize("c", [-0.5, -2.0])
+def test_negative_c_agrees_with_the_riccati_equation(c):
+    # AᵀP + PA + Q − |c| PBBᵀP = 0 is the CARE with R = I/|c|; its stabilizing solution is the
+    # smallest P > 0 satisfying (13), which is what minimum trace converges to.
+    A, B = lmi.closed_loop_matrices(np.diag([12.0, 5.0]), np.diag([12.0, 3.0]))
+    Q = 0.3 * np.eye(4)
+    care = solve_continuous_are(A, B, Q, np.eye(2) / abs(c))
+    assert np.linalg.eigvalsh(lmi.riccati_lhs(care, A, B, Q, c)).max() == pytest.approx(0, abs=1e-9)
+    res = lmi.solve_13(A, B, Q, c, objective="min_trace", margin=1e-9)
+    assert res.feasible
+    assert np.trace(res.P) == pytest.approx(np.trace(care), rel=1e-3)
+    np.testing.assert_allclose(res.P, care, atol=1e-3 * np.abs(care).max())
+
+
+def test_minimum_rho_is_tight():
+    A, B = lmi.closed_loop_matrices(12 * np.eye(2), 12 * np.eye(2))
+    Q, r = 0.05 * np.eye(4), 0.5
+    rho_star, proof = lmi.minimum_rho(A, B, Q, r)
+    assert 0 < rho_star < 0.7
+    assert proof.feasible
+
+    def best(rho):
+        c = lmi.riccati_coefficient(rho, r)
+        return lmi.solve_13(A, B, Q, c, objective="max_margin", margin=0.0)
+
+    assert best(rho_star).feasible and best(rho_star).margin > 0
+    assert not best(0.99 * rho_star).feasible
+
+
+def test_solve_p_reports_and_solves():
+    proc = robtrack("solve-p", CONFIGS / "case1.yaml")
+    assert proc.returncode == 0, proc.stderr
+    assert "satisfied" in proc.stdout and "ρ*" in proc.stdout
+    solved = json.loads(robtrack("solve-p", CONFIGS / "case2.yaml", "--json").stdout)
+    assert solved["inequality"] == "24" and solved["feasible"] and solved["margin"] > 0
+    assert solved["solver"] == "CLARABEL"
+
+
+def test_run_with_solved_P_records_it(tmp_path):
+    proc = robtrack(
+        "run",
+        CONFIGS / "case1.yaml",
+        "--out",
+        tmp_path,
+        "--no-plots",
+        "--set",
+        "controller.P=solve",
+        "--set",
+        "simulation.t_final=0.5",
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    P = np.array(summary["P"])
+    assert P.shape == (4, 4) and not np.allclose(P, lmi.PAPER_P)
+    assert any(note.startswith("P solved") for note in summary["notes"])
+    import h5py
+
+    with h5py.File(tmp_path / "trace.h5") as f:
+        np.testing.assert_allclose(np.asarray(f["P"]), P)
+
+
+def test_violating_P_is_refused_unless_allowed(tmp_path):
+    args = (
+        "run",
+        CONFIGS / "case1_kv12-2.yaml",
+        "--out",
+        tmp_path,
+        "--no-plots",
+        "--set",
+        "controller.lmi.Q=0.5",
+        "--set",
+        "simulation.t_final=0.2",
+    )
+    refused = robtrack(*args)
+    assert refused.returncode == 2 and "violates inequality (13)" in refused.stderr
+    allowed = robtrack(*args, "--set", "controller.lmi.allow_violation=true")
+    assert allowed.returncode == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert any("WARNING: P violates" in note for note in summary["notes"])
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("controller.kv=[-1, 2]", "not Hurwitz"),
+        ("controller.rho=5", "ρ² = 25 > r"),
+        ("controller.P=[[1, 2, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]", "not symmetric"),
+        (
+            "controller.P=[[1, 0, 0, 0], [0, -1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]",
+            "not positive definite",
+        ),
+    ],
+)
+def test_solve_p_bad_input_exits_2(override, needle):
+    proc = robtrack("solve-p", CONFIGS / "case1.yaml", "--check", "--set", override)
+    assert proc.returncode == 2, proc.stdout
+    assert needle in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_infeasible_13_exits_2():
+    # weak gains and a tiny ρ: c is large and no P exists
+    proc = robtrack(
+        "solve-p",
+        CONFIGS / "case1.yaml",
+        "--set",
+        "controller.rho=0.01",
+        "--set",
+        "controller.kp=[1, 1]",
+        "--set",
+        "controller.kv=[1, 1]",
+    )
+    assert proc.returncode == 2
+    assert "infeasible" in proc.stderr
