@@ -78,3 +78,20 @@ def linear_scenario(**over):
     }
     overrides = [f"{k.replace('__', '.')}={v}" for k, v in over.items()]
     return scenario_from_dict(tree, "<linear>", overrides)
+
+
+CHEN_LOADS = [
+    {"m1": 1.0, "m2": 10.0, "l1": 1.0, "l2": 1.0, "g": 9.8, "alpha": [0.0] * 6},
+    {"m1": 1.0, "m2": 5.0, "l1": 1.0, "l2": 1.0, "g": 9.8, "alpha": [0.0] * 6},
+]
+
+
+def chen1994_numpy(q, dq, load):
+    """Independent numpy statement of the 1994 point-mass arm: M, C, G (docs/baseline-hinf.md)."""
+    m1, m2, l1, l2, g = (load[k] for k in ("m1", "m2", "l1", "l2", "g"))
+    a = m2 * l1 * l2
+    c, s = np.cos(q[0] - q[1]), np.sin(q[0] - q[1])
+    M = np.array([[(m1 + m2) * l1**2, a * c], [a * c, m2 * l2**2]])
+    C = a * s * np.array([[0.0, dq[1]], [-dq[0], 0.0]])
+    G = np.array([-(m1 + m2) * l1 * g * np.sin(q[0]), -m2 * l2 * g * np.sin(q[1])])
+    return M, C, G

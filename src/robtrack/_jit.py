@@ -5,8 +5,8 @@
 branch from every division in the hot loop (the kernel detects non-finite states itself).
 
 numba invalidates a cached function only when *its own* source file changes, not when a function
-it calls does. The cache therefore lives in a folder named after a hash of all of robtrack's
-compiled modules, so an edit anywhere in the kernel's call tree (or an upgrade) recompiles.
+it calls does. The cache therefore lives in a folder named after a hash of robtrack's modules,
+so an edit anywhere in the kernel's call tree (or an upgrade) recompiles.
 ``NUMBA_CACHE_DIR`` still wins when the user sets it.
 """
 
@@ -19,27 +19,14 @@ from pathlib import Path
 import numba as nb
 
 _PACKAGE = Path(__file__).resolve().parent
-_COMPILED_MODULES = (
-    "_jit.py",
-    "layout.py",
-    "dynamics.py",
-    "signals.py",
-    "observer.py",
-    "controllers.py",
-    "closed_loop.py",
-    "kernel.py",
-    "models/planar2.py",
-    "models/point_masses.py",
-)
 
 
 def _source_hash() -> str:
+    """A hash of every module of the package (any of them may be in the kernel's call tree)."""
     digest = hashlib.sha256()
-    for name in _COMPILED_MODULES:
-        path = _PACKAGE / name
-        if path.exists():
-            digest.update(name.encode())
-            digest.update(path.read_bytes())
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 

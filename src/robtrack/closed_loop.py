@@ -82,7 +82,7 @@ def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
         w[e + j] = w[q + j] - w[qd + j]
         w[de + j] = w[dq + j] - w[dqd + j]
     velocity_estimate(obs_kind, w, lay[L.OBS_PARAMS], w, e_hat2, de, o.S_HAT, n)
-    d_estimate = control_law(lay, t, w, estimate, n, m, model, ctrl_kind)
+    d_estimate = control_law(lay, t, w, estimate, n, m, model, ctrl_kind, load_index)
 
     mass, cor, bias, force, ddq = (
         o.MASS,

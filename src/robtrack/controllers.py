@@ -24,19 +24,26 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
+from robtrack.baselines import COMPUTED_TORQUE, HINF, nominal_model_law
 from robtrack.dynamics import full_regressor
 
 #: controller kinds
 PD = 0
 THEOREM1 = 1
 THEOREM2 = 2
-CONTROLLER_KINDS = {"pd": PD, "theorem1": THEOREM1, "theorem2": THEOREM2}
+CONTROLLER_KINDS = {
+    "pd": PD, "theorem1": THEOREM1, "theorem2": THEOREM2,
+    "hinf": HINF, "computed_torque": COMPUTED_TORQUE,
+}  # fmt: skip
+#: controllers built on a nominal model (robtrack.baselines)
+NOMINAL_MODEL = frozenset({"hinf", "computed_torque"})
 #: controllers that carry an adaptive scalar estimate
 ADAPTIVE = frozenset({"theorem1", "theorem2"})
 
 # Indices into Controller.params.
-GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT = range(8)
-N_PARAMS = 8
+(GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT,
+ BETA, NOMINAL_ROW, HINF_RATE) = range(11)  # fmt: skip
+N_PARAMS = 11
 
 
 class Controller(NamedTuple):
@@ -54,12 +61,13 @@ class Controller(NamedTuple):
 
 
 @inline_jit
-def control_law(lay, t, w, estimate, n, n_theta, model, kind):
+def control_law(lay, t, w, estimate, n, n_theta, model, kind, load_index):
     """Evaluate τ [N·m] into w[lay[TAU]] and return the estimate's time derivative [1/s].
 
     Reads e, ŝ, q, q_d, q̇_d, q̈_d from the scratch ``w`` and the controller's settings from
     ``w`` too, at the offsets in ``lay`` (see :mod:`robtrack.layout`); ``t`` [s] is the time and
-    ``estimate`` the current φ̂ (Theorem 1) or Ŷ (Theorem 2).
+    ``estimate`` the current φ̂ (Theorem 1) or Ŷ (Theorem 2); ``load_index`` is the active
+    load's row, which only the ``switched`` nominal model of the baselines may use.
     """
     o = L.scratch_offsets(n, n_theta)
     prm = lay[L.CTRL_PARAMS]
@@ -79,6 +87,13 @@ def control_law(lay, t, w, estimate, n, n_theta, model, kind):
         w[v + i] = vi
         w[dq_hat + i] = w[dqd + i] + w[s_hat + i]
         w[robust + i] = 0.0
+
+    if kind == HINF or kind == COMPUTED_TORQUE:
+        nominal_model_law(
+            lay, w, n, n_theta, model, kind, load_index, w[prm + BETA], w[prm + HINF_RATE],
+            int(w[prm + NOMINAL_ROW]), w[prm + TORQUE_LIMIT],
+        )  # fmt: skip
+        return 0.0
 
     d_estimate = 0.0
     if kind != PD:
@@ -157,10 +172,12 @@ def evaluate_control_law(
     dqd: np.ndarray,
     ddqd: np.ndarray,
     estimate: float,
+    load: int = 1,
 ) -> tuple[np.ndarray, float]:
     """τ [N·m] and the estimate's derivative at one instant, by the compiled law.
 
-    ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor.
+    ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor and
+    the nominal model; ``load`` (1-based) is the active load, for ``nominal_load: switched``.
     """
     from robtrack.observer import HIGH_GAIN, Observer
     from robtrack.signals import Disturbance, Trajectory
@@ -181,6 +198,6 @@ def evaluate_control_law(
     ):
         w[offset : offset + n] = value
     d_estimate = control_law(
-        lay, float(t), w, float(estimate), n, plant.n_theta, plant.model_id, ctrl.kind
+        lay, float(t), w, float(estimate), n, plant.n_theta, plant.model_id, ctrl.kind, load - 1
     )
     return w[o.TAU : o.TAU + n].copy(), float(d_estimate)

@@ -16,11 +16,12 @@ import math
 import numpy as np
 
 from robtrack._jit import jit
-from robtrack.models import planar2, point_masses
+from robtrack.models import chen1994, planar2, point_masses
 
 # Model ids, as registered in robtrack.models.MODELS.
 PLANAR2 = 0
 POINT_MASSES = 1
+CHEN1994 = 2
 
 
 @jit
@@ -28,6 +29,8 @@ def inertia(model_id, w, q, theta, out, n, aux):
     """M(q) [kg·m²] of the model into w[out : out + n²]."""
     if model_id == PLANAR2:
         planar2.inertia(w, q, theta, out, n, aux)
+    elif model_id == CHEN1994:
+        chen1994.inertia(w, q, theta, out, n, aux)
     else:
         point_masses.inertia(w, q, theta, out, n, aux)
 
@@ -37,6 +40,8 @@ def coriolis(model_id, w, q, dq, theta, out, n, aux):
     """C(q, q̇) [kg·m²/s] into w[out : out + n²]."""
     if model_id == PLANAR2:
         planar2.coriolis(w, q, dq, theta, out, n, aux)
+    elif model_id == CHEN1994:
+        chen1994.coriolis(w, q, dq, theta, out, n, aux)
     else:
         point_masses.coriolis(w, q, dq, theta, out, n, aux)
 
@@ -46,6 +51,8 @@ def gravity(model_id, w, q, theta, out, n, aux):
     """G(q) [N·m] into w[out : out + n]."""
     if model_id == PLANAR2:
         planar2.gravity(w, q, theta, out, n, aux)
+    elif model_id == CHEN1994:
+        chen1994.gravity(w, q, theta, out, n, aux)
     else:
         point_masses.gravity(w, q, theta, out, n, aux)
 
@@ -78,6 +85,8 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
     p = n_theta + 3 * n
     if model_id == PLANAR2:
         planar2.regressor(w, q, dq, ddq, out, n, p, aux)
+    elif model_id == CHEN1994:
+        chen1994.regressor(w, q, dq, ddq, out, n, p, aux)
     else:
         point_masses.regressor(w, q, dq, ddq, out, n, p, aux)
     for i in range(n):

@@ -186,7 +186,7 @@ class LMISettings(Strict):
 class Controller(Strict):
     """Control law and its gains (defaults: the paper's values)."""
 
-    type: Literal["theorem1", "theorem2", "pd"] = "theorem1"
+    type: Literal["theorem1", "theorem2", "pd", "hinf", "computed_torque"] = "theorem1"
     kp: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s²]")
     kv: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s]")
     M0: Literal["identity"] | Vector | Matrix = "identity"
@@ -206,6 +206,24 @@ class Controller(Strict):
     regressor: Literal["estimated", "desired"] = "estimated"
     linear_gain: Literal["rho", "r"] = Field("rho", description="Theorem 1's z/(2ρ²) or z/(2r)")
     torque_limit: Positive | None = Field(None, description="|τ_j| ≤ limit [N·m]")
+    # baselines (hinf, computed_torque)
+    beta: Positive = Field(0.01, description="hinf: the gain 1/β of −(ė + e)/β")
+    gamma_h: Positive | None = Field(None, description="hinf: attenuation level γ_h (None: ∞)")
+    hinf_rate: Positive = Field(
+        1.0, description="hinf: λ = T11⁻¹T12 (1: the simplified form Q1 = Q2, Q12 = 0) [1/s]"
+    )
+    nominal_load: int | Literal["switched"] = Field(
+        1, description="nominal model of hinf/computed_torque: a load number, or 'switched'"
+    )
+
+    @model_validator(mode="after")
+    def _check_hinf(self) -> Controller:
+        if self.type == "hinf" and self.gamma_h is not None and not self.beta < self.gamma_h**2:
+            raise ValueError(
+                f"hinf needs beta < gamma_h**2, got beta = {self.beta:g}, "
+                f"gamma_h**2 = {self.gamma_h**2:g}"
+            )
+        return self
 
 
 class Simulation(Strict):
@@ -277,9 +295,14 @@ class Scenario(Strict):
                     raise ValueError(f"disturbance.{i}.joints: joint {bad[0]} outside 1..{n}")
         sw = self.switching
         loads = [*(sw.loads or []), sw.initial_load]
+        if self.controller.nominal_load != "switched":
+            loads.append(self.controller.nominal_load)
         bad_loads = [k for k in loads if not 1 <= k <= n_loads]
         if bad_loads:
-            raise ValueError(f"switching: load {bad_loads[0]} outside 1..{n_loads} (robot.loads)")
+            raise ValueError(
+                f"switching/controller.nominal_load: load {bad_loads[0]} outside 1..{n_loads} "
+                "(robot.loads)"
+            )
         return self
 
     def to_yaml(self) -> str:

@@ -67,6 +67,11 @@ def non_realizable_labels(scenario: Scenario) -> list[str]:
     labels = []
     if scenario.observer.type == "none":
         labels.append("true velocity (observer.type: none): non-realizable reference")
+    if (
+        scenario.controller.type in ctl.NOMINAL_MODEL
+        and scenario.controller.nominal_load == "switched"
+    ):
+        labels.append("the controller is told the active load σ (nominal_load: switched): oracle")
     return labels
 
 
@@ -173,6 +178,9 @@ def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
     params[ctl.LEAKAGE] = c.leakage
     params[ctl.ESTIMATE_MAX] = np.inf if c.projection is None else c.projection
     params[ctl.TORQUE_LIMIT] = np.inf if c.torque_limit is None else c.torque_limit
+    params[ctl.BETA] = c.beta
+    params[ctl.HINF_RATE] = c.hinf_rate
+    params[ctl.NOMINAL_ROW] = -1.0 if c.nominal_load == "switched" else c.nominal_load - 1
     contiguous = np.ascontiguousarray
     return ctl.Controller(
         ctl.CONTROLLER_KINDS[c.type],

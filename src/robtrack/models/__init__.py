@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robtrack.models import planar2, point_masses
+from robtrack.models import chen1994, planar2, point_masses
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,9 @@ MODELS: dict[str, ModelSpec] = {
         point_masses.LOAD_FIELDS,
         point_masses.theta_from_load,
         lambda load: len(load["masses"]),  # type: ignore[arg-type]
+    ),
+    "chen1994": ModelSpec(
+        "chen1994", 2, chen1994.LOAD_FIELDS, chen1994.theta_from_load, lambda load: 2
     ),
 }
 

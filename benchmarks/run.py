@@ -1,0 +1,311 @@
+"""robtrack's benchmarks: `make bench`. Prints one table and writes benchmarks/results.json.
+
+Everything is measured in this one process run (subprocesses for the command-line figures), on
+whatever machine runs it; medians over repetitions. Long horizons live here, not in the tests.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import robtrack
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from reference_loop import CaseOne, rk4
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE1 = ROOT / "configs" / "case1.yaml"
+COMPARE_HORIZON = 1.0  # [s] horizon of the side-by-side comparisons (the Python loops are slow)
+SOLVER_TIME_LIMIT = 120.0  # [s] a solve_ivp configuration still running then is reported as such
+
+
+def median_time(fn, repeat: int) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), out
+
+
+def scenario(*overrides: str):
+    return robtrack.load_scenario(CASE1, list(overrides))
+
+
+def kernel_rate(*overrides: str, repeat: int = 5) -> dict:
+    sc = scenario(*overrides)
+    robtrack.simulate(sc)  # compile or load the cache
+    walls = [robtrack.simulate(sc).wall_time_s for _ in range(repeat)]
+    res = robtrack.simulate(sc)
+    wall = statistics.median(walls)
+    return {"steps": res.steps, "wall_s": wall, "steps_per_s": res.steps / wall}
+
+
+def cli_time(*args: str, env: dict | None = None, repeat: int = 3) -> float:
+    def once():
+        subprocess.run(
+            [sys.executable, "-m", "robtrack", *args],
+            check=True,
+            capture_output=True,
+            env={**os.environ, **(env or {})},
+            cwd=ROOT,
+        )
+
+    return median_time(once, repeat)[0]
+
+
+def comparisons() -> list[dict]:
+    """robtrack vs a numpy RK4 loop and solve_ivp on the same case 1 loop, same horizon."""
+    horizon = COMPARE_HORIZON
+    sc = scenario(f"simulation.t_final={horizon}")
+    system = robtrack.build_system(sc)
+    dt = sc.simulation.dt
+    sw = system.switching
+    switch_times, switch_loads = sw.switching_times(dt), sw.switch_loads
+    grid = np.round(np.arange(0, horizon + 1e-12, 1e-3), 12)
+
+    ref_sc = scenario(f"simulation.t_final={horizon}", "simulation.dt=2.5e-5")
+    ref = robtrack.simulate(ref_sc).trace
+    ref_e = ref.e
+
+    def deviation(times, e):
+        idx = np.searchsorted(ref.time, times - 1e-9)
+        return float(np.abs(e - ref_e[idx]).max())
+
+    rows = []
+    robtrack.simulate(sc)
+    t_rt, res = median_time(lambda: robtrack.simulate(sc), 5)
+    rows.append(
+        {
+            "method": "robtrack RK4 (numba)",
+            "wall_s": t_rt,  # all of simulate(): packing, kernel, unpacking
+            "evaluations": 4 * res.steps,
+            "max_dev_rad": deviation(res.trace.time, res.trace.e),
+        }
+    )
+
+    loop = CaseOne(switch_times, switch_loads, eps=sc.observer.eps)
+    t_np, (times, errors, steps) = median_time(lambda: rk4(loop, horizon, dt), 1)
+    rows.append(
+        {
+            "method": "numpy RK4 loop",
+            "wall_s": t_np,
+            "evaluations": 4 * steps,
+            "max_dev_rad": deviation(times, errors),
+        }
+    )
+
+    for method, tol in (
+        ("RK45", "default"),
+        ("RK45", "tight"),
+        ("LSODA", "default"),
+        ("LSODA", "tight"),
+    ):
+        row = _timed_solve_ivp(loop, horizon, grid, method, tol)
+        if "e" in row:
+            row["max_dev_rad"] = deviation(np.asarray(row.pop("t")), np.asarray(row.pop("e")))
+        rows.append(row)
+    base = rows[0]["wall_s"]
+    for row in rows:
+        row["ratio_vs_robtrack"] = row["wall_s"] / base
+    return rows
+
+
+def _solve_ivp_worker(loop, horizon, grid, method, tol, queue) -> None:
+    kw = {} if tol == "default" else {"rtol": 1e-8, "atol": 1e-10}
+    start = time.perf_counter()
+    sol = solve_ivp(loop.rhs, (0, horizon), loop.x0(), method=method, t_eval=grid, **kw)
+    wall = time.perf_counter() - start
+    e = sol.y[0:2].T - np.array([loop.desired(t)[0] for t in sol.t])
+    queue.put(
+        {
+            "wall_s": wall,
+            "evaluations": int(sol.nfev),
+            "t": sol.t.tolist(),
+            "e": e.tolist(),
+            "status": sol.message,
+        }
+    )
+
+
+def _timed_solve_ivp(loop, horizon, grid, method, tol) -> dict:
+    """One solve_ivp run in a child process, abandoned after SOLVER_TIME_LIMIT seconds."""
+    import multiprocessing as mp
+
+    queue = mp.Queue()
+    proc = mp.Process(target=_solve_ivp_worker, args=(loop, horizon, grid, method, tol, queue))
+    proc.start()
+    proc.join(SOLVER_TIME_LIMIT)
+    name = f"solve_ivp {method} ({tol} tol)"
+    if proc.is_alive():
+        proc.terminate()
+        proc.join()
+        return {
+            "method": name,
+            "wall_s": float("inf"),
+            "evaluations": -1,
+            "max_dev_rad": float("nan"),
+            "status": f"not finished after {SOLVER_TIME_LIMIT:g} s",
+        }
+    return {"method": name, **queue.get()}
+
+
+def scaling() -> dict:
+    out: dict = {"horizon": [], "dt": [], "joints": []}
+    for horizon in (5, 20, 80):
+        out["horizon"].append(
+            {"t_final": horizon, **kernel_rate(f"simulation.t_final={horizon}", repeat=3)}
+        )
+    for dt in (1e-4, 2e-4, 5e-4):
+        out["dt"].append(
+            {"dt": dt, **kernel_rate(f"simulation.dt={dt}", "simulation.record_dt=1e-3", repeat=3)}
+        )
+    for n in (2, 4, 8):
+        tree = robtrack.scenario.read_yaml(CASE1)
+        tree["robot"] = {
+            "model": "point_masses",
+            "loads": [
+                {"masses": [1.0 + 0.1 * j for j in range(n)], "alpha": [0.5, 0.1, 0.05] * n},
+                {"masses": [2.0 + 0.1 * j for j in range(n)], "alpha": [1.0, 0.2, 0.1] * n},
+            ],
+        }
+        tree["initial"] = {"q": [0.3] * n}
+        tree["trajectory"] = {
+            "joints": [{"terms": [{"amplitude": 0.5, "frequency": 1.0 + j}]} for j in range(n)]
+        }
+        tree["controller"].update({"kp": [12.0] * n, "kv": [12.0] * n, "P": "solve"})
+        sc = robtrack.scenario_from_dict(tree)
+        robtrack.simulate(sc)
+        walls = [robtrack.simulate(sc).wall_time_s for _ in range(3)]
+        wall = statistics.median(walls)
+        out["joints"].append(
+            {
+                "n": n,
+                "steps": sc.simulation.n_steps,
+                "wall_s": wall,
+                "steps_per_s": sc.simulation.n_steps / wall,
+            }
+        )
+    return out
+
+
+def end_to_end() -> dict:
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "robtrack", "run", str(CASE1), "--no-plots", "--out", out],
+            check=True,
+            capture_output=True,
+            env={**os.environ, "ROBTRACK_CACHE_DIR": cache},
+        )
+        first = time.perf_counter() - start
+        warm = cli_time(
+            "run", str(CASE1), "--no-plots", "--out", out, env={"ROBTRACK_CACHE_DIR": cache}
+        )
+        with_plots = cli_time(
+            "run", str(CASE1), "--out", out, env={"ROBTRACK_CACHE_DIR": cache}, repeat=1
+        )
+    help_time = cli_time("--help")
+    # where a warm run's time goes, measured in-process
+    imports = cli_time_python("import robtrack.simulation, robtrack.kernel, robtrack.io")
+    sc = scenario()
+    res = robtrack.simulate(sc)
+    with tempfile.TemporaryDirectory() as out:
+        t_h5, _ = median_time(lambda: robtrack.write_trace(Path(out) / "trace.h5", res.trace), 3)
+        from robtrack.plots import plot_run
+
+        t_plots, _ = median_time(lambda: plot_run(res.trace, Path(out) / "figures", "case1"), 1)
+    t_build, _ = median_time(lambda: robtrack.build_system(sc), 3)
+    return {
+        "first_run_s": first,
+        "warm_run_no_plots_s": warm,
+        "warm_run_with_plots_s": with_plots,
+        "help_s": help_time,
+        "profile": {
+            "imports_s": imports,
+            "build_system_s": t_build,
+            "kernel_s": res.wall_time_s,
+            "write_trace_s": t_h5,
+            "figures_s": t_plots,
+        },
+    }
+
+
+def cli_time_python(code: str) -> float:
+    def once():
+        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+    return median_time(once, 3)[0]
+
+
+def main() -> None:
+    results = {
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+        "robtrack_version": robtrack.__version__,
+        "kernel_case1_20s": kernel_rate(),
+        "comparisons_horizon_s": COMPARE_HORIZON,
+        "comparisons": comparisons(),
+        "scaling": scaling(),
+        "end_to_end": end_to_end(),
+    }
+    k = results["kernel_case1_20s"]
+    print(
+        f"robtrack kernel, case 1, 20 s: {k['steps']} steps in {k['wall_s']:.3f} s = "
+        f"{k['steps_per_s'] / 1e6:.2f} M RK4 steps/s"
+    )
+    print(
+        f"\nSame closed loop over {COMPARE_HORIZON:g} s "
+        "(accuracy: max |e - e_ref|, ref = robtrack at dt = 2.5e-5)"
+    )
+    print(
+        f"{'method':34s} {'wall [s]':>9s} {'x robtrack':>10s} {'RHS evals':>10s} "
+        f"{'max dev [rad]':>14s}"
+    )
+    for row in results["comparisons"]:
+        print(
+            f"{row['method']:34s} {row['wall_s']:9.3f} {row['ratio_vs_robtrack']:10.1f} "
+            f"{row['evaluations']:10d} {row['max_dev_rad']:14.3e}  {row.get('status', '')}"
+        )
+    s = results["scaling"]
+    print(
+        "\nScaling: "
+        + "; ".join(f"t_final {r['t_final']} s: {r['wall_s']:.3f} s" for r in s["horizon"])
+    )
+    print(
+        "         "
+        + "; ".join(f"dt {r['dt']:g}: {r['steps_per_s'] / 1e6:.2f} M steps/s" for r in s["dt"])
+    )
+    print(
+        "         "
+        + "; ".join(f"n = {r['n']}: {r['steps_per_s'] / 1e6:.2f} M steps/s" for r in s["joints"])
+    )
+    e = results["end_to_end"]
+    print(
+        f"\nEnd to end: first run (compiling) {e['first_run_s']:.1f} s; warm `run --no-plots` "
+        f"{e['warm_run_no_plots_s']:.2f} s; with figures {e['warm_run_with_plots_s']:.2f} s; "
+        f"`--help` {e['help_s']:.2f} s"
+    )
+    print("Warm run profile: " + ", ".join(f"{k} {v:.3f} s" for k, v in e["profile"].items()))
+    path = Path(__file__).resolve().parent / "results.json"
+    path.write_text(json.dumps(results, indent=2, default=str) + "\n")
+    print(f"\nwrote {path.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()
