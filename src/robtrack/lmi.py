@@ -182,8 +182,8 @@ def solve_13(
     """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
 
     c > 0: Schur complement [[AᵀP + PA + Q + mI, PB], [BᵀP, −I/c]] ≤ 0, an LMI in P.
-    c < 0: in X = P⁻¹, [[XAᵀ + AX + cBBᵀ + mI, X], [X, −Q⁻¹]] ≤ 0 (the margin is then applied
-    in X's coordinates; the margin reported is always re-measured on P).
+    c < 0: in X = P⁻¹, [[XAᵀ + AX + cBBᵀ, X], [X, −(Q + mI)⁻¹]] ≤ 0 (for ``max_margin`` the
+    margin is maximised in X's coordinates). The margin reported is always re-measured on P.
     c = 0: the Lyapunov LMI AᵀP + PA + Q ≤ −mI.
     """
     cp = _cvxpy()
@@ -196,8 +196,14 @@ def solve_13(
     extra = t if t is not None else margin
     if c < 0:
         X = cp.Variable((N, N), symmetric=True)
-        Q_inv = np.linalg.inv(Q)
-        top = X @ A.T + A @ X + c * (B @ B.T) + extra * eye
+        if t is None:
+            # The margin goes into the weight, Q + mI: exactly "(13) ≤ −mI" in P's coordinates
+            # (a margin added in X's coordinates shrinks by λ_min(P)² and drowns in round-off).
+            Q_inv = np.linalg.inv(Q + margin * eye)
+            top = X @ A.T + A @ X + c * (B @ B.T)
+        else:
+            Q_inv = np.linalg.inv(Q)
+            top = X @ A.T + A @ X + c * (B @ B.T) + t * eye
         lmi = cp.bmat([[top, X], [X, -Q_inv]])
         constraints = [0.5 * (lmi + lmi.T) << 0]
         variable = X
