@@ -146,6 +146,31 @@ def integrate(
     )
 
 
+_ENTRY_POINTS: dict[tuple[int, ...], object] = {}
+
+
+def entry_point(args: tuple, variant: tuple[int, int, int, int, int]):
+    """The compiled kernel for one (n, m, model, observer kind, controller kind), callable.
+
+    numba resolves ``literally`` arguments anew on every call through the dispatcher, which
+    costs about 50 ms; the compiled overload's own entry point does not. ``args`` are the
+    kernel's arguments before the variant, used once to compile (or load) the overload.
+    """
+    if variant not in _ENTRY_POINTS:
+        x0, dt, _, _, *rest = args
+        # a zero-step run on copies: the scratch's caches stay as pack() left them
+        copies = [a.copy() if isinstance(a, np.ndarray) else a for a in rest]
+        integrate(x0, dt, 0, 1, *copies, *variant)
+        for signature, compiled in integrate.overloads.items():
+            literals = tuple(getattr(t, "literal_value", None) for t in signature[-len(variant) :])
+            if literals == tuple(variant):
+                _ENTRY_POINTS[variant] = compiled.entry_point
+                break
+        else:  # pragma: no cover - numba always records the literal overload
+            return integrate
+    return _ENTRY_POINTS[variant]
+
+
 def is_compiled_on_disk() -> bool:
     """Whether numba's on-disk cache already holds a compiled kernel (best effort)."""
     try:

@@ -247,7 +247,7 @@ def build_system(scenario: Scenario) -> System:
 
 def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
     """Run one scenario and return its trace (partial if it diverged)."""
-    from robtrack.kernel import integrate
+    from robtrack.kernel import entry_point
 
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
@@ -258,20 +258,13 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     sw = system.switching
     variant = (n, system.plant.n_theta, system.plant.model_id, system.observer.kind,
                system.controller.kind)  # fmt: skip
-    args = (
-        sw.initial_load,
-        sw.switch_steps,
-        sw.switch_loads,
-        lay,
-        w,
-        sim.position_bound,
-        *variant,
-    )
-    integrate(system.x0, sim.dt, 0, 1, *args)  # loads the compiled kernel outside the timing
+    kernel_args = (
+        system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
+        sw.switch_loads, lay, w, sim.position_bound,
+    )  # fmt: skip
+    kernel = entry_point(kernel_args, variant)  # compiles or loads it outside the timing
     start = _time.perf_counter()
-    times, states, q_d, tau, omega, sigma, steps, diverged = integrate(
-        system.x0, sim.dt, sim.n_steps, sim.stride, *args
-    )
+    times, states, q_d, tau, omega, sigma, steps, diverged = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt
     switch_times = sw.switching_times(sim.dt)
