@@ -166,6 +166,61 @@ def solve_p(
 
 
 @app.command()
+def compare(
+    sweep_file: Annotated[Path, typer.Argument(help="Sweep YAML file.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="Output folder (default results/<sweep name>/).")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Worker processes (default: all cores).")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Skip runs already finished with the same scenario.")
+    ] = False,
+    no_traces: Annotated[
+        bool, typer.Option("--no-traces", help="Keep only summaries (large sweeps).")
+    ] = False,
+    executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Dask scheduler address.")
+    ] = None,
+) -> None:
+    """Run a sweep (variants × grid × seeds) in parallel; write summary.csv, stats and figures."""
+
+    def body() -> int:
+        from robtrack.batch import run_sweep
+        from robtrack.errors import InputError
+        from robtrack.sweep import load_sweep
+
+        if executor not in ("local", "dask"):
+            raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
+        if workers is not None and workers < 1:
+            raise InputError("--workers: needs a positive number")
+        sweep, runs = load_sweep(sweep_file)
+        target = out or Path("results") / sweep.name
+        typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
+        outcome = run_sweep(
+            sweep,
+            runs,
+            target,
+            workers=workers,
+            resume=resume,
+            keep_traces=not no_traces,
+            executor=executor,
+            scheduler=scheduler,
+        )
+        statuses = [row["status"] for row in outcome.rows]
+        typer.echo(
+            f"executed {outcome.executed}, reused {outcome.reused}; ok {statuses.count('ok')}, "
+            f"diverged {statuses.count('diverged')}, failed {statuses.count('error')}"
+        )
+        typer.echo(f"wrote {target / 'summary.csv'}")
+        return EXIT_OK
+
+    _guard(body)
+
+
+@app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
     set_: SetOption = None,
@@ -174,18 +229,28 @@ def validate(
 
     def body() -> int:
         from robtrack.errors import InputError
-        from robtrack.scenario import load_scenario
+        from robtrack.scenario import load_scenario, read_yaml
         from robtrack.simulation import build_system
+        from robtrack.sweep import load_sweep
+
+        def check(path: Path) -> str:
+            if "base" in read_yaml(path):
+                _, runs = load_sweep(path)
+                for run in runs:
+                    build_system(run.scenario)
+                return f"sweep of {len(runs)} runs"
+            build_system(load_scenario(path, set_ or []))
+            return "scenario"
 
         failed = 0
         for path in files:
             try:
-                _in_file(path, lambda p=path: build_system(load_scenario(p, set_ or [])))
+                kind = _in_file(path, lambda p=path: check(p))
             except InputError as exc:
                 typer.echo(f"robtrack: error: {exc}", err=True)
                 failed += 1
             else:
-                typer.echo(f"{path}: ok")
+                typer.echo(f"{path}: ok ({kind})")
         return EXIT_INVALID if failed else EXIT_OK
 
     _guard(body)

@@ -26,16 +26,35 @@ def default_out_dir(scenario: Scenario) -> Path:
     return Path("results") / scenario.name
 
 
+def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
+    """summary.json's content: the metrics plus what produced them."""
+    trace = result.trace
+    summary = summarize(result, scenario.output.final_window)
+    summary["scenario"] = scenario.name
+    summary["controller"] = scenario.controller.type
+    summary["realizable"] = not trace.non_realizable
+    summary["non_realizable"] = trace.non_realizable
+    summary["notes"] = trace.notes
+    summary["P"] = trace.P.tolist() if trace.P is not None else None
+    summary["robtrack_version"] = trace.robtrack_version
+    summary["status"] = "diverged" if result.diverged else "ok"
+    return summary
+
+
 def run_scenario(
     scenario: Scenario,
     out_dir: str | Path | None = None,
     plots: bool | None = None,
     announce: bool = False,
+    trace: bool = True,
+    extra: dict[str, Any] | None = None,
 ) -> RunOutcome:
     """Simulate ``scenario`` and write trace.h5, summary.json, scenario.yaml and figures.
 
     Everything that can be invalid (the scenario, P) is checked before the first file is written,
-    so an invalid input leaves an existing results folder untouched.
+    so an invalid input leaves an existing results folder untouched. ``trace=False`` skips
+    trace.h5 (large sweeps); ``extra`` keys are added to summary.json, which is written last, so
+    a folder with a summary.json holds a finished run.
     """
     system = build_system(scenario)  # raises InputError before anything is written
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
@@ -43,28 +62,18 @@ def run_scenario(
         from robtrack.kernel import is_compiled_on_disk
 
         if not is_compiled_on_disk():
-            print(
-                "robtrack: compiling the simulation kernel (first run only, about 20 s)...",
-                file=sys.stderr,
-                flush=True,
-            )
+            print("robtrack: compiling the simulation kernel (first run only, about 10 s)...",
+                  file=sys.stderr, flush=True)  # fmt: skip
     result = simulate(scenario, system)
-    trace = result.trace
-    summary = summarize(result, scenario.output.final_window)
-    summary["scenario"] = scenario.name
-    summary["controller"] = scenario.controller.type
-    summary["realizable"] = not trace.non_realizable
-    summary["non_realizable"] = trace.non_realizable
-    summary["P"] = trace.P.tolist() if trace.P is not None else None
-    summary["notes"] = trace.notes
-    summary["robtrack_version"] = trace.robtrack_version
+    summary = {**run_summary(result, scenario), **(extra or {})}
     out.mkdir(parents=True, exist_ok=True)
-    write_trace(out / "trace.h5", trace)
+    if trace:
+        write_trace(out / "trace.h5", result.trace)
     write_text(out / "scenario.yaml", scenario.to_yaml())
-    write_json(out / "summary.json", summary)
     figures: list[Path] = []
     if scenario.output.plots if plots is None else plots:
         from robtrack.plots import plot_run
 
-        figures = plot_run(trace, out / "figures", scenario.name)
+        figures = plot_run(result.trace, out / "figures", scenario.name)
+    write_json(out / "summary.json", summary)
     return RunOutcome(result, summary, out, figures)

@@ -37,6 +37,11 @@ def summarize(result: SimulationResult, final_window: float = 5.0) -> dict[str, 
         "rms_error_final": _rms(trace.e[final]),
         "peak_torque": _max_abs(trace.tau),
         "rms_torque": _rms(trace.tau),
+        "torque_range": (
+            (trace.tau.max(axis=0) - trace.tau.min(axis=0)).tolist()
+            if trace.tau.shape[0]
+            else [float("nan")] * trace.tau.shape[1]
+        ),
         "final_estimate": float(trace.estimate[-1]) if trace.estimate.size else float("nan"),
         "switches": int(trace.switch_times.size),
         "diverged": bool(trace.diverged),

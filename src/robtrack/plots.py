@@ -132,3 +132,107 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
         plot_estimate(trace, out_dir / "estimate.png", name),
         plot_observer(trace, out_dir / "observer.png", name),
     ]
+
+
+# --- sweeps ----------------------------------------------------------------------------------
+
+
+def plot_sweep(rows: list[dict], runs: list, out_dir: str | Path) -> list[Path]:
+    """A sweep's figures: per variant the envelope of ‖e(t)‖ across its runs, box plots of the
+    final error and peak torque by variant, and (when traces were kept and there are at most
+    four variants) the paper's Figures 5–6 layout comparing the variants' first runs per link."""
+    out = Path(out_dir) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    paths: list[Path] = []
+    variants = list(dict.fromkeys(row["variant"] for row in rows))
+    by_variant = {v: [r for r in runs if r.variant == v] for v in variants}
+    for variant, members in by_variant.items():
+        curves = []
+        for run in members:
+            path = Path(out_dir) / "runs" / run.run_id / "curve.npy"
+            if path.is_file():
+                curves.append(np.load(path))
+        if curves:
+            paths.append(plot_envelope(curves, out / f"envelope_{variant}.png", variant))
+    paths.append(plot_boxplots(rows, variants, out / "boxplots.png"))
+    if len(variants) <= 4:
+        from robtrack.io import read_trace
+
+        traces = {}
+        for variant, members in by_variant.items():
+            trace_path = Path(out_dir) / "runs" / members[0].run_id / "trace.h5"
+            if trace_path.is_file():
+                traces[variant] = read_trace(trace_path)
+        if len(traces) >= 2:
+            paths.extend(plot_comparison(traces, out))
+    return paths
+
+
+def plot_envelope(curves: list[np.ndarray], path: Path, name: str) -> Path:
+    """Median and 5–95 % band of ‖e(t)‖ [rad] across runs (curves of (time, ‖e‖) columns)."""
+    plt = _pyplot()
+    length = min(c.shape[0] for c in curves)
+    time = curves[0][:length, 0]
+    values = np.array([c[:length, 1] for c in curves])
+    fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.8))
+    lo, med, hi = np.percentile(values, [5, 50, 95], axis=0)
+    ax.fill_between(time, lo, hi, color="C0", alpha=0.3, lw=0, label="5–95 %")
+    ax.plot(time, med, color="C0", lw=1.0, label="median")
+    ax.set_yscale("log")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(r"$\|e(t)\|$ [rad]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(f"{name}: tracking error across {len(curves)} runs", fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _metric(row: dict, key: str) -> float:
+    values = [float(v) for k, v in row.items() if k.startswith(key + "_") and v not in ("", None)]
+    return max(values) if values else float("nan")
+
+
+def plot_boxplots(rows: list[dict], variants: list[str], path: Path) -> Path:
+    """Final error (max over joints) and peak torque (max over joints) by variant."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH, 2.8))
+    for ax, key, label in ((axes[0], "max_abs_error_final", "max |e| over the final window [rad]"),
+                           (axes[1], "peak_torque", "peak |τ| [N·m]")):  # fmt: skip
+        data = [[_metric(r, key) for r in rows if r["variant"] == v and r["status"] != "error"]
+                for v in variants]  # fmt: skip
+        ax.boxplot(data, tick_labels=variants)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(axis="x", labelrotation=20, labelsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_comparison(traces: dict[str, Trace], out: Path) -> list[Path]:
+    """The paper's Figures 5–6 layout: per link, (a) tracking error and (b) control effort of
+    each controller on shared axes."""
+    plt = _pyplot()
+    paths = []
+    first = next(iter(traces.values()))
+    for j in range(first.joints):
+        fig, axes = plt.subplots(2, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 4.5))
+        for k, (name, trace) in enumerate(traces.items()):
+            axes[0].plot(trace.time, trace.e[:, j], lw=0.9, color=f"C{k}", label=name)
+            axes[1].plot(trace.time, trace.tau[:, j], lw=0.6, color=f"C{k}", label=name)
+        _shade_loads(axes[0], first)
+        _shade_loads(axes[1], first)
+        axes[0].set_ylabel(f"$e_{j + 1}$ [rad]")
+        axes[1].set_ylabel(rf"$\tau_{j + 1}$ [N·m]")
+        axes[1].set_xlabel("time [s]")
+        for label, ax in zip("ab", axes, strict=True):
+            ax.grid(alpha=0.3)
+            ax.legend(loc="upper right", fontsize=8)
+            ax.text(0.005, 0.97, f"({label})", transform=ax.transAxes, va="top", fontsize=9)
+        title = f"link {j + 1}: " + " vs ".join(traces)
+        if "hinf" in traces:
+            title += "\n(hinf: Chen, Lee & Feng 1994, standing in for the paper's unprinted ref 25)"
+        axes[0].set_title(title, fontsize=9)
+        fig.tight_layout()
+        paths.append(_save(fig, out / f"comparison_link{j + 1}.png"))
+    return paths

@@ -1,0 +1,294 @@
+"""Running a sweep: parallel workers (local processes or a Dask cluster), resume, summaries.
+
+Each run writes ``runs/<run-id>/`` as ``robtrack run`` does (summary.json last, atomically), plus
+``curve.npy``, ‖e(t)‖ every 10 ms, for the envelope figure. A run that fails or diverges is
+recorded with its status and the others go on. ``resume=True`` skips runs whose summary.json
+already holds the same scenario hash.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robtrack.io import atomic_path, write_text
+from robtrack.sweep import RunSpec, SweepFile
+
+#: vector metrics of summary.json, expanded to one column per joint
+VECTOR_METRICS = (
+    "max_abs_error_final",
+    "rms_error",
+    "rms_error_final",
+    "peak_torque",
+    "rms_torque",
+    "torque_range",
+)
+SCALAR_METRICS = ("final_estimate", "switches", "diverged", "t_end", "steps", "wall_time_s")
+#: the envelope's sampling interval [s]
+CURVE_DT = 0.01
+
+
+@dataclass
+class SweepOutcome:
+    rows: list[dict[str, Any]]
+    executed: int
+    reused: int
+    interrupted: bool
+    out_dir: Path
+    figures: list[Path]
+
+
+def execute_batch(tasks: Sequence[tuple[str, str, str, bool]]) -> list[dict[str, Any]]:
+    """Run tasks (run id, resolved scenario YAML, run folder, keep trace) in this process.
+
+    Top-level so worker processes and Dask can import it; the compiled kernel stays loaded
+    across the batch.
+    """
+    return [execute_run(*task) for task in tasks]
+
+
+def execute_run(run_id: str, scenario_yaml: str, run_dir: str, keep_trace: bool) -> dict[str, Any]:
+    """One run; never raises: failures come back as status 'error' with the message."""
+    import yaml
+
+    from robtrack.errors import InputError
+    from robtrack.experiment import run_scenario
+    from robtrack.scenario import scenario_from_dict
+    from robtrack.sweep import scenario_hash
+
+    try:
+        scenario = scenario_from_dict(yaml.safe_load(scenario_yaml), run_id)
+        extra = {"run_id": run_id, "scenario_hash": scenario_hash(scenario)}
+        outcome = run_scenario(scenario, run_dir, plots=False, trace=keep_trace, extra=extra)
+        trace = outcome.result.trace
+        stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
+        curve = np.column_stack([trace.time[::stride], np.linalg.norm(trace.e[::stride], axis=1)])
+        with atomic_path(Path(run_dir) / "curve.npy") as tmp, open(tmp, "wb") as f:
+            np.save(f, curve)
+        summary = outcome.summary
+        return {"run_id": run_id, "status": summary["status"], "error": "", "summary": summary}
+    except InputError as exc:
+        return {"run_id": run_id, "status": "error", "error": str(exc), "summary": None}
+    except Exception as exc:  # a failing run must not stop the sweep
+        return {"run_id": run_id, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+                "summary": None}  # fmt: skip
+
+
+def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
+    import json
+
+    path = run_dir / "summary.json"
+    if not path.is_file():
+        return None
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if summary.get("scenario_hash") != run.scenario_hash or summary.get("status") not in (
+        "ok",
+        "diverged",
+    ):
+        return None
+    return summary
+
+
+class Progress:
+    """A one-line progress bar on stderr: done, failed, remaining, time left."""
+
+    def __init__(self, total: int, enabled: bool = True) -> None:
+        self.total, self.done, self.failed = total, 0, 0
+        self.start = time.perf_counter()
+        self.enabled = enabled and total > 0
+
+    def update(self, rows: Iterable[dict[str, Any]]) -> None:
+        for row in rows:
+            self.done += 1
+            self.failed += row["status"] == "error"
+        if not self.enabled:
+            return
+        elapsed = time.perf_counter() - self.start
+        left = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        width = 30
+        filled = int(width * self.done / self.total)
+        eta = "?" if math.isnan(left) else f"{left:5.1f} s"
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] done {self.done}/{self.total}, "
+            f"failed {self.failed}, remaining {self.total - self.done}, left {eta}  "
+        )
+        if self.done == self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _batches(tasks: list, workers: int) -> list[list]:
+    """Batches of a few runs per worker message: fewer round trips for many short runs."""
+    size = max(1, min(20, len(tasks) // (4 * max(1, workers))))
+    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+
+
+def _run_local(batches: list[list], workers: int, on_done: Callable[[list], None]) -> None:
+    if workers <= 1:
+        for batch in batches:
+            on_done(execute_batch(batch))
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futures = [pool.submit(execute_batch, batch) for batch in batches]
+        for future in as_completed(futures):
+            on_done(future.result())
+
+
+def _run_dask(
+    batches: list[list], scheduler: str | None, workers: int, on_done: Callable[[list], None]
+) -> None:
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        from robtrack.errors import InputError
+
+        raise InputError(
+            "--executor dask needs the optional extra: pip install 'robtrack[dask]'"
+        ) from None
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True)
+        client = Client(cluster)
+    try:
+        futures = client.map(execute_batch, batches, pure=False)
+        for future in as_completed(futures):
+            on_done(future.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(
+    sweep: SweepFile,
+    runs: list[RunSpec],
+    out_dir: str | Path,
+    workers: int | None = None,
+    resume: bool = False,
+    keep_traces: bool = True,
+    executor: str = "local",
+    scheduler: str | None = None,
+    stop_after: int | None = None,
+    progress: bool = True,
+    figures: bool = True,
+) -> SweepOutcome:
+    """Run (or resume) a sweep into ``out_dir``; ``stop_after`` executes at most that many runs
+    and then stops as an interrupted sweep would (for tests and partial runs)."""
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    workers = workers or os.cpu_count() or 1
+    results: dict[str, dict[str, Any]] = {}
+    pending: list[tuple[str, str, str, bool]] = []
+    for run in runs:
+        run_dir = out / "runs" / run.run_id
+        finished = _finished_summary(run, run_dir) if resume else None
+        if finished is not None:
+            results[run.run_id] = {"run_id": run.run_id, "status": finished["status"], "error": "",
+                                   "summary": finished}  # fmt: skip
+        else:
+            pending.append((run.run_id, run.scenario.to_yaml(), str(run_dir), keep_traces))
+    reused = len(results)
+    interrupted = stop_after is not None and stop_after < len(pending)
+    pending = pending[:stop_after] if stop_after is not None else pending
+    bar = Progress(len(pending), progress)
+
+    def on_done(batch_rows: list[dict[str, Any]]) -> None:
+        for row in batch_rows:
+            results[row["run_id"]] = row
+        bar.update(batch_rows)
+
+    batches = _batches(pending, workers)
+    if executor == "dask":
+        _run_dask(batches, scheduler, workers, on_done)
+    else:
+        _run_local(batches, workers, on_done)
+    rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
+    figure_paths: list[Path] = []
+    if not interrupted:
+        write_csv(out / "summary.csv", rows)
+        write_csv(out / "summary_stats.csv", summary_stats(rows, list(sweep.grid)))
+        if figures:
+            from robtrack.plots import plot_sweep
+
+            figure_paths = plot_sweep(rows, runs, out)
+    return SweepOutcome(rows, len(pending), reused, interrupted, out, figure_paths)
+
+
+def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
+    """One row of summary.csv."""
+    row: dict[str, Any] = {"run_id": run.run_id, "variant": run.variant}
+    row.update(run.grid_values)
+    row.update({"seed": run.seed, "status": result["status"], "error": result["error"],
+                "scenario_hash": run.scenario_hash})  # fmt: skip
+    summary = result["summary"] or {}
+    n = run.scenario.robot.joints
+    for key in SCALAR_METRICS:
+        row[key] = summary.get(key, "")
+    for key in VECTOR_METRICS:
+        values = summary.get(key) or [""] * n
+        for j, value in enumerate(values, start=1):
+            row[f"{key}_{j}"] = value
+    return row
+
+
+def summary_stats(rows: list[dict[str, Any]], grid_paths: list[str]) -> list[dict[str, Any]]:
+    """Per variant and grid point: mean, std, min, median, max of each metric across seeds."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for row in rows:
+        key = (row["variant"], *(repr(row[p]) for p in grid_paths))
+        groups.setdefault(key, []).append(row)
+    skip = {"run_id", "variant", "seed", "status", "error", "scenario_hash", *grid_paths}
+    out = []
+    for group in groups.values():
+        first = group[0]
+        metrics = [k for k in first if k not in skip]
+        for metric in metrics:
+            values = [float(r[metric]) for r in group if r["status"] != "error" and r[metric] != ""]
+            if not values:
+                continue
+            out.append({
+                "variant": first["variant"], **{p: first[p] for p in grid_paths},
+                "metric": metric, "runs": len(values),
+                "mean": statistics.fmean(values),
+                "std": statistics.stdev(values) if len(values) > 1 else 0.0,
+                "min": min(values), "median": statistics.median(values), "max": max(values),
+            })  # fmt: skip
+    return out
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """CSV with every float at full precision (repr), written atomically."""
+    columns: list[str] = []
+    for row in rows:
+        columns.extend(k for k in row if k not in columns)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()})
+    write_text(path, buffer.getvalue())
+
+
+def read_csv(path: str | Path) -> list[dict[str, str]]:
+    """summary.csv back as a list of dicts of strings."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))

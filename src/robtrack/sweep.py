@@ -1,0 +1,143 @@
+"""Sweep files: a base scenario, named variants, a grid of overrides and switching seeds.
+
+    name: case2_controllers
+    base: ../case2.yaml                 # relative to the sweep file
+    overrides: {simulation.t_final: 20} # applied to every run (optional)
+    variants:                           # optional: name -> overrides
+      theorem2: {controller.type: theorem2}
+      hinf: {controller.type: hinf}
+    grid:                               # optional: dotted path -> values (cartesian product)
+      observer.eps: [0.005, 0.01]
+    seeds: 50                           # a count (0 … N−1) or a list, applied to switching.seed
+
+Every run gets a readable, stable id (variant, grid values, seed) and its own resolved
+scenario; its content hash lets ``--resume`` recognise finished runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from robtrack import __version__
+from robtrack.errors import InputError
+from robtrack.scenario import (
+    Scenario,
+    apply_override,
+    format_validation_error,
+    read_yaml,
+    scenario_from_dict,
+)
+
+
+class SweepFile(BaseModel):
+    """The validated content of a sweep file (unknown keys rejected)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = "sweep"
+    description: str = ""
+    base: str = Field(description="path of the base scenario, relative to the sweep file")
+    overrides: dict[str, Any] = {}
+    variants: dict[str, dict[str, Any]] = {}
+    grid: dict[str, list[Any]] = {}
+    seeds: int | list[int] = Field(1, description="a count (seeds 0 … N−1) or explicit seeds")
+
+    @field_validator("seeds")
+    @classmethod
+    def _check_seeds(cls, value: int | list[int]) -> int | list[int]:
+        if isinstance(value, int) and value < 1:
+            raise ValueError("seeds must be a positive count or a list")
+        if isinstance(value, list) and (not value or len(set(value)) != len(value)):
+            raise ValueError("seeds must be a non-empty list without repeats")
+        return value
+
+    @field_validator("grid")
+    @classmethod
+    def _check_grid(cls, value: dict[str, list[Any]]) -> dict[str, list[Any]]:
+        for path, values in value.items():
+            if not values:
+                raise ValueError(f"grid.{path}: needs at least one value")
+        return value
+
+    @property
+    def seed_list(self) -> list[int]:
+        return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+
+@dataclass
+class RunSpec:
+    """One run of a sweep."""
+
+    run_id: str
+    variant: str
+    grid_values: dict[str, Any]
+    seed: int
+    scenario: Scenario
+    scenario_hash: str = field(default="")
+
+
+def _slug(value: Any) -> str:
+    text = (
+        value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True).strip()
+    )
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text)).strip("_") or "x"
+
+
+def scenario_hash(scenario: Scenario) -> str:
+    """Content hash of a resolved scenario and the robtrack version that runs it."""
+    return hashlib.sha256((__version__ + "\n" + scenario.to_yaml()).encode()).hexdigest()[:16]
+
+
+def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
+    """Validate a sweep file and expand it into its runs (all validated before any runs)."""
+    path = Path(path)
+    raw = read_yaml(path)
+    try:
+        sweep = SweepFile.model_validate(raw)
+    except ValidationError as exc:
+        raise InputError(format_validation_error(str(path), exc)) from None
+    base_path = (path.parent / sweep.base).resolve()
+    if not base_path.is_file():
+        raise InputError(f"{path}: base: scenario file not found: {sweep.base}")
+    base = read_yaml(base_path)
+    base.setdefault("name", base_path.stem)
+    variants = sweep.variants or {"base": {}}
+    grid_paths = list(sweep.grid)
+    seeds = sweep.seed_list
+    width = max(3, len(str(max(seeds))))
+    runs: list[RunSpec] = []
+    for variant, changes in variants.items():
+        for combo in itertools.product(*(sweep.grid[p] for p in grid_paths)):
+            grid_values = dict(zip(grid_paths, combo, strict=True))
+            for seed in seeds:
+                parts = [_slug(variant)] + [f"{p}={_slug(v)}" for p, v in grid_values.items()]
+                run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
+                tree: dict[str, Any] = yaml.safe_load(yaml.safe_dump(base))
+                where = f"{path} ({run_id})"
+                try:
+                    for key, value in [
+                        *sweep.overrides.items(),
+                        *changes.items(),
+                        *grid_values.items(),
+                        ("switching.seed", seed),
+                    ]:
+                        apply_override(tree, key.split("."), value, key)
+                    tree["name"] = f"{sweep.name}/{run_id}"
+                    scenario = scenario_from_dict(tree, where)
+                except InputError as exc:
+                    message = str(exc).removeprefix("--set ")
+                    raise InputError(
+                        message if message.startswith(str(path)) else f"{where}: {message}"
+                    ) from None
+                runs.append(
+                    RunSpec(run_id, variant, grid_values, seed, scenario, scenario_hash(scenario))
+                )
+    return sweep, runs

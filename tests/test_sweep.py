@@ -1,0 +1,135 @@
+"""`robtrack compare`: sweep expansion, parallel execution, resume, failures, Dask."""
+
+from __future__ import annotations
+
+import yaml
+from tests.conftest import CONFIGS
+from tests.test_cli import robtrack
+
+from robtrack.batch import read_csv, run_sweep
+from robtrack.experiment import run_summary
+from robtrack.simulation import simulate
+from robtrack.sweep import load_sweep
+
+SHORT = {"simulation.t_final": 0.5, "output.plots": False}
+
+
+def write_sweep(tmp_path, **content) -> str:
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"name": "t", "base": str(CONFIGS / "case1.yaml"), **content}))
+    return path
+
+
+def without_wall_time(rows):
+    return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
+
+
+def test_grid_times_seeds_expands_and_matches_single_runs(tmp_path):
+    path = write_sweep(
+        tmp_path,
+        overrides=SHORT,
+        seeds=3,
+        grid={"observer.eps": [0.005, 0.01], "controller.gamma": [0.7, 1.5]},
+    )
+    sweep, runs = load_sweep(path)
+    assert len(runs) == 12 and len({r.run_id for r in runs}) == 12
+    outcome = run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False, figures=False)
+    assert outcome.executed == 12
+    rows = read_csv(tmp_path / "out" / "summary.csv")
+    assert len(rows) == 12
+    for run, row in zip(runs, rows, strict=True):
+        assert row["run_id"] == run.run_id and row["seed"] == str(run.seed)
+        resolved = yaml.safe_load(
+            (tmp_path / "out" / "runs" / run.run_id / "scenario.yaml").read_text()
+        )
+        assert resolved["observer"]["eps"] == run.grid_values["observer.eps"]
+        assert resolved["controller"]["gamma"] == run.grid_values["controller.gamma"]
+        assert resolved["switching"]["seed"] == run.seed
+        assert resolved["simulation"]["t_final"] == 0.5
+    # a single run of the same scenario gives the same numbers, to the last digit
+    for index in (0, 7, 11):
+        single = run_summary(simulate(runs[index].scenario), runs[index].scenario)
+        row = rows[index]
+        assert row["max_abs_error_final_1"] == repr(single["max_abs_error_final"][0])
+        assert row["peak_torque_2"] == repr(single["peak_torque"][1])
+        assert row["final_estimate"] == repr(single["final_estimate"])
+    stats = read_csv(tmp_path / "out" / "summary_stats.csv")
+    assert {r["runs"] for r in stats} == {"3"}
+    assert len({(r["observer.eps"], r["controller.gamma"]) for r in stats}) == 4
+
+
+def test_interrupted_sweep_resumes_without_recomputing(tmp_path):
+    path = write_sweep(
+        tmp_path,
+        overrides=SHORT,
+        seeds=4,
+        variants={"thm1": {}, "thm2": {"controller.type": "theorem2"}},
+    )
+    sweep, runs = load_sweep(path)
+    first = run_sweep(
+        sweep, runs, tmp_path / "a", workers=1, stop_after=3, progress=False, figures=False
+    )
+    assert first.interrupted and first.executed == 3
+    assert not (tmp_path / "a" / "summary.csv").exists()
+    second = run_sweep(
+        sweep, runs, tmp_path / "a", workers=1, resume=True, progress=False, figures=False
+    )
+    assert (second.executed, second.reused) == (5, 3)
+    again = run_sweep(
+        sweep, runs, tmp_path / "a", workers=1, resume=True, progress=False, figures=False
+    )
+    assert (again.executed, again.reused) == (0, 8)
+    whole = run_sweep(sweep, runs, tmp_path / "b", workers=2, progress=False, figures=False)
+    assert whole.executed == 8
+    assert without_wall_time(read_csv(tmp_path / "a" / "summary.csv")) == without_wall_time(
+        read_csv(tmp_path / "b" / "summary.csv")
+    )
+
+
+def test_a_diverging_variant_is_recorded_and_the_others_go_on(tmp_path):
+    path = write_sweep(
+        tmp_path,
+        overrides={**SHORT, "simulation.t_final": 3.0},
+        seeds=2,
+        variants={
+            "ok": {},
+            "unstable": {
+                "controller.type": "pd",
+                "controller.kv": [-30, -30],
+                "simulation.position_bound": 5,
+            },
+        },
+    )
+    proc = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    rows = read_csv(tmp_path / "out" / "summary.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok", "diverged", "diverged"]
+    assert float(rows[2]["t_end"]) < 3.0
+    assert (tmp_path / "out" / "figures" / "boxplots.png").is_file()
+    assert (tmp_path / "out" / "figures" / "envelope_ok.png").is_file()
+    assert "diverged 2" in proc.stdout
+
+
+def test_dask_gives_the_same_summary(tmp_path):
+    path = write_sweep(tmp_path, overrides=SHORT, seeds=2, grid={"observer.eps": [0.005, 0.01]})
+    sweep, runs = load_sweep(path)
+    local = run_sweep(sweep, runs, tmp_path / "local", workers=1, progress=False, figures=False)
+    dask = run_sweep(
+        sweep, runs, tmp_path / "dask", workers=1, executor="dask", progress=False, figures=False
+    )
+    assert local.executed == dask.executed == 4
+    assert without_wall_time(read_csv(tmp_path / "local" / "summary.csv")) == without_wall_time(
+        read_csv(tmp_path / "dask" / "summary.csv")
+    )
+
+
+def test_bad_sweep_files_exit_2(tmp_path):
+    path = write_sweep(tmp_path, seeds=2, grid={"controller.gamm": [1, 2]})
+    proc = robtrack("compare", path, "--out", tmp_path / "out")
+    assert proc.returncode == 2 and "controller.gamm" in proc.stderr
+    path.write_text(yaml.safe_dump({"base": "nope.yaml", "seeds": 2}))
+    proc = robtrack("compare", path)
+    assert proc.returncode == 2 and "not found" in proc.stderr
+    path.write_text(yaml.safe_dump({"base": str(CONFIGS / "case1.yaml"), "sedes": 2}))
+    proc = robtrack("compare", path)
+    assert proc.returncode == 2 and "sedes" in proc.stderr
