@@ -249,6 +249,25 @@ def cli_time_python(code: str) -> float:
     return median_time(once, 3)[0]
 
 
+def sweep_scaling() -> list[dict]:
+    """`robtrack compare` on case 1 seeds (20 s, dt = 2e-4, traces off): runs × workers."""
+    import yaml
+
+    rows = []
+    for n_runs, workers in ((100, 2), (100, 1), (25, 2)):
+        with tempfile.TemporaryDirectory() as tmp:
+            sweep = Path(tmp) / "sweep.yaml"
+            sweep.write_text(yaml.safe_dump({"name": "bench", "base": str(CASE1), "seeds": n_runs}))
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "robtrack", "compare", str(sweep), "--out",
+                            str(Path(tmp) / "out"), "--no-traces", "--workers", str(workers)],
+                           check=True, capture_output=True, cwd=ROOT)  # fmt: skip
+            wall = time.perf_counter() - start
+        rows.append({"runs": n_runs, "workers": workers, "wall_s": wall,
+                     "aggregate_steps_per_s": n_runs * 100_000 / wall})  # fmt: skip
+    return rows
+
+
 def main() -> None:
     results = {
         "machine": {
@@ -263,6 +282,7 @@ def main() -> None:
         "comparisons": comparisons(),
         "scaling": scaling(),
         "end_to_end": end_to_end(),
+        "sweeps": sweep_scaling(),
     }
     k = results["kernel_case1_20s"]
     print(
@@ -302,6 +322,11 @@ def main() -> None:
         f"`--help` {e['help_s']:.2f} s"
     )
     print("Warm run profile: " + ", ".join(f"{k} {v:.3f} s" for k, v in e["profile"].items()))
+    for row in results["sweeps"]:
+        print(
+            f"Sweep: {row['runs']} case-1 runs (20 s, traces off) on {row['workers']} worker(s): "
+            f"{row['wall_s']:.1f} s, aggregate {row['aggregate_steps_per_s'] / 1e6:.2f} M steps/s"
+        )
     path = Path(__file__).resolve().parent / "results.json"
     path.write_text(json.dumps(results, indent=2, default=str) + "\n")
     print(f"\nwrote {path.relative_to(ROOT)}")

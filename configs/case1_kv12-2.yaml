@@ -19,7 +19,7 @@ disturbance:
 switching:
   type: random
   mean_dwell: 0.5
-  seed: 1
+  seed: 16         # the median run of configs/sweeps/case1_seeds.yaml (100 seeds), not a lucky one
   order: alternate
 observer:
   type: hgo

@@ -6,4 +6,4 @@ base: case2.yaml
 variants:
   theorem2: {controller.type: theorem2}
   hinf: {controller.type: hinf, controller.beta: 0.01, controller.nominal_load: 1}
-seeds: [1]
+seeds: [16]
