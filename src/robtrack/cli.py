@@ -221,6 +221,26 @@ def compare(
 
 
 @app.command()
+def report(
+    out: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("results/report"),
+    quick: Annotated[
+        bool, typer.Option("--quick", help="Short horizons and few seeds (CI).")
+    ] = False,
+    set_: SetOption = None,
+) -> None:
+    """Reproduce the paper's figures and check its claims; writes REPORT.md with figures."""
+
+    def body() -> int:
+        from robtrack.report import build_report
+
+        path = build_report(out, quick=quick, overrides=set_ or [])
+        typer.echo(f"wrote {path}")
+        return EXIT_OK
+
+    _guard(body)
+
+
+@app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
     set_: SetOption = None,

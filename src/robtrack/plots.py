@@ -123,6 +123,24 @@ def plot_observer(trace: Trace, path: Path, name: str = "") -> Path:
     return _save(fig, path)
 
 
+def plot_lyapunov(trace: Trace, path: Path, name: str = "") -> Path:
+    """EᵀPE with E = [e; ė] (true ė) on a log scale: the quantity the proofs bound."""
+    plt = _pyplot()
+    de = trace.dq - np.gradient(trace.q_d, trace.time, axis=0)
+    E = np.hstack([trace.e, de])
+    P = trace.P if trace.P is not None else np.eye(E.shape[1])
+    value = np.einsum("ti,ij,tj->t", E, P, E)
+    fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
+    _shade_loads(ax, trace)
+    ax.semilogy(trace.time, np.maximum(value, 1e-300), color="C3", lw=0.9)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(r"$E^\top P E$ [-]")
+    ax.grid(alpha=0.3, which="both")
+    ax.set_title(_title(trace, f"{name}: $E^TPE$"), fontsize=9)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
     """All figures of one run into ``out_dir``; returns their paths."""
     out_dir = Path(out_dir)
@@ -131,6 +149,7 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
         plot_tracking(trace, out_dir / "tracking.png", name),
         plot_estimate(trace, out_dir / "estimate.png", name),
         plot_observer(trace, out_dir / "observer.png", name),
+        plot_lyapunov(trace, out_dir / "lyapunov.png", name),
     ]
 
 
