@@ -29,6 +29,14 @@ def robtrack(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess
     )
 
 
+def run_config(
+    out: Path, *overrides: str, config: str = "case1.yaml"
+) -> subprocess.CompletedProcess[str]:
+    """``robtrack run CONFIG --out OUT --no-plots --set …`` for each override."""
+    sets = [arg for override in overrides for arg in ("--set", override)]
+    return robtrack("run", CONFIGS / config, "--out", out, "--no-plots", *sets)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["case1", "case2"])
 def test_paper_case_runs_20s_and_matches_reference(name, tmp_path):
@@ -101,17 +109,7 @@ def test_resolved_scenario_reproduces_the_run(tmp_path):
 
 
 def test_true_velocity_is_labelled_non_realizable(tmp_path):
-    proc = robtrack(
-        "run",
-        CONFIGS / "case1.yaml",
-        "--out",
-        tmp_path,
-        "--no-plots",
-        "--set",
-        "simulation.t_final=0.5",
-        "--set",
-        "observer.type=none",
-    )
+    proc = run_config(tmp_path, "simulation.t_final=0.5", "observer.type=none")
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["realizable"] is False and "true velocity" in summary["non_realizable"][0]
@@ -121,18 +119,8 @@ def test_true_velocity_is_labelled_non_realizable(tmp_path):
 
 
 def test_divergence_exits_3_and_keeps_partial_outputs(tmp_path):
-    proc = robtrack(
-        "run",
-        CONFIGS / "case1.yaml",
-        "--out",
-        tmp_path,
-        "--no-plots",
-        "--set",
-        "controller.type=pd",
-        "--set",
-        "controller.kv=[-30, -30]",
-        "--set",
-        "simulation.position_bound=5",
+    proc = run_config(
+        tmp_path, "controller.type=pd", "controller.kv=[-30, -30]", "simulation.position_bound=5"
     )
     assert proc.returncode == 3, proc.stderr
     assert "diverged at t =" in proc.stderr
@@ -208,18 +196,7 @@ def test_validate_reports_each_file(tmp_path, case1_tree):
 
 
 def test_plot_from_saved_trace(tmp_path):
-    assert (
-        robtrack(
-            "run",
-            CONFIGS / "case2.yaml",
-            "--out",
-            tmp_path,
-            "--no-plots",
-            "--set",
-            "simulation.t_final=1",
-        ).returncode
-        == 0
-    )
+    assert run_config(tmp_path, "simulation.t_final=1", config="case2.yaml").returncode == 0
     proc = robtrack("plot", tmp_path / "trace.h5", "--out", tmp_path / "figs")
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "figs" / "tracking.png").stat().st_size > 10_000

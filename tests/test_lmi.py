@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.linalg import solve_continuous_are
 from tests.conftest import CONFIGS
-from tests.test_cli import robtrack
+from tests.test_cli import robtrack, run_config
 
 from robtrack import lmi
 
@@ -121,17 +121,7 @@ def test_solve_p_reports_and_solves():
 
 
 def test_run_with_solved_P_records_it(tmp_path):
-    proc = robtrack(
-        "run",
-        CONFIGS / "case1.yaml",
-        "--out",
-        tmp_path,
-        "--no-plots",
-        "--set",
-        "controller.P=solve",
-        "--set",
-        "simulation.t_final=0.5",
-    )
+    proc = run_config(tmp_path, "controller.P=solve", "simulation.t_final=0.5")
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     P = np.array(summary["P"])

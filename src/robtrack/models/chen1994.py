@@ -18,6 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from robtrack._jit import jit
+from robtrack.models._shared import cos_sin_cached, symmetric_2x2
 
 LOAD_FIELDS = ("m1", "m2", "l1", "l2", "g")
 #: scratch at ``aux``: the angle q1 − q2, its cos and sin
@@ -31,29 +32,16 @@ def theta_from_load(load: Mapping[str, float]) -> np.ndarray:
 
 
 @jit
-def _trig(w, q, aux):
-    angle = w[q] - w[q + 1]
-    if w[aux] != angle:
-        w[aux] = angle
-        w[aux + 1] = math.cos(angle)
-        w[aux + 2] = math.sin(angle)
-
-
-@jit
 def inertia(w, q, theta, out, n, aux):
     """M(q) [kg·m²] into w[out : out + 4]."""
-    _trig(w, q, aux)
-    c = w[theta + 2] * w[aux + 1]
-    w[out] = w[theta]
-    w[out + 1] = c
-    w[out + 2] = c
-    w[out + 3] = w[theta + 1]
+    cos_sin_cached(w, w[q] - w[q + 1], aux)
+    symmetric_2x2(w, out, w[theta], w[theta + 1], w[theta + 2] * w[aux + 1])
 
 
 @jit
 def coriolis(w, q, dq, theta, out, n, aux):
     """C(q, q̇) [kg·m²/s] = a sin(q1−q2) [[0, q̇2], [−q̇1, 0]] into w[out : out + 4]."""
-    _trig(w, q, aux)
+    cos_sin_cached(w, w[q] - w[q + 1], aux)
     s = w[theta + 2] * w[aux + 2]
     w[out] = 0.0
     w[out + 1] = s * w[dq + 1]
@@ -71,7 +59,7 @@ def gravity(w, q, theta, out, n, aux):
 @jit
 def regressor(w, q, dq, ddq, out, n, row_stride, aux):
     """Y(q, q̇, q̈) (2 × 5) with Y θ = M q̈ + C q̇ + G, rows of length ``row_stride``."""
-    _trig(w, q, aux)
+    cos_sin_cached(w, w[q] - w[q + 1], aux)
     c = w[aux + 1]
     s = w[aux + 2]
     w[out] = w[ddq]

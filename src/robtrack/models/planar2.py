@@ -11,12 +11,12 @@ and write the flat scratch array ``w`` at the given offsets, matrices row-major.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 
 import numpy as np
 
 from robtrack._jit import jit
+from robtrack.models._shared import cos_sin_cached, symmetric_2x2
 
 #: names of the per-load fields in a scenario (Table 1's columns)
 LOAD_FIELDS = ("m1", "r1", "l1", "m2", "r2")
@@ -31,33 +31,16 @@ def theta_from_load(load: Mapping[str, float]) -> np.ndarray:
 
 
 @jit
-def _trig(w, q, aux):
-    """cos and sin of q2 − q1 at w[aux + 1], w[aux + 2], recomputed only when the angle changes.
-
-    One right-hand side needs them four times at the same q (M, C and the controller's W).
-    """
-    angle = w[q + 1] - w[q]
-    if w[aux] != angle:
-        w[aux] = angle
-        w[aux + 1] = math.cos(angle)
-        w[aux + 2] = math.sin(angle)
-
-
-@jit
 def inertia(w, q, theta, out, n, aux):
     """M(q) [kg·m²] = [[J1, a cos(q2−q1)], [a cos(q2−q1), J2]] into w[out : out + 4]."""
-    _trig(w, q, aux)
-    c = w[theta + 2] * w[aux + 1]
-    w[out] = w[theta]
-    w[out + 1] = c
-    w[out + 2] = c
-    w[out + 3] = w[theta + 1]
+    cos_sin_cached(w, w[q + 1] - w[q], aux)
+    symmetric_2x2(w, out, w[theta], w[theta + 1], w[theta + 2] * w[aux + 1])
 
 
 @jit
 def coriolis(w, q, dq, theta, out, n, aux):
     """C(q, q̇) [kg·m²/s] = a sin(q2−q1) [[0, −q̇2], [q̇1, 0]] into w[out : out + 4]."""
-    _trig(w, q, aux)
+    cos_sin_cached(w, w[q + 1] - w[q], aux)
     s = w[theta + 2] * w[aux + 2]
     w[out] = 0.0
     w[out + 1] = -s * w[dq + 1]
@@ -78,7 +61,7 @@ def regressor(w, q, dq, ddq, out, n, row_stride, aux):
 
     Writes the 3 columns of Y into rows of length ``row_stride`` starting at w[out].
     """
-    _trig(w, q, aux)
+    cos_sin_cached(w, w[q + 1] - w[q], aux)
     c = w[aux + 1]
     s = w[aux + 2]
     w[out] = w[ddq]
