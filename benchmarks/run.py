@@ -96,7 +96,7 @@ def comparisons() -> list[dict]:
     )
 
     loop = CaseOne(switch_times, switch_loads, eps=sc.observer.eps)
-    t_np, (times, errors, steps) = median_time(lambda: rk4(loop, horizon, dt), 1)
+    t_np, (times, errors, steps) = median_time(lambda: rk4(loop, horizon, dt), 3)
     rows.append(
         {
             "method": "numpy RK4 loop",
@@ -112,7 +112,12 @@ def comparisons() -> list[dict]:
         ("LSODA", "default"),
         ("LSODA", "tight"),
     ):
-        row = _timed_solve_ivp(loop, horizon, grid, method, tol)
+        # default tolerances finish in seconds: median of 3; the tight ones once, time-limited
+        repeats = [
+            _timed_solve_ivp(loop, horizon, grid, method, tol)
+            for _ in range(3 if tol == "default" else 1)
+        ]
+        row = sorted(repeats, key=lambda r: r["wall_s"])[len(repeats) // 2]
         if "e" in row:
             row["max_dev_rad"] = deviation(np.asarray(row.pop("t")), np.asarray(row.pop("e")))
         rows.append(row)

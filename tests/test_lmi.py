@@ -184,4 +184,5 @@ def test_infeasible_13_exits_2():
         "controller.kv=[1, 1]",
     )
     assert proc.returncode == 2
-    assert "infeasible" in proc.stderr
+    assert "inequality (13) is infeasible" in proc.stderr
+    assert "best margin attainable is -" in proc.stderr

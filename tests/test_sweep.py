@@ -108,6 +108,10 @@ def test_a_diverging_variant_is_recorded_and_the_others_go_on(tmp_path):
     assert (tmp_path / "out" / "figures" / "boxplots.png").is_file()
     assert (tmp_path / "out" / "figures" / "envelope_ok.png").is_file()
     assert "diverged 2" in proc.stdout
+    table = (tmp_path / "out" / "table.md").read_text()
+    assert "| ok | 2 |" in table and "| unstable | 2 |" in table
+    table = (tmp_path / "out" / "table.md").read_text()
+    assert "| ok | 2 |" in table and "| unstable | 2 |" in table
 
 
 def test_dask_gives_the_same_summary(tmp_path):
@@ -133,3 +137,44 @@ def test_bad_sweep_files_exit_2(tmp_path):
     path.write_text(yaml.safe_dump({"base": str(CONFIGS / "case1.yaml"), "sedes": 2}))
     proc = robtrack("compare", path)
     assert proc.returncode == 2 and "sedes" in proc.stderr
+
+
+def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
+    import re
+    import subprocess
+    import sys
+    import time
+
+    path = write_sweep(
+        tmp_path, overrides={"simulation.t_final": 10.0, "output.plots": False}, seeds=24
+    )
+    out = tmp_path / "killed"
+    command = [
+        sys.executable,
+        "-m",
+        "robtrack",
+        "compare",
+        str(path),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+    ]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 300
+    while time.time() < deadline and len(list(out.glob("runs/*/summary.json"))) < 3:
+        time.sleep(0.01)
+    proc.kill()
+    proc.wait()
+    finished = len(list(out.glob("runs/*/summary.json")))
+    assert 3 <= finished < 24, finished
+    assert not (out / "summary.csv").exists()
+    resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr
+    executed, reused = map(int, re.search(r"executed (\d+), reused (\d+)", resumed.stdout).groups())
+    assert (executed, reused) == (24 - finished, finished)
+    sweep, runs = load_sweep(path)
+    run_sweep(sweep, runs, tmp_path / "whole", workers=1, progress=False, figures=False)
+    assert without_wall_time(read_csv(out / "summary.csv")) == without_wall_time(
+        read_csv(tmp_path / "whole" / "summary.csv")
+    )

@@ -12,6 +12,7 @@ import csv
 import io
 import math
 import os
+import re
 import statistics
 import sys
 import time
@@ -226,6 +227,7 @@ def run_sweep(
     if not interrupted:
         write_csv(out / "summary.csv", rows)
         write_csv(out / "summary_stats.csv", summary_stats(rows, list(sweep.grid)))
+        write_text(out / "table.md", comparison_table(rows))
         if figures:
             from robtrack.plots import plot_sweep
 
@@ -273,6 +275,36 @@ def summary_stats(rows: list[dict[str, Any]], grid_paths: list[str]) -> list[dic
                 "min": min(values), "median": statistics.median(values), "max": max(values),
             })  # fmt: skip
     return out
+
+
+TABLE_METRICS = (
+    ("rms_error", "RMS e [rad]"),
+    ("max_abs_error_final", "max |e| final [rad]"),
+    ("peak_torque", "peak |τ| [N·m]"),
+    ("torque_range", "torque range [N·m]"),
+)
+
+
+def comparison_table(rows: list[dict[str, Any]]) -> str:
+    """A Markdown table per variant: the median across its runs of each metric, per joint."""
+    variants = list(dict.fromkeys(row["variant"] for row in rows))
+    header = "| variant | runs | " + " | ".join(
+        label.replace("|", "\\|") for _, label in TABLE_METRICS
+    )
+    lines = [header + " |", "|---" * (len(TABLE_METRICS) + 2) + "|"]
+    for variant in variants:
+        members = [r for r in rows if r["variant"] == variant and r["status"] != "error"]
+        cells = []
+        for key, _ in TABLE_METRICS:
+            pattern = re.compile(rf"^{key}_(\d+)$")
+            joints = sorted({k for r in members for k in r if pattern.match(k)},
+                            key=lambda k: int(k.rsplit("_", 1)[1]))  # fmt: skip
+            medians = (
+                [statistics.median(float(r[k]) for r in members) for k in joints] if members else []
+            )
+            cells.append(" / ".join(f"{v:.4g}" for v in medians))
+        lines.append(f"| {variant} | {len(members)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:

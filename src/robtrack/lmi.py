@@ -301,6 +301,22 @@ def solve_24(
     )
 
 
+def best_margin_13(A: np.ndarray, B: np.ndarray, Q: np.ndarray, c: float) -> float:
+    """The largest t with AᵀP + PA + Q + cPBBᵀP ≤ −tI for some I·1e-6 ≤ P ≤ 1e3·I (c > 0).
+
+    Negative when (13) is infeasible: how far from feasible the gains are.
+    """
+    cp = _cvxpy()
+    N, k = A.shape[0], B.shape[1]
+    P = cp.Variable((N, N), symmetric=True)
+    t = cp.Variable()
+    lmi = cp.bmat([[A.T @ P + P @ A + Q + t * np.eye(N), P @ B], [B.T @ P, -np.eye(k) / c]])
+    constraints = [0.5 * (lmi + lmi.T) << 0, P >> 1e-6 * np.eye(N), P << _SCALE_BOUND * np.eye(N)]
+    problem = cp.Problem(cp.Maximize(t), constraints)
+    _solve(problem)
+    return float(t.value) if t.value is not None else float("-inf")
+
+
 def minimum_rho(
     A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, slack: float = 1e-3
 ) -> tuple[float, PResult]:
@@ -392,6 +408,9 @@ def solve_for_scenario(scenario: Scenario) -> PResult:
         which = f"({result.inequality})"
         if np.all(np.isfinite(result.P)):
             detail = f"best margin found {result.margin:.4g}"
+        elif result.inequality == "13" and m["c"] > 0:
+            best = best_margin_13(m["A"], m["B"], m["Q"], m["c"])
+            detail = f"no P exists; the best margin attainable is {best:.4g} (needs > 0)"
         else:
             detail = "no P found"
         raise InputError(

@@ -9,6 +9,7 @@ horizons and few seeds (for CI); its verdicts are about those short runs.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,7 +86,8 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
         ok = max(err) < CONVERGED_RAD and not m[f"{case}_long"]["diverged"]
         rows.append((f"{case}: tracking error converges to zero",
                      "shown" if ok else "not shown",
-                     f"max \\|e\\| over the last {m['window']:g} s of {m['long']:g} s: {_fmt(err)} rad "
+                     f"max \\|e\\| over the last {m['window']:g} s: {_fmt(m[case]['max_abs_error_final'])} rad "
+                     f"at {m['short']:g} s, {_fmt(err)} rad at {m['long']:g} s "
                      f"(threshold {CONVERGED_RAD} rad)"))  # fmt: skip
         slope = m[f"{case}_slope"]
         rows.append((f"{case}: adaptive estimate bounded",
@@ -131,7 +133,7 @@ def build_report(
     short, long_ = [f"simulation.t_final={h.short}"], [f"simulation.t_final={h.long}"]
     window = min(5.0, h.short / 2)
     win = [f"output.final_window={window}"]
-    m: dict[str, Any] = {"window": window, "long": h.long}
+    m: dict[str, Any] = {"window": window, "short": h.short, "long": h.long}
     m["case1"] = _run("case1", "case1.yaml", short + win + common, out)
     m["case2"] = _run("case2", "case2.yaml", short + win + common, out)
     m["case1_long"] = _run("case1_long", "case1.yaml", long_ + win + common, out, plots=False)
@@ -256,10 +258,15 @@ def build_report(
         "",
         "## 7. Errata and the realizable law",
         "",
-        "The corrections applied are in [docs/errata.md](../../docs/errata.md) and the law as "
-        "implemented in [docs/control-law.md](../../docs/control-law.md).",
-        "",
     ]
+    docs = CONFIGS.parent / "docs"
+    for name in ("errata.md", "control-law.md"):
+        path = docs / name
+        if path.is_file():  # a source checkout: include the text, one heading level down
+            text = path.read_text(encoding="utf-8")
+            lines += [re.sub(r"^(#+)", r"\1##", line) for line in text.splitlines()] + [""]
+        else:
+            lines += [f"See `docs/{name}` in robtrack's source.", ""]
     report = out / "REPORT.md"
     from robtrack.io import write_text
 
