@@ -60,10 +60,11 @@ def run_scenario(
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
     if announce:
         from robtrack.kernel import is_compiled_on_disk
+        from robtrack.simulation import kernel_variant
 
-        if not is_compiled_on_disk():
-            print("robtrack: compiling the simulation kernel (first run only, about 10 s)...",
-                  file=sys.stderr, flush=True)  # fmt: skip
+        if not is_compiled_on_disk(kernel_variant(system)):
+            message = "compiling the simulation kernel for this model and controller (once, ~10 s)"
+            print(f"robtrack: {message}...", file=sys.stderr, flush=True)
     result = simulate(scenario, system)
     summary = {**run_summary(result, scenario), **(extra or {})}
     out.mkdir(parents=True, exist_ok=True)

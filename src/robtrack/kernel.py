@@ -171,12 +171,17 @@ def entry_point(args: tuple, variant: tuple[int, int, int, int, int]):
     return _ENTRY_POINTS[variant]
 
 
-def is_compiled_on_disk() -> bool:
-    """Whether numba's on-disk cache already holds a compiled kernel (best effort)."""
+def is_compiled_on_disk(variant: tuple[int, ...]) -> bool:
+    """Whether numba's on-disk cache already holds the kernel for this variant (best effort)."""
+    if variant in _ENTRY_POINTS:
+        return True
     try:
-        import os
-
-        index_path = integrate._cache._cache_file._index_path  # numba internals
-        return os.path.exists(index_path)
+        index = integrate._cache._cache_file._load_index()  # numba internals
+        for key in index:
+            signature = key[0]
+            literals = tuple(getattr(t, "literal_value", None) for t in signature[-len(variant) :])
+            if literals == tuple(variant):
+                return True
+        return False
     except Exception:
         return False

@@ -162,6 +162,37 @@ def evaluate_24(P: np.ndarray, A: np.ndarray, H: np.ndarray, **meta: Any) -> PRe
     )
 
 
+def _with_retries(solve, margin: float):
+    """Re-solve with a 10× larger strictness margin while the solver's answer, re-measured with
+    numpy, misses the margin (Clarabel can stop at 'optimal_inaccurate' just short of it)."""
+    result = solve(margin)
+    for factor in (10.0, 100.0, 1000.0):
+        if result.feasible or not np.all(np.isfinite(result.P)):
+            break
+        result = solve(max(margin, 1e-9) * factor)
+    return result
+
+
+def solve_13(
+    A: np.ndarray,
+    B: np.ndarray,
+    Q: np.ndarray,
+    c: float,
+    objective: Objective = "min_trace",
+    margin: float = 1e-6,
+) -> PResult:
+    """Solve (13) for P ≻ 0 with a strictness margin (see :func:`_solve_13_once`), retrying
+    with a larger margin when round-off leaves the answer just short of it."""
+    return _with_retries(lambda m: _solve_13_once(A, B, Q, c, objective, m), margin)
+
+
+def solve_24(
+    A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
+) -> PResult:
+    """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0, retrying as :func:`solve_13` does."""
+    return _with_retries(lambda m: _solve_24_once(A, H, objective, m), margin)
+
+
 def _minimum_trace_floor(result: PResult, c: float) -> float | None:
     """λ_min of a minimum-trace solution in the solver's variable (P, or X = P⁻¹ for c < 0)."""
     if not result.feasible:
@@ -171,7 +202,7 @@ def _minimum_trace_floor(result: PResult, c: float) -> float | None:
     return 0.5 * float(np.linalg.eigvalsh(variable).min())
 
 
-def solve_13(
+def _solve_13_once(
     A: np.ndarray,
     B: np.ndarray,
     Q: np.ndarray,
@@ -255,7 +286,7 @@ def solve_13(
     )
 
 
-def solve_24(
+def _solve_24_once(
     A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
 ) -> PResult:
     """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0."""

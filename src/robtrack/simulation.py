@@ -245,6 +245,13 @@ def build_system(scenario: Scenario) -> System:
     )
 
 
+def kernel_variant(system: System) -> tuple[int, int, int, int, int]:
+    """The compile-time constants of the kernel this system runs on (one compile each)."""
+    plant = system.plant
+    n = plant.alpha.shape[1] // 3
+    return (n, plant.n_theta, plant.model_id, system.observer.kind, system.controller.kind)
+
+
 def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
     """Run one scenario and return its trace (partial if it diverged)."""
     from robtrack.kernel import entry_point
@@ -256,8 +263,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         system.plant, system.trajectory, system.disturbance, system.observer, system.controller
     )
     sw = system.switching
-    variant = (n, system.plant.n_theta, system.plant.model_id, system.observer.kind,
-               system.controller.kind)  # fmt: skip
+    variant = kernel_variant(system)
     kernel_args = (
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
         sw.switch_loads, lay, w, sim.position_bound,
