@@ -181,8 +181,16 @@ def solve_13(
     objective: Objective = "min_trace",
     margin: float = 1e-6,
 ) -> PResult:
-    """Solve (13) for P ≻ 0 with a strictness margin (see :func:`_solve_13_once`), retrying
-    with a larger margin when round-off leaves the answer just short of it."""
+    """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
+
+    c > 0: Schur complement [[AᵀP + PA + Q + mI, PB], [BᵀP, −I/c]] ≤ 0, an LMI in P.
+    c < 0: in X = P⁻¹, [[XAᵀ + AX + cBBᵀ, X], [X, −(Q + mI)⁻¹]] ≤ 0 (for ``max_margin`` the
+    margin is maximised in X's coordinates). The margin reported is always re-measured on P.
+    c = 0: the Lyapunov LMI AᵀP + PA + Q ≤ −mI.
+
+    When round-off leaves the solver's answer just short of the margin, it is solved again
+    with a larger one.
+    """
     return _with_retries(lambda m: _solve_13_once(A, B, Q, c, objective, m), margin)
 
 
@@ -202,21 +210,8 @@ def _minimum_trace_floor(result: PResult, c: float) -> float | None:
     return 0.5 * float(np.linalg.eigvalsh(variable).min())
 
 
-def _solve_13_once(
-    A: np.ndarray,
-    B: np.ndarray,
-    Q: np.ndarray,
-    c: float,
-    objective: Objective = "min_trace",
-    margin: float = 1e-6,
-) -> PResult:
-    """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
-
-    c > 0: Schur complement [[AᵀP + PA + Q + mI, PB], [BᵀP, −I/c]] ≤ 0, an LMI in P.
-    c < 0: in X = P⁻¹, [[XAᵀ + AX + cBBᵀ, X], [X, −(Q + mI)⁻¹]] ≤ 0 (for ``max_margin`` the
-    margin is maximised in X's coordinates). The margin reported is always re-measured on P.
-    c = 0: the Lyapunov LMI AᵀP + PA + Q ≤ −mI.
-    """
+def _solve_13_once(A, B, Q, c: float, objective: Objective, margin: float) -> PResult:
+    """One solve of (13) with the given margin (see :func:`solve_13`)."""
     cp = _cvxpy()
     N = A.shape[0]
     k = B.shape[1]
@@ -286,10 +281,8 @@ def _solve_13_once(
     )
 
 
-def _solve_24_once(
-    A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
-) -> PResult:
-    """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0."""
+def _solve_24_once(A, H, objective: Objective, margin: float) -> PResult:
+    """One solve of (24) with the given margin (see :func:`solve_24`)."""
     cp = _cvxpy()
     N = A.shape[0]
     eye = np.eye(N)
