@@ -189,16 +189,30 @@ def solve_13(
     c = 0: the Lyapunov LMI AᵀP + PA + Q ≤ −mI.
 
     When round-off leaves the solver's answer just short of the margin, it is solved again
-    with a larger one.
+    with a larger one; when the ``min_condition`` solve itself fails, the minimum-trace P is
+    returned and its status says so.
     """
-    return _with_retries(lambda m: _solve_13_once(A, B, Q, c, objective, m), margin)
+    result = _with_retries(lambda m: _solve_13_once(A, B, Q, c, objective, m), margin)
+    if objective == "min_condition" and not np.all(np.isfinite(result.P)):
+        return _fallback(result, solve_13(A, B, Q, c, "min_trace", margin))
+    return result
 
 
 def solve_24(
     A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
 ) -> PResult:
     """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0, retrying as :func:`solve_13` does."""
-    return _with_retries(lambda m: _solve_24_once(A, H, objective, m), margin)
+    result = _with_retries(lambda m: _solve_24_once(A, H, objective, m), margin)
+    if objective == "min_condition" and not np.all(np.isfinite(result.P)):
+        return _fallback(result, solve_24(A, H, "min_trace", margin))
+    return result
+
+
+def _fallback(failed: PResult, minimum_trace: PResult) -> PResult:
+    """The minimum-trace P when the condition-number solve fails (Clarabel can, on these
+    badly scaled problems); its status says so."""
+    minimum_trace.status = f"min_condition failed ({failed.status}); minimum-trace P returned"
+    return minimum_trace
 
 
 def _minimum_trace_floor(result: PResult, c: float) -> float | None:
