@@ -120,14 +120,17 @@ def test_true_velocity_is_labelled_non_realizable(tmp_path):
 
 def test_divergence_exits_3_and_keeps_partial_outputs(tmp_path):
     proc = run_config(
-        tmp_path, "controller.type=pd", "controller.kv=[-30, -30]", "simulation.position_bound=5"
+        tmp_path, "controller.type=pd", "controller.kv=[-30, -30]", "simulation.error_bound=0.8"
     )
     assert proc.returncode == 3, proc.stderr
-    assert "diverged at t =" in proc.stderr
+    assert "diverged: |e_" in proc.stderr and "> error_bound = 0.8 at t = " in proc.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["diverged"] and summary["t_end"] < 20.0
+    assert summary["divergence_reason"] == "error" and summary["status"] == "diverged"
+    assert summary["divergence_time"] == summary["t_end"]
     with h5py.File(tmp_path / "trace.h5") as f:
-        assert 0 < f["time"][-1] <= summary["t_end"]
+        assert f["time"][-1] == summary["t_end"] and f.attrs["divergence_reason"] == "error"
+        assert "error_bound" in f.attrs["divergence_detail"]
 
 
 BAD_INPUTS = [

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.linalg import expm
-from tests.conftest import linear_scenario
+from tests.conftest import CONFIGS, linear_scenario
 
-from robtrack.scenario import scenario_from_dict
+from robtrack.scenario import load_scenario, scenario_from_dict
 from robtrack.signals import random_switching, snap_schedule
 from robtrack.simulation import build_switching, simulate
 
@@ -99,13 +99,60 @@ def test_snap_keeps_the_later_load_on_a_shared_step():
     np.testing.assert_array_equal(sig.switch_loads, [3, 1])
 
 
-def test_divergence_stops_and_keeps_the_partial_trace():
-    # Negative damping makes the linear loop unstable; |q| passes the bound well before t_final.
+OFF = ".inf"
+ONLY = {name: {f"simulation__{b}_bound": OFF for b in ("position", "error", "torque", "estimate")
+               if b != name} for name in ("position", "error", "torque")}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("reason", "bound", "quantity"),
+    [("position", 10.0, "q"), ("error", 1.0, "e"), ("torque", 50.0, "tau")],
+)
+def test_each_bound_stops_the_run_and_records_the_violating_instant(reason, bound, quantity):
+    # Negative damping makes the linear loop unstable; each bound alone ends it, and the trace
+    # ends with the instant that passed it (every earlier sample is inside).
     sc = linear_scenario(
-        controller__kv="[-8, -8]", simulation__t_final=50.0, simulation__position_bound=10.0
+        controller__kv="[-8, -8]", simulation__t_final=50.0,
+        **{f"simulation__{reason}_bound": bound, **ONLY[reason]},
+    )  # fmt: skip
+    res = simulate(sc)
+    values = np.abs(getattr(res.trace, quantity)).max(axis=1)
+    assert res.diverged and res.trace.divergence_reason == reason
+    assert 0 < res.t_end < 50.0 and res.trace.time[-1] == pytest.approx(res.t_end)
+    assert values[-1] > bound and np.all(values[:-1] <= bound)
+    assert res.trace.divergence_time == pytest.approx(res.t_end)
+    assert f"> {reason}_bound = {bound:g}" in res.trace.divergence_detail
+
+
+def test_the_estimate_bound_stops_an_adaptive_run():
+    sc = load_scenario(
+        CONFIGS / "case1.yaml", ["simulation.t_final=10", "simulation.estimate_bound=3"]
     )
     res = simulate(sc)
-    assert res.diverged
-    assert 0 < res.t_end < 50.0
-    assert res.trace.time[-1] <= res.t_end
-    assert np.all(np.abs(res.trace.q) <= 10.0 + 1e-9)
+    assert res.trace.divergence_reason == "estimate"
+    assert res.trace.estimate[-1] > 3 and np.all(res.trace.estimate[:-1] <= 3)
+
+
+def test_the_default_bounds_catch_a_run_that_blows_up_without_nan():
+    # eps = 0.01, gamma = 1.4, seed 7: |e| stays near 2 rad while the torque explodes to 1e5 N·m;
+    # only |q| > 100 rad or a NaN used to count, and this run was reported ok.
+    sc = load_scenario(CONFIGS / "case1.yaml", ["observer.eps=0.01", "controller.gamma=1.4",
+                                                "switching.seed=7"])  # fmt: skip
+    res = simulate(sc)
+    assert res.diverged and res.trace.divergence_reason == "torque"
+    # and the shipped run is inside every bound
+    assert not simulate(load_scenario(CONFIGS / "case1.yaml")).diverged
+
+
+def test_switch_loads_keeps_switches_closer_than_a_sample():
+    sc = linear_scenario(
+        robot__loads="[{masses: [2.0, 0.5], alpha: [0, 0, 0, 0, 0, 0]}, "
+        "{masses: [3.0, 1.0], alpha: [0, 0, 0, 0, 0, 0]}]",
+        switching__type="schedule", switching__times="[0.5003, 0.5005, 1.2]",
+        switching__loads="[2, 1, 2]", simulation__dt=1e-4,
+    )  # fmt: skip
+    trace = simulate(sc).trace
+    np.testing.assert_allclose(trace.switch_times, [0.5003, 0.5005, 1.2])
+    np.testing.assert_array_equal(trace.switch_loads, [2, 1, 2])
+    # the 1e-2 s samples cannot see the first two switches
+    assert not np.any(trace.sigma[(trace.time > 0.49) & (trace.time < 1.19)] == 2)

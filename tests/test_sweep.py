@@ -96,22 +96,60 @@ def test_a_diverging_variant_is_recorded_and_the_others_go_on(tmp_path):
             "unstable": {
                 "controller.type": "pd",
                 "controller.kv": [-30, -30],
-                "simulation.position_bound": 5,
+                "simulation.position_bound": 5,  # the error bound (π rad) comes first
             },
         },
     )
     proc = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].endswith("ok 2, diverged 2, failed 0")
     rows = read_csv(tmp_path / "out" / "summary.csv")
     assert [r["status"] for r in rows] == ["ok", "ok", "diverged", "diverged"]
-    assert float(rows[2]["t_end"]) < 3.0
+    assert [r["divergence_reason"] for r in rows] == ["", "", "error", "error"]
+    assert float(rows[2]["t_end"]) < 3.0 and rows[2]["divergence_time"] == rows[2]["t_end"]
     assert (tmp_path / "out" / "figures" / "boxplots.png").is_file()
     assert (tmp_path / "out" / "figures" / "envelope_ok.png").is_file()
-    assert "diverged 2" in proc.stdout
+    assert not (tmp_path / "out" / "figures" / "envelope_unstable.png").exists()
     table = (tmp_path / "out" / "table.md").read_text()
-    assert "| ok | 2 |" in table and "| unstable | 2 |" in table
+    # counts per row; the diverged runs are listed, not averaged: their row has no medians
+    assert "| ok | 2 | 0 | 0 |" in table and "| unstable | 0 | 2 | 0 | – |" in table
+    assert f"{rows[2]['run_id']}: diverged at t = " in table
+    stats = read_csv(tmp_path / "out" / "summary_stats.csv")
+    assert {r["variant"] for r in stats} == {"ok"}
+    # declared expected: exit 0 (resumed, nothing re-runs)
+    again = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1", "--resume",
+                     "--expect-divergence")  # fmt: skip
+    assert again.returncode == 0 and "executed 0, reused 4" in again.stdout
+
+
+def test_tables_stats_and_figures_are_per_grid_cell(tmp_path):
+    path = write_sweep(
+        tmp_path, overrides=SHORT, seeds=2, grid={"observer.eps": [0.005, 0.01]},
+        variants={"thm1": {}, "thm2": {"controller.type": "theorem2"}},
+    )  # fmt: skip
+    proc = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
     table = (tmp_path / "out" / "table.md").read_text()
-    assert "| ok | 2 |" in table and "| unstable | 2 |" in table
+    assert "| variant | observer.eps | ok | diverged | failed |" in table
+    for variant in ("thm1", "thm2"):
+        for eps in ("0.005", "0.01"):
+            assert f"| {variant} | {eps} | 2 | 0 | 0 |" in table
+    figures = {p.name for p in (tmp_path / "out" / "figures").iterdir()}
+    assert {"envelope_thm1__0.005.png", "envelope_thm2__0.01.png", "boxplots.png"} <= figures
+
+
+def test_resume_reexecutes_after_a_code_change(tmp_path, monkeypatch):
+    from robtrack import provenance
+
+    path = write_sweep(tmp_path, overrides=SHORT, seeds=2)
+    sweep, runs = load_sweep(path)
+    run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False, figures=False)
+    monkeypatch.setattr(provenance, "code_hash", lambda: "0123456789abcdef")
+    sweep, runs = load_sweep(path)
+    again = run_sweep(
+        sweep, runs, tmp_path / "out", workers=1, resume=True, progress=False, figures=False
+    )
+    assert (again.executed, again.reused) == (2, 0)
 
 
 def test_dask_gives_the_same_summary(tmp_path):

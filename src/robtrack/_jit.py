@@ -12,28 +12,18 @@ so an edit anywhere in the kernel's call tree (or an upgrade) recompiles.
 
 from __future__ import annotations
 
-import hashlib
 import os
 from pathlib import Path
 
 import numba as nb
 
-_PACKAGE = Path(__file__).resolve().parent
-
-
-def _source_hash() -> str:
-    """A hash of every module of the package (any of them may be in the kernel's call tree)."""
-    digest = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+from robtrack.provenance import code_hash
 
 
 def cache_dir() -> Path:
     """Where the compiled kernel is cached (``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack)."""
     base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
-    return base / f"numba-{_source_hash()}"
+    return base / f"numba-{code_hash()}"
 
 
 if not os.environ.get("NUMBA_CACHE_DIR"):

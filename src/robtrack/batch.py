@@ -227,11 +227,11 @@ def run_sweep(
     if not interrupted:
         write_csv(out / "summary.csv", rows)
         write_csv(out / "summary_stats.csv", summary_stats(rows, list(sweep.grid)))
-        write_text(out / "table.md", comparison_table(rows))
+        write_text(out / "table.md", comparison_table(rows, list(sweep.grid)))
         if figures:
             from robtrack.plots import plot_sweep
 
-            figure_paths = plot_sweep(rows, runs, out)
+            figure_paths = plot_sweep(rows, runs, out, list(sweep.grid))
     return SweepOutcome(rows, len(pending), reused, interrupted, out, figure_paths)
 
 
@@ -239,9 +239,11 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
     """One row of summary.csv."""
     row: dict[str, Any] = {"run_id": run.run_id, "variant": run.variant}
     row.update(run.grid_values)
-    row.update({"seed": run.seed, "status": result["status"], "error": result["error"],
-                "scenario_hash": run.scenario_hash})  # fmt: skip
     summary = result["summary"] or {}
+    row.update({"seed": run.seed, "status": result["status"], "error": result["error"],
+                "divergence_reason": summary.get("divergence_reason") or "",
+                "divergence_time": summary.get("divergence_time") or "",
+                "scenario_hash": run.scenario_hash})  # fmt: skip
     n = run.scenario.robot.joints
     for key in SCALAR_METRICS:
         row[key] = summary.get(key, "")
@@ -252,25 +254,53 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def summary_stats(rows: list[dict[str, Any]], grid_paths: list[str]) -> list[dict[str, Any]]:
-    """Per variant and grid point: mean, std, min, median, max of each metric across seeds."""
-    groups: dict[tuple, list[dict[str, Any]]] = {}
+#: columns of summary.csv that are labels, not metrics
+LABEL_COLUMNS = frozenset({"run_id", "variant", "seed", "status", "error", "divergence_reason",
+                           "divergence_time", "scenario_hash"})  # fmt: skip
+
+
+def group_rows(
+    rows: list[dict[str, Any]], grid_paths: Sequence[str]
+) -> dict[tuple[str, ...], list[dict[str, Any]]]:
+    """Rows by (variant, grid cell), in the sweep's order: the unit every aggregate is over."""
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
     for row in rows:
-        key = (row["variant"], *(repr(row[p]) for p in grid_paths))
+        key = (str(row["variant"]), *(str(row[p]) for p in grid_paths))
         groups.setdefault(key, []).append(row)
-    skip = {"run_id", "variant", "seed", "status", "error", "scenario_hash", *grid_paths}
+    return groups
+
+
+def group_label(key: tuple[str, ...], grid_paths: Sequence[str], sep: str = ", ") -> str:
+    """'variant' or 'variant, eps=0.01, gamma=1.4' (the last part of each grid path)."""
+    cells = [f"{path.rsplit('.', 1)[-1]}={value}" for path, value in zip(grid_paths, key[1:],
+                                                                         strict=True)]  # fmt: skip
+    return sep.join([key[0], *cells])
+
+
+def status_counts(group: Iterable[dict[str, Any]]) -> dict[str, int]:
+    """How many runs of a group finished ok, diverged and failed."""
+    statuses = [row["status"] for row in group]
+    return {s: statuses.count(s) for s in ("ok", "diverged", "error")}
+
+
+def summary_stats(rows: list[dict[str, Any]], grid_paths: list[str]) -> list[dict[str, Any]]:
+    """Per variant and grid cell: mean, std, min, median, max of each metric across the runs
+    that finished ok. Diverged and failed runs are counted (columns ``diverged``, ``failed``) and
+    left out: a statistic over runs that blew up describes nothing."""
+    skip = LABEL_COLUMNS | set(grid_paths)
     out = []
-    for group in groups.values():
+    for group in group_rows(rows, grid_paths).values():
         first = group[0]
-        metrics = [k for k in first if k not in skip]
-        for metric in metrics:
-            values = [float(r[metric]) for r in group if r["status"] != "error" and r[metric] != ""]
+        counts = status_counts(group)
+        ok = [r for r in group if r["status"] == "ok"]
+        for metric in (k for k in first if k not in skip):
+            values = [float(r[metric]) for r in ok if r[metric] not in ("", None)]
             if not values:
                 continue
             out.append({
                 "variant": first["variant"], **{p: first[p] for p in grid_paths},
-                "metric": metric, "runs": len(values),
-                "mean": statistics.fmean(values),
+                "metric": metric, "runs": len(values), "diverged": counts["diverged"],
+                "failed": counts["error"], "mean": statistics.fmean(values),
                 "std": statistics.stdev(values) if len(values) > 1 else 0.0,
                 "min": min(values), "median": statistics.median(values), "max": max(values),
             })  # fmt: skip
@@ -285,26 +315,43 @@ TABLE_METRICS = (
 )
 
 
-def comparison_table(rows: list[dict[str, Any]]) -> str:
-    """A Markdown table per variant: the median across its runs of each metric, per joint."""
-    variants = list(dict.fromkeys(row["variant"] for row in rows))
-    header = "| variant | runs | " + " | ".join(
-        label.replace("|", "\\|") for _, label in TABLE_METRICS
-    )
-    lines = [header + " |", "|---" * (len(TABLE_METRICS) + 2) + "|"]
-    for variant in variants:
-        members = [r for r in rows if r["variant"] == variant and r["status"] != "error"]
+def _joint_columns(rows: list[dict[str, Any]], key: str) -> list[str]:
+    pattern = re.compile(rf"^{key}_(\d+)$")
+    found = {k for r in rows for k in r if pattern.match(k)}
+    return sorted(found, key=lambda k: int(k.rsplit("_", 1)[1]))
+
+
+def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ()) -> str:
+    """Markdown: one row per (variant, grid cell) with its ok / diverged / failed counts and the
+    median over its ok runs of each metric, per joint (joint 1 / joint 2 / …). Diverged and
+    failed runs are listed under the table instead of entering the medians."""
+    escape = [label.replace("|", "\\|") for _, label in TABLE_METRICS]
+    header = ["variant", *grid_paths, "ok", "diverged", "failed", *escape]
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    left_out: list[str] = []
+    for key, group in group_rows(rows, grid_paths).items():
+        counts = status_counts(group)
+        ok = [r for r in group if r["status"] == "ok"]
         cells = []
-        for key, _ in TABLE_METRICS:
-            pattern = re.compile(rf"^{key}_(\d+)$")
-            joints = sorted({k for r in members for k in r if pattern.match(k)},
-                            key=lambda k: int(k.rsplit("_", 1)[1]))  # fmt: skip
-            medians = (
-                [statistics.median(float(r[k]) for r in members) for k in joints] if members else []
-            )
-            cells.append(" / ".join(f"{v:.4g}" for v in medians))
-        lines.append(f"| {variant} | {len(members)} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        for metric, _ in TABLE_METRICS:
+            medians = [statistics.median(float(r[k]) for r in ok)
+                       for k in _joint_columns(ok, metric)]  # fmt: skip
+            cells.append(" / ".join(f"{v:.4g}" for v in medians) if medians else "–")
+        counts_cells = [str(counts["ok"]), str(counts["diverged"]), str(counts["error"])]
+        lines.append("| " + " | ".join([*key, *counts_cells, *cells]) + " |")
+        for r in group:
+            if r["status"] == "diverged":
+                when = r.get("divergence_time")
+                when_text = f" at t = {float(when):.4g} s" if when not in ("", None) else ""
+                left_out.append(f"- {r['run_id']}: diverged{when_text} "
+                                f"({r.get('divergence_reason') or 'unknown'})")  # fmt: skip
+            elif r["status"] == "error":
+                left_out.append(f"- {r['run_id']}: failed: {r['error']}")
+    text = "\n".join(lines) + "\n"
+    text += "\nMedians over the runs that finished ok; per joint, joint 1 / joint 2 / ….\n"
+    if left_out:
+        text += "\nLeft out of the medians:\n\n" + "\n".join(left_out) + "\n"
+    return text
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:

@@ -116,7 +116,7 @@ def run(
         typer.echo(f"wrote {outcome.out_dir}/")
         if s["diverged"]:
             typer.echo(
-                f"robtrack: the simulation diverged at t = {s['t_end']:.4f} s "
+                f"robtrack: the simulation diverged: {s['divergence_detail']} "
                 "(partial trace and summary written)",
                 err=True,
             )
@@ -184,8 +184,19 @@ def compare(
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
     ] = None,
+    expect_divergence: Annotated[
+        bool,
+        typer.Option(
+            "--expect-divergence",
+            help="Diverged runs are an expected outcome: exit 0 with them (failures still exit 1).",
+        ),
+    ] = False,
 ) -> None:
-    """Run a sweep (variants × grid × seeds) in parallel; write summary.csv, stats and figures."""
+    """Run a sweep (variants × grid × seeds) in parallel; write summary.csv, stats and figures.
+
+    Exit status: 0 every run ok; 3 some run diverged (unless --expect-divergence or the sweep's
+    ``expect_divergence: true``); 1 some run failed. The last line counts ok / diverged / failed.
+    """
 
     def body() -> int:
         from robtrack.batch import run_sweep
@@ -210,11 +221,16 @@ def compare(
             scheduler=scheduler,
         )
         statuses = [row["status"] for row in outcome.rows]
+        failed, diverged = statuses.count("error"), statuses.count("diverged")
+        typer.echo(f"wrote {target / 'summary.csv'}")
         typer.echo(
             f"executed {outcome.executed}, reused {outcome.reused}; ok {statuses.count('ok')}, "
-            f"diverged {statuses.count('diverged')}, failed {statuses.count('error')}"
+            f"diverged {diverged}, failed {failed}"
         )
-        typer.echo(f"wrote {target / 'summary.csv'}")
+        if failed:
+            return EXIT_ERROR
+        if diverged and not (expect_divergence or sweep.expect_divergence):
+            return EXIT_DIVERGED
         return EXIT_OK
 
     _guard(body)

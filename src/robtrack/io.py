@@ -70,6 +70,9 @@ def write_trace(path: str | Path, trace: Trace) -> None:
         f.attrs["robtrack_version"] = trace.robtrack_version
         f.attrs["created"] = trace.created
         f.attrs["diverged"] = bool(trace.diverged)
+        f.attrs["divergence_reason"] = trace.divergence_reason
+        f.attrs["divergence_time"] = float(trace.divergence_time)
+        f.attrs["divergence_detail"] = trace.divergence_detail
         f.attrs["non_realizable"] = json.dumps(trace.non_realizable)
         f.attrs["notes"] = json.dumps(trace.notes)
 
@@ -79,7 +82,11 @@ def read_trace(path: str | Path) -> Trace:
     import h5py
 
     with h5py.File(path, "r") as f:
-        arrays = {name: np.asarray(f[name]) for name in TRACE_UNITS}
+        arrays = {name: np.asarray(f[name]) for name in TRACE_UNITS if name in f}
+        # traces written before switch_loads existed: rebuild it from the sampled σ
+        if "switch_loads" not in arrays:
+            index = np.searchsorted(arrays["time"], arrays["switch_times"])
+            arrays["switch_loads"] = arrays["sigma"][np.minimum(index, arrays["sigma"].size - 1)]
         return Trace(
             **arrays,
             scenario_yaml=str(f.attrs.get("scenario", "")),
@@ -89,6 +96,9 @@ def read_trace(path: str | Path) -> Trace:
             non_realizable=json.loads(f.attrs.get("non_realizable", "[]")),
             notes=json.loads(f.attrs.get("notes", "[]")),
             diverged=bool(f.attrs.get("diverged", False)),
+            divergence_reason=str(f.attrs.get("divergence_reason", "")),
+            divergence_time=float(f.attrs.get("divergence_time", float("nan"))),
+            divergence_detail=str(f.attrs.get("divergence_detail", "")),
         )
 
 

@@ -156,38 +156,57 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
 # --- sweeps ----------------------------------------------------------------------------------
 
 
-def plot_sweep(rows: list[dict], runs: list, out_dir: str | Path) -> list[Path]:
-    """A sweep's figures: per variant the envelope of ‖e(t)‖ across its runs, box plots of the
-    final error and peak torque by variant, and (when traces were kept and there are at most
-    four variants) the paper's Figures 5–6 layout comparing the variants' first runs per link."""
+def plot_sweep(
+    rows: list[dict], runs: list, out_dir: str | Path, grid_paths: list[str] | None = None
+) -> list[Path]:
+    """A sweep's figures, one unit per (variant, grid cell): the envelope of ‖e(t)‖ across the
+    unit's runs that finished ok, box plots of the final error and peak torque per unit, and
+    (when traces were kept and there are at most four units) the paper's Figures 5–6 layout
+    comparing each unit's first ok run per link. Diverged runs are left out and counted."""
+    from robtrack.batch import group_label, group_rows, status_counts
+    from robtrack.sweep import slug
+
+    grid_paths = grid_paths or []
     out = Path(out_dir) / "figures"
     out.mkdir(parents=True, exist_ok=True)
     paths: list[Path] = []
-    variants = list(dict.fromkeys(row["variant"] for row in rows))
-    by_variant = {v: [r for r in runs if r.variant == v] for v in variants}
-    for variant, members in by_variant.items():
+    groups = group_rows(rows, grid_paths)
+    first_ok: dict[str, str] = {}
+    for key, group in groups.items():
+        label = group_label(key, grid_paths)
+        counts = status_counts(group)
         curves = []
-        for run in members:
-            path = Path(out_dir) / "runs" / run.run_id / "curve.npy"
-            if path.is_file():
+        for row in group:
+            path = Path(out_dir) / "runs" / row["run_id"] / "curve.npy"
+            if row["status"] == "ok" and path.is_file():
                 curves.append(np.load(path))
+                first_ok.setdefault(label, row["run_id"])
         if curves:
-            paths.append(plot_envelope(curves, out / f"envelope_{variant}.png", variant))
-    paths.append(plot_boxplots(rows, variants, out / "boxplots.png"))
-    if len(variants) <= 4:
+            name = "envelope_" + "__".join(slug(part) for part in key) + ".png"
+            paths.append(plot_envelope(curves, out / name, label, counts))
+    paths.append(plot_boxplots(rows, grid_paths, out / "boxplots.png"))
+    if 2 <= len(first_ok) <= 4:
         from robtrack.io import read_trace
 
         traces = {}
-        for variant, members in by_variant.items():
-            trace_path = Path(out_dir) / "runs" / members[0].run_id / "trace.h5"
+        for label, run_id in first_ok.items():
+            trace_path = Path(out_dir) / "runs" / run_id / "trace.h5"
             if trace_path.is_file():
-                traces[variant] = read_trace(trace_path)
+                traces[label] = read_trace(trace_path)
         if len(traces) >= 2:
             paths.extend(plot_comparison(traces, out))
     return paths
 
 
-def plot_envelope(curves: list[np.ndarray], path: Path, name: str) -> Path:
+def _left_out(counts: dict[str, int]) -> str:
+    parts = [f"{counts[k]} {word}" for k, word in (("diverged", "diverged"), ("error", "failed"))
+             if counts[k]]  # fmt: skip
+    return f" ({', '.join(parts)}: left out)" if parts else ""
+
+
+def plot_envelope(
+    curves: list[np.ndarray], path: Path, name: str, counts: dict[str, int] | None = None
+) -> Path:
     """Median and 5–95 % band of ‖e(t)‖ [rad] across runs (curves of (time, ‖e‖) columns)."""
     plt = _pyplot()
     length = min(c.shape[0] for c in curves)
@@ -202,7 +221,8 @@ def plot_envelope(curves: list[np.ndarray], path: Path, name: str) -> Path:
     ax.set_ylabel(r"$\|e(t)\|$ [rad]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(f"{name}: tracking error across {len(curves)} runs", fontsize=9)
+    title = f"{name}: tracking error across {len(curves)} ok runs{_left_out(counts or {})}"
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -212,18 +232,29 @@ def _metric(row: dict, key: str) -> float:
     return max(values) if values else float("nan")
 
 
-def plot_boxplots(rows: list[dict], variants: list[str], path: Path) -> Path:
-    """Final error (max over joints) and peak torque (max over joints) by variant."""
+def plot_boxplots(rows: list[dict], grid_paths: list[str], path: Path) -> Path:
+    """Final error and peak torque (each the max over joints) per (variant, grid cell), over
+    the runs that finished ok; the tick labels count the runs left out."""
+    from robtrack.batch import group_label, group_rows, status_counts
+
     plt = _pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(2 * COLUMN_WIDTH, 2.8))
+    groups = group_rows(rows, grid_paths)
+    labels = []
+    for key, group in groups.items():
+        counts = status_counts(group)
+        extra = f"\n{counts['diverged']} diverged" if counts["diverged"] else ""
+        extra += f"\n{counts['error']} failed" if counts["error"] else ""
+        labels.append(f"{group_label(key, grid_paths, sep=chr(10))}\nn={counts['ok']}{extra}")
+    width = max(2 * COLUMN_WIDTH, 0.7 * len(groups) + 1.5)
+    fig, axes = plt.subplots(1, 2, figsize=(width, 3.2))
     for ax, key, label in ((axes[0], "max_abs_error_final", "max |e| over the final window [rad]"),
                            (axes[1], "peak_torque", "peak |τ| [N·m]")):  # fmt: skip
-        data = [[_metric(r, key) for r in rows if r["variant"] == v and r["status"] != "error"]
-                for v in variants]  # fmt: skip
-        ax.boxplot(data, tick_labels=variants)
-        ax.set_ylabel(label, fontsize=8)
+        data = [[_metric(r, key) for r in group if r["status"] == "ok"]
+                for group in groups.values()]  # fmt: skip
+        ax.boxplot([d if d else [np.nan] for d in data], tick_labels=labels)
+        ax.set_ylabel(label + " (max over joints)", fontsize=8)
         ax.grid(alpha=0.3)
-        ax.tick_params(axis="x", labelrotation=20, labelsize=8)
+        ax.tick_params(axis="x", labelrotation=0 if len(groups) <= 4 else 60, labelsize=6)
     fig.tight_layout()
     return _save(fig, path)
 

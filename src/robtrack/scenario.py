@@ -7,6 +7,7 @@ the schema does not have is an error, not a silent no-op.
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from collections.abc import Iterable, Sequence
@@ -230,9 +231,14 @@ class Simulation(Strict):
     t_final: Positive = Field(20.0, description="[s]")
     dt: Positive = Field(2e-4, description="RK4 step [s]")
     record_dt: Positive = Field(1e-3, description="recording interval [s], a multiple of dt")
-    position_bound: Positive = Field(
-        100.0, description="|q_j| beyond this [rad] counts as divergence"
-    )
+    # Divergence is a physical judgement: the run stops (exit 3, partial trace kept) at the first
+    # instant where one of these is passed. The defaults are far outside anything a working loop
+    # of the shipped arms does (|e| < 0.6 rad, |τ| < 300 N·m, estimate < 30) and catch runs
+    # that blow up without a NaN. ``.inf`` switches a bound off.
+    position_bound: Positive = Field(100.0, description="|q_j| bound [rad]")
+    error_bound: Positive = Field(math.pi, description="|e_j| = |q_j − q_d,j| bound [rad]")
+    torque_bound: Positive = Field(1e4, description="|τ_j| bound [N·m]")
+    estimate_bound: Positive = Field(1e3, description="|φ̂| or |Ŷ| bound [1]")
 
     @model_validator(mode="after")
     def _check_grid(self) -> Simulation:

@@ -252,9 +252,49 @@ def kernel_variant(system: System) -> tuple[int, int, int, int, int]:
     return (n, plant.n_theta, plant.model_id, system.observer.kind, system.controller.kind)
 
 
+def divergence_bounds(scenario: Scenario) -> np.ndarray:
+    """The kernel's divergence bounds, in the order of :data:`robtrack.kernel.BOUND_NAMES`."""
+    from robtrack.kernel import BOUND_NAMES
+
+    sim = scenario.simulation
+    return np.array([getattr(sim, f"{name}_bound") for name in BOUND_NAMES], dtype=float)
+
+
+#: per bound: the recorded quantity it judges, its label and units (for the divergence detail)
+_BOUND_QUANTITIES = {
+    "position": ("q", "|q_{j}|", "rad"),
+    "error": ("e", "|e_{j}|", "rad"),
+    "torque": ("tau", "|tau_{j}|", "N*m"),
+}
+
+
+def describe_divergence(reason: str, trace: Trace, scenario: Scenario, t_end: float) -> str:
+    """The violated bound in words, from the trace's last sample (the violating instant at
+    ``t_end`` [s], recorded for every reason but a non-finite state)."""
+    sim = scenario.simulation
+    if reason == "non_finite":
+        return f"the state became non-finite (NaN or infinity) at t = {t_end:.4f} s"
+    if reason == "mass_not_pd":
+        return f"the mass matrix M(q) stopped being positive definite at t = {t_end:.4f} s"
+    if reason == "estimate":
+        value = float(trace.estimate[-1])
+        return (f"|estimate| = {abs(value):.4g} > estimate_bound = {sim.estimate_bound:g} "
+                f"at t = {t_end:.4f} s")  # fmt: skip
+    name, label, units = _BOUND_QUANTITIES[reason]
+    values = np.abs(getattr(trace, name)[-1])
+    bound = getattr(sim, f"{reason}_bound")
+    j = int(np.argmax(values))
+    return (f"{label.format(j=j + 1)} = {values[j]:.4g} {units} > {reason}_bound = {bound:g} "
+            f"at t = {t_end:.4f} s")  # fmt: skip
+
+
 def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
-    """Run one scenario and return its trace (partial if it diverged)."""
-    from robtrack.kernel import entry_point
+    """Run one scenario and return its trace (partial if it diverged).
+
+    The run stops at the first instant that passes one of the scenario's divergence bounds
+    (``simulation.*_bound``); the trace then ends with that instant and says why.
+    """
+    from robtrack.kernel import DIVERGENCE_REASONS, entry_point
 
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
@@ -266,15 +306,15 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     variant = kernel_variant(system)
     kernel_args = (
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
-        sw.switch_loads, lay, w, sim.position_bound,
+        sw.switch_loads, lay, w, divergence_bounds(scenario),
     )  # fmt: skip
     kernel = entry_point(kernel_args, variant)  # compiles or loads it outside the timing
     start = _time.perf_counter()
-    times, states, q_d, tau, omega, sigma, steps, diverged = kernel(*kernel_args, *variant)
+    times, states, q_d, tau, omega, sigma, steps, reason_code = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt
-    switch_times = sw.switching_times(sim.dt)
-    switch_times = switch_times[switch_times <= t_end + 0.5 * sim.dt]
+    diverged = reason_code != 0
+    reached = sw.switch_steps <= steps
     trace = Trace(
         time=times,
         q=states[:, :n],
@@ -287,13 +327,20 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         omega=omega,
         sigma=sigma,
         estimate=states[:, 4 * n],
-        switch_times=switch_times,
+        switch_times=sw.switching_times(sim.dt)[reached],
+        switch_loads=sw.switch_loads[reached].copy(),
         scenario_yaml=scenario.to_yaml(),
         robtrack_version=__version__,
         created=datetime.now(UTC).isoformat(timespec="seconds"),
         P=system.P,
         non_realizable=non_realizable_labels(scenario),
         notes=run_notes(scenario, system.p_check),
-        diverged=bool(diverged),
+        diverged=diverged,
     )
-    return SimulationResult(trace, int(steps), bool(diverged), float(t_end), wall, system)
+    if diverged:
+        trace.divergence_reason = DIVERGENCE_REASONS[int(reason_code)]
+        trace.divergence_time = float(t_end)
+        trace.divergence_detail = describe_divergence(
+            trace.divergence_reason, trace, scenario, float(t_end)
+        )
+    return SimulationResult(trace, int(steps), diverged, float(t_end), wall, system)

@@ -26,7 +26,7 @@ from typing import Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from robtrack import __version__
+from robtrack import __version__, provenance
 from robtrack.errors import InputError
 from robtrack.scenario import (
     Scenario,
@@ -49,6 +49,9 @@ class SweepFile(BaseModel):
     variants: dict[str, dict[str, Any]] = {}
     grid: dict[str, list[Any]] = {}
     seeds: int | list[int] = Field(1, description="a count (seeds 0 … N−1) or explicit seeds")
+    expect_divergence: bool = Field(
+        False, description="diverged runs are an expected outcome: compare exits 0 with them"
+    )
 
     @field_validator("seeds")
     @classmethod
@@ -84,7 +87,8 @@ class RunSpec:
     scenario_hash: str = field(default="")
 
 
-def _slug(value: Any) -> str:
+def slug(value: Any) -> str:
+    """A value as a file-name-safe token (letters, digits, '.', '+', '-'; the rest '_')."""
     text = (
         value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True).strip()
     )
@@ -92,8 +96,10 @@ def _slug(value: Any) -> str:
 
 
 def scenario_hash(scenario: Scenario) -> str:
-    """Content hash of a resolved scenario and the robtrack version that runs it."""
-    return hashlib.sha256((__version__ + "\n" + scenario.to_yaml()).encode()).hexdigest()[:16]
+    """Content hash of a resolved scenario and of the code that runs it (version and sources),
+    so ``--resume`` re-executes a run after any change of the code."""
+    text = "\n".join([__version__, provenance.code_hash(), scenario.to_yaml()])
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
@@ -118,7 +124,7 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
         for combo in itertools.product(*(sweep.grid[p] for p in grid_paths)):
             grid_values = dict(zip(grid_paths, combo, strict=True))
             for seed in seeds:
-                parts = [_slug(variant)] + [f"{p}={_slug(v)}" for p, v in grid_values.items()]
+                parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
                 tree: dict[str, Any] = yaml.safe_load(yaml.safe_dump(base))
                 where = f"{path} ({run_id})"

@@ -20,6 +20,7 @@ TRACE_UNITS: dict[str, str] = {
     "sigma": "1",
     "estimate": "1",
     "switch_times": "s",
+    "switch_loads": "1",
 }
 
 
@@ -42,6 +43,8 @@ class Trace:
     sigma: np.ndarray
     estimate: np.ndarray
     switch_times: np.ndarray
+    #: the load active after each switch of ``switch_times``, 1-based
+    switch_loads: np.ndarray
     scenario_yaml: str = ""
     robtrack_version: str = ""
     created: str = ""
@@ -51,6 +54,12 @@ class Trace:
     #: provenance and warnings every output repeats (P solved or given, P violating its LMI)
     notes: list[str] = field(default_factory=list)
     diverged: bool = False
+    #: what ended a diverged run ('' if it did not diverge), see robtrack.kernel.DIVERGENCE_REASONS
+    divergence_reason: str = ""
+    #: when it diverged [s] (NaN if it did not)
+    divergence_time: float = float("nan")
+    #: the violated bound in words, e.g. "|tau_2| = 1.2e+04 N*m > torque_bound = 1e+04"
+    divergence_detail: str = ""
 
     @property
     def joints(self) -> int:
