@@ -186,3 +186,26 @@ def test_infeasible_13_exits_2():
     assert proc.returncode == 2
     assert "inequality (13) is infeasible" in proc.stderr
     assert "best margin attainable is -" in proc.stderr
+
+
+def test_the_default_solved_P_is_at_least_as_good_as_the_papers_on_case1():
+
+    from robtrack.metrics import summarize
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import simulate
+
+    paper = simulate(load_scenario(CONFIGS / "case1.yaml"))
+    solved = simulate(load_scenario(CONFIGS / "case1.yaml", ["controller.P=solve"]))
+    assert np.linalg.eigvalsh(solved.system.P).max() == pytest.approx(3.0, rel=1e-3)
+    assert solved.system.p_check.margin > lmi.LOW_MARGIN
+    assert not any(n.startswith("WARNING") for n in solved.trace.notes)
+    ours = summarize(solved)["max_abs_error_final"]
+    theirs = summarize(paper)["max_abs_error_final"]
+    assert all(a <= b for a, b in zip(ours, theirs, strict=True)), (ours, theirs)
+    # the minimum-trace P barely satisfies (13): every output says so
+    weak = load_scenario(CONFIGS / "case1.yaml", ["controller.P=solve",
+                                                  "controller.lmi.objective=min_trace"])  # fmt: skip
+    from robtrack.simulation import build_system, run_notes
+
+    notes = run_notes(weak, build_system(weak).p_check)
+    assert any("WARNING: P's margin" in n for n in notes)

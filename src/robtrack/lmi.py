@@ -78,8 +78,17 @@ if TYPE_CHECKING:
     from robtrack.scenario import Scenario
 
 Objective = Literal["min_trace", "max_margin", "min_condition"]
-#: the upper bound on P (or X) that keeps 'max_margin' bounded for homogeneous cases
+#: the upper bound on X = P⁻¹ that keeps 'max_margin' bounded when c < 0
 _SCALE_BOUND = 1e3
+#: the default cap λ_max(P) ≤ DEFAULT_MAX_EIGENVALUE of 'max_margin'. (13) with the paper's small c
+#: is nearly homogeneous in P, so the margin grows with P's scale and the cap *is* the scale of
+#: the solved P, which acts as a gain: z = BᵀP[e; ŝ]. 3 gives case 1 a smaller 20 s error than
+#: the paper's P (median over 10 seeds 0.112 / 0.080 against 0.128 / 0.089 rad) but an earlier
+#: long-run divergence (median 157 s against 193 s); see docs/results.md.
+DEFAULT_MAX_EIGENVALUE = 3.0
+#: a solved or given P whose margin is below this is flagged in every output: it satisfies its
+#: inequality only barely, and the controller it gives is weak (min_trace returns margin ≈ 1e-6)
+LOW_MARGIN = 1e-3
 
 
 @dataclass
@@ -178,8 +187,9 @@ def solve_13(
     B: np.ndarray,
     Q: np.ndarray,
     c: float,
-    objective: Objective = "min_trace",
+    objective: Objective = "max_margin",
     margin: float = 1e-6,
+    max_eigenvalue: float = DEFAULT_MAX_EIGENVALUE,
 ) -> PResult:
     """Solve (13) for P ≻ 0 with a strictness margin, in the regime that c selects.
 
@@ -192,19 +202,51 @@ def solve_13(
     with a larger one; when the ``min_condition`` solve itself fails, the minimum-trace P is
     returned and its status says so.
     """
-    result = _with_retries(lambda m: _solve_13_once(A, B, Q, c, objective, m), margin)
+    result = _with_retries(
+        lambda m: _solve_13_once(A, B, Q, c, objective, m, max_eigenvalue), margin
+    )
+    if objective == "max_margin" and not result.feasible:
+        return _raise_cap(
+            result,
+            solve_13(A, B, Q, c, "min_trace", margin),
+            lambda cap: solve_13(A, B, Q, c, objective, margin, cap),
+        )
     if objective == "min_condition" and not np.all(np.isfinite(result.P)):
         return _fallback(result, solve_13(A, B, Q, c, "min_trace", margin))
     return result
 
 
 def solve_24(
-    A: np.ndarray, H: np.ndarray, objective: Objective = "min_trace", margin: float = 1e-6
+    A: np.ndarray,
+    H: np.ndarray,
+    objective: Objective = "max_margin",
+    margin: float = 1e-6,
+    max_eigenvalue: float = DEFAULT_MAX_EIGENVALUE,
 ) -> PResult:
     """Solve (24), AᵀP + PA + H ≤ −mI with P ≻ 0, retrying as :func:`solve_13` does."""
-    result = _with_retries(lambda m: _solve_24_once(A, H, objective, m), margin)
+    result = _with_retries(lambda m: _solve_24_once(A, H, objective, m, max_eigenvalue), margin)
+    if objective == "max_margin" and not result.feasible:
+        return _raise_cap(
+            result,
+            solve_24(A, H, "min_trace", margin),
+            lambda cap: solve_24(A, H, objective, margin, cap),
+        )
     if objective == "min_condition" and not np.all(np.isfinite(result.P)):
         return _fallback(result, solve_24(A, H, "min_trace", margin))
+    return result
+
+
+def _raise_cap(failed: PResult, minimum_trace: PResult, solve) -> PResult:
+    """max_margin found nothing under the cap λ_max(P) ≤ max_eigenvalue but the inequality is
+    feasible (weak gains need a large P): solve again with the cap at twice the minimum-trace
+    P's largest eigenvalue, which admits that P, and say so in the status."""
+    if not minimum_trace.feasible:
+        return failed
+    cap = 2.0 * float(np.linalg.eigvalsh(minimum_trace.P).max())
+    result = solve(cap)
+    if not result.feasible:
+        return minimum_trace
+    result.status += f" (max_eigenvalue raised to {cap:.4g}: no P under the cap)"
     return result
 
 
@@ -224,7 +266,9 @@ def _minimum_trace_floor(result: PResult, c: float) -> float | None:
     return 0.5 * float(np.linalg.eigvalsh(variable).min())
 
 
-def _solve_13_once(A, B, Q, c: float, objective: Objective, margin: float) -> PResult:
+def _solve_13_once(
+    A, B, Q, c: float, objective: Objective, margin: float, max_eigenvalue: float
+) -> PResult:
     """One solve of (13) with the given margin (see :func:`solve_13`)."""
     cp = _cvxpy()
     N = A.shape[0]
@@ -267,7 +311,11 @@ def _solve_13_once(A, B, Q, c: float, objective: Objective, margin: float) -> PR
         constraints += [variable >> floor * eye, variable << kappa * floor * eye]
         goal = cp.Minimize(kappa)
     elif objective == "max_margin":
-        constraints += [variable << _SCALE_BOUND * eye, t >= 0]
+        if c < 0:  # λ_max(P) ≤ cap is X ≥ I/cap
+            constraints += [variable >> eye / max_eigenvalue, variable << _SCALE_BOUND * eye]
+        else:
+            constraints.append(variable << max_eigenvalue * eye)
+        constraints.append(t >= 0)
         goal = cp.Maximize(t)
     elif c < 0:
         goal = cp.Minimize(cp.tr_inv(variable))
@@ -295,7 +343,7 @@ def _solve_13_once(A, B, Q, c: float, objective: Objective, margin: float) -> PR
     )
 
 
-def _solve_24_once(A, H, objective: Objective, margin: float) -> PResult:
+def _solve_24_once(A, H, objective: Objective, margin: float, max_eigenvalue: float) -> PResult:
     """One solve of (24) with the given margin (see :func:`solve_24`)."""
     cp = _cvxpy()
     N = A.shape[0]
@@ -314,7 +362,7 @@ def _solve_24_once(A, H, objective: Objective, margin: float) -> PResult:
         constraints += [P >> floor * eye, P << kappa * floor * eye]
         goal = cp.Minimize(kappa)
     elif objective == "max_margin":
-        constraints += [P << _SCALE_BOUND * eye, t >= 0]
+        constraints += [P << max_eigenvalue * eye, t >= 0]
         goal = cp.Maximize(t)
     else:
         goal = cp.Minimize(cp.trace(P))
@@ -439,9 +487,14 @@ def solve_for_scenario(scenario: Scenario) -> PResult:
     _require_hurwitz(m["A"], "controller.kp/kv")
     _require_attenuation_order(scenario, m)
     if m["inequality"] == "24":
-        result = solve_24(m["A"], m["H"], settings.objective, settings.margin)
+        result = solve_24(
+            m["A"], m["H"], settings.objective, settings.margin, settings.max_eigenvalue
+        )
     else:
-        result = solve_13(m["A"], m["B"], m["Q"], m["c"], settings.objective, settings.margin)
+        result = solve_13(
+            m["A"], m["B"], m["Q"], m["c"], settings.objective, settings.margin,
+            settings.max_eigenvalue,
+        )  # fmt: skip
     if not result.feasible:
         which = f"({result.inequality})"
         if np.all(np.isfinite(result.P)):

@@ -22,14 +22,47 @@ def _max_abs(x: np.ndarray) -> list[float]:
     return np.max(np.abs(x), axis=0).tolist()
 
 
-def summarize(result: SimulationResult, final_window: float = 5.0) -> dict[str, Any]:
+def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[float, float]:
+    """The best tracking a run achieved: min over t of max_j max over [t − window, t] |e_j(s)|
+    [rad], and the t [s] where it occurs (NaN, NaN for a run shorter than the window)."""
+    from scipy.ndimage import maximum_filter1d
+
+    if time.size < 2 or time[-1] - time[0] < window:
+        return float("nan"), float("nan")
+    # recorded samples are uniform except a divergence's last one, which never is the best
+    width = max(1, round(window / (time[1] - time[0])) + 1)
+    worst = np.abs(error).max(axis=1)
+    ends = maximum_filter1d(worst, size=width, origin=(width - 1) // 2, mode="nearest")
+    ends = ends[width - 1 :]
+    best = int(np.argmin(ends))
+    return float(ends[best]), float(time[best + width - 1])
+
+
+def _slope(time: np.ndarray, values: np.ndarray) -> float:
+    if time.size < 2 or time[-1] == time[0]:
+        return float("nan")
+    return float(np.polyfit(time - time[-1], values, 1)[0])
+
+
+def _range(x: np.ndarray, n: int) -> list[float]:
+    if x.shape[0] == 0:
+        return [float("nan")] * n
+    return (x.max(axis=0) - x.min(axis=0)).tolist()
+
+
+def summarize(
+    result: SimulationResult, final_window: float = 5.0, transient: float = 2.0
+) -> dict[str, Any]:
     """The summary of a run.
 
     ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
-    whole run if it is shorter). ``wall_time_s`` is the kernel's own time.
+    whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s].
+    ``wall_time_s`` is the kernel's own time.
     """
     trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
     final = trace.time >= t_end - final_window - 1e-12
+    late = trace.time >= transient
+    best_error, best_end = best_window(trace.time, trace.e, final_window)
     summary: dict[str, Any] = {
         "final_window_s": float(final_window),
         "max_abs_error_final": _max_abs(trace.e[final]),
@@ -37,12 +70,13 @@ def summarize(result: SimulationResult, final_window: float = 5.0) -> dict[str, 
         "rms_error_final": _rms(trace.e[final]),
         "peak_torque": _max_abs(trace.tau),
         "rms_torque": _rms(trace.tau),
-        "torque_range": (
-            (trace.tau.max(axis=0) - trace.tau.min(axis=0)).tolist()
-            if trace.tau.shape[0]
-            else [float("nan")] * trace.tau.shape[1]
-        ),
+        "torque_range": _range(trace.tau, trace.joints),
+        "transient_s": float(transient),
+        "torque_range_after_transient": _range(trace.tau[late], trace.joints),
+        "best_window_error": best_error,
+        "best_window_end": best_end,
         "final_estimate": float(trace.estimate[-1]) if trace.estimate.size else float("nan"),
+        "estimate_slope_final": _slope(trace.time[final], trace.estimate[final]),
         "switches": int(trace.switch_times.size),
         "diverged": bool(trace.diverged),
         "divergence_reason": trace.divergence_reason or None,

@@ -179,7 +179,12 @@ class LMISettings(Strict):
     H: float | Vector | Matrix = Field(
         0.05, description="(24)'s weight: scalar (× I), diagonal or matrix"
     )
-    objective: Literal["min_trace", "max_margin", "min_condition"] = "min_trace"
+    # max_margin by default: min_trace returns the smallest P that barely satisfies the inequality
+    # (margin ≈ 1e-6), about 20× smaller than the paper's and a much weaker controller.
+    objective: Literal["min_trace", "max_margin", "min_condition"] = "max_margin"
+    max_eigenvalue: Positive = Field(
+        3.0, description="max_margin's cap λ_max(P) ≤ this: it sets the scale (gain) of P"
+    )
     margin: NonNegative = Field(1e-6, description="strictness: the inequality is ≤ −margin·I")
     allow_violation: bool = Field(False, description="run with a P that violates its inequality")
 

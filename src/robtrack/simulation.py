@@ -157,6 +157,14 @@ def run_notes(scenario: Scenario, p_check: PResult | None) -> list[str]:
         return []
     source = "solved" if scenario.controller.P == "solve" else "given"
     notes = [f"P {source}: inequality ({p_check.inequality}) margin {p_check.margin:.4g}"]
+    from robtrack.lmi import LOW_MARGIN
+
+    if p_check.feasible and p_check.margin < LOW_MARGIN:
+        notes.append(
+            f"WARNING: P's margin {p_check.margin:.3g} on inequality ({p_check.inequality}) is below "
+            f"{LOW_MARGIN:g}: P satisfies it only barely and gives a weak controller "
+            "(objective max_margin gives a larger P)"
+        )
     if not p_check.feasible:
         notes.append(
             f"WARNING: P violates inequality ({p_check.inequality}) (margin {p_check.margin:.4g}); "
