@@ -203,8 +203,8 @@ def test_the_default_solved_P_is_at_least_as_good_as_the_papers_on_case1():
     theirs = summarize(paper)["max_abs_error_final"]
     assert all(a <= b for a, b in zip(ours, theirs, strict=True)), (ours, theirs)
     # the minimum-trace P barely satisfies (13): every output says so
-    weak = load_scenario(CONFIGS / "case1.yaml", ["controller.P=solve",
-                                                  "controller.lmi.objective=min_trace"])  # fmt: skip
+    weak_overrides = ["controller.P=solve", "controller.lmi.objective=min_trace"]
+    weak = load_scenario(CONFIGS / "case1.yaml", weak_overrides)
     from robtrack.simulation import build_system, run_notes
 
     notes = run_notes(weak, build_system(weak).p_check)

@@ -161,8 +161,8 @@ def run_notes(scenario: Scenario, p_check: PResult | None) -> list[str]:
 
     if p_check.feasible and p_check.margin < LOW_MARGIN:
         notes.append(
-            f"WARNING: P's margin {p_check.margin:.3g} on inequality ({p_check.inequality}) is below "
-            f"{LOW_MARGIN:g}: P satisfies it only barely and gives a weak controller "
+            f"WARNING: P's margin {p_check.margin:.3g} on inequality ({p_check.inequality}) is "
+            f"below {LOW_MARGIN:g}: P satisfies it only barely and gives a weak controller "
             "(objective max_margin gives a larger P)"
         )
     if not p_check.feasible:
