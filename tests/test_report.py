@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 import struct
@@ -26,6 +27,13 @@ def png_size(path):
     return struct.unpack(">II", data[16:24])
 
 
+def study_summaries(out, study):
+    return [
+        json.loads(p.read_text())
+        for p in sorted((out / "studies" / study).glob("runs/*/summary.json"))
+    ]
+
+
 def test_every_image_exists_and_is_a_sensible_png(quick_report):
     text = (quick_report / "REPORT.md").read_text()
     images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
@@ -35,30 +43,72 @@ def test_every_image_exists_and_is_a_sensible_png(quick_report):
         assert 400 <= width <= 3000 and 200 <= height <= 3000
 
 
-def test_numbers_match_the_runs_summaries(quick_report):
+def test_numbers_and_horizons_match_the_runs(quick_report):
     text = (quick_report / "REPORT.md").read_text()
-    for case in ("case1", "case2"):
-        summary = json.loads((quick_report / "runs" / case / "summary.json").read_text())
+    for study in ("figures_case1", "figures_case2"):
+        (summary,) = study_summaries(quick_report, study)
         errors = " / ".join(f"{v:.3g}" for v in summary["max_abs_error_final"])
         assert f"max |e| final {errors} rad" in text
-    thm2 = json.loads((quick_report / "runs" / "compare_theorem2" / "summary.json").read_text())
+    thm2 = next(s for s in study_summaries(quick_report, "figures_compare")
+                if s["controller"] == "theorem2")  # fmt: skip
     assert " / ".join(f"{v:.3g}" for v in thm2["torque_range"]) in text
+    assert "long_case1 6 s" in text and "Overrides: none" in text
+    # every long run is in the long-horizon table with its end time
+    for s in study_summaries(quick_report, "long_case1"):
+        assert f"| {s['status']} | {s['t_end']:.4g} |" in text
 
 
 def test_rerun_reuses_the_runs(quick_report):
-    before = (quick_report / "runs" / "case1" / "summary.json").stat().st_mtime_ns
+    path = next((quick_report / "studies" / "figures_case1").glob("runs/*/summary.json"))
+    before = path.stat().st_mtime_ns
     build_report(quick_report, quick=True)
-    assert (quick_report / "runs" / "case1" / "summary.json").stat().st_mtime_ns == before
+    assert path.stat().st_mtime_ns == before
 
 
-def test_verdicts_follow_the_runs(quick_report, tmp_path):
-    baseline = json.loads((quick_report / "measurements.json").read_text())
+def test_overrides_are_recorded_with_the_horizons_they_made(tmp_path):
+    build_report(tmp_path, quick=True, overrides=["simulation.t_final=1.5", "observer.eps=0.05"])
+    text = (tmp_path / "REPORT.md").read_text()
+    assert "Overrides: `simulation.t_final=1.5`, `observer.eps=0.05`" in text
+    assert "long_case1 1.5 s" in text and "figures_case1 1.5 s" in text
+    assert "--set simulation.t_final=1.5 --set observer.eps=0.05" in text
+
+
+def test_verdicts_follow_the_runs_and_none_comes_from_a_diverged_run(quick_report):
+    m = json.loads((quick_report / "measurements.json").read_text())
     observer_row = "no velocity measurement needed (observer vs true velocity)"
-    assert dict((c, v) for c, v, _ in verdicts(baseline))[observer_row] == "shown"
-    # a slower observer (a changed default) makes the observer run's error grow: the verdict moves
-    build_report(tmp_path, quick=True, overrides=["observer.eps=0.05"])
-    worse = json.loads((tmp_path / "measurements.json").read_text())
-    assert max(worse["case1"]["max_abs_error_final"]) > max(
-        baseline["case1"]["max_abs_error_final"]
-    )
-    assert dict((c, v) for c, v, _ in verdicts(worse))[observer_row] == "not shown"
+    convergence_row = "case1: tracking error converges to zero"
+    torque_row = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
+    assert dict((c, v) for c, v, _ in verdicts(m))[observer_row] == "shown"
+
+    def diverge(study, variant=None, at=3.0):
+        changed = copy.deepcopy(m)
+        for run in changed["studies"][study]:
+            if variant is None or run["variant"] == variant:
+                run["summary"].update(diverged=True, status="diverged", divergence_time=at,
+                                      divergence_reason="torque")  # fmt: skip
+        return dict((c, v) for c, v, _ in verdicts(changed))
+
+    # the observer runs diverge where true velocity does not: not shown
+    assert diverge("long_case1", "observer")[observer_row] == "not shown"
+    # both diverge: no verdict either way
+    assert diverge("long_case1")[observer_row] == "undecided"
+    # a diverged long run never yields "converges", even with a tiny final error
+    tiny = copy.deepcopy(m)
+    for run in tiny["studies"]["long_case1"]:
+        run["summary"]["max_abs_error_final"] = [1e-6, 1e-6]
+    assert dict((c, v) for c, v, _ in verdicts(tiny))[convergence_row] == "shown"
+    for run in tiny["studies"]["long_case1"]:
+        run["summary"].update(diverged=True, divergence_time=5.0, divergence_reason="error")
+    assert dict((c, v) for c, v, _ in verdicts(tiny))[convergence_row] == "not shown"
+    assert diverge("compare", "hinf")[torque_row] == "undecided"
+
+
+def test_the_torque_verdict_says_which_window_carries_it(quick_report):
+    m = json.loads((quick_report / "measurements.json").read_text())
+    torque_row = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
+    for run in m["studies"]["compare"]:
+        s = run["summary"]
+        s["torque_range"] = [1.0, 1.0] if run["variant"] == "theorem2" else [2.0, 2.0]
+        s["torque_range_after_transient"] = [1.0, 1.0]
+    verdict, evidence = next((v, e) for c, v, e in verdicts(m) if c == torque_row)
+    assert verdict == "partly" and "over the whole run only" in evidence

@@ -217,6 +217,8 @@ def run_sweep(
             results[row["run_id"]] = row
         bar.update(batch_rows)
 
+    # no more processes than runs: a sweep of one run pays no worker start-up
+    workers = max(1, min(workers, len(pending)))
     batches = _batches(pending, workers)
     if executor == "dask":
         _run_dask(batches, scheduler, workers, on_done)

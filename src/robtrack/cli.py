@@ -243,13 +243,22 @@ def report(
         bool, typer.Option("--quick", help="Short horizons and few seeds (CI).")
     ] = False,
     set_: SetOption = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", help="Worker processes (default: all cores).")
+    ] = None,
 ) -> None:
-    """Reproduce the paper's figures and check its claims; writes REPORT.md with figures."""
+    """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
+
+    The full report runs case 1 and case 2 over 300 s on 10 seeds each (a few minutes); its runs
+    are reused by content hash on the next call.
+    """
 
     def body() -> int:
         from robtrack.report import build_report
 
-        path = build_report(out, quick=quick, overrides=set_ or [])
+        path = build_report(
+            out, quick=quick, overrides=set_ or [], workers=workers, progress=sys.stderr.isatty()
+        )
         typer.echo(f"wrote {path}")
         return EXIT_OK
 

@@ -29,7 +29,7 @@ def default_out_dir(scenario: Scenario) -> Path:
 def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     """summary.json's content: the metrics plus what produced them."""
     trace = result.trace
-    summary = summarize(result, scenario.output.final_window)
+    summary = summarize(result, scenario.output.final_window, scenario.output.transient)
     summary["scenario"] = scenario.name
     summary["controller"] = scenario.controller.type
     summary["realizable"] = not trace.non_realizable

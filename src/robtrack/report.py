@@ -1,264 +1,483 @@
 """The reproduction report: the paper's claims checked by robtrack's own runs (`robtrack report`).
 
-Runs (or reuses, by content hash) the scenarios it needs under ``OUT/runs/``, and writes
-``OUT/REPORT.md`` with its figures beside it. Every verdict is computed from the runs by the
-explicit thresholds below; nothing in the report is typed in by hand. ``quick=True`` uses short
-horizons and few seeds (for CI); its verdicts are about those short runs.
+The report is a set of *studies*, each a sweep (:class:`robtrack.sweep.SweepFile`) run by the
+sweep machinery under ``OUT/studies/<study>/``: in parallel, and resumed by content hash (the
+scenario and the code), so a second report reuses every run that is still valid. It writes
+``OUT/REPORT.md`` with its figures under ``OUT/figures/`` and every number it used in
+``OUT/measurements.json``.
+
+Every verdict is computed from the runs by the explicit thresholds below, over the horizon it
+names, and none is granted from a run that diverged. ``quick=True`` uses short horizons and few
+seeds (for CI); its verdicts are about those short runs only, and the report says so.
 """
 
 from __future__ import annotations
 
 import json
 import re
+import statistics
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from robtrack import __version__
-from robtrack.scenario import Scenario, load_scenario
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 # --- verdict thresholds ------------------------------------------------------------------------
-#: "converges to zero" is granted when max |e_j| over the final window of the long run is below
+#: "converges to zero" is granted when no long run diverged and max |e_j| over the final window
+#: of every long run is below [rad]
 CONVERGED_RAD = 0.01
-#: "the estimate is bounded" is granted when its slope over the final window is below [1/s]
+#: "the estimate is bounded" is granted when no long run diverged and the estimate's slope over
+#: the final window of every long run is below [1/s]
 BOUNDED_SLOPE = 0.01
-#: "no velocity measurement needed": the observer run's final error within this factor of the
-#: true-velocity reference's
+#: "no velocity measurement needed": no observer run diverged where the true-velocity reference
+#: did not, and the median final error with the observer is within this factor of the reference's
 OBSERVER_FACTOR = 1.2
-#: "torque range significantly reduced": Theorem 2's range below this fraction of the baseline's
+#: "torque range significantly reduced": the median over seeds of Theorem 2's range over the
+#: baseline's is below this fraction on every joint
 TORQUE_RANGE_FRACTION = 0.9
+#: the start-up transient left out of the post-transient torque range [s] (output.transient)
+TRANSIENT_S = 2.0
+
+EPS_VALUES = (0.0025, 0.005, 0.01, 0.02)
+HINF = {"controller.type": "hinf", "controller.beta": 0.01, "controller.nominal_load": 1}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Horizons:
-    short: float
-    long: float
-    seeds: int
-    eps_seeds: int
+    """How long and over how many seeds the report's studies run."""
+
+    short: float  # [s] the paper's figures, the comparison, the seed and ε sensitivity
+    long: float  # [s] the long-horizon study
+    seeds: int  # seed sensitivity (case 1)
+    long_seeds: int  # long-horizon study, per case
+    eps_seeds: int  # per ε
+    compare_seeds: int  # Theorem 2 against the baseline
 
 
-FULL = Horizons(short=20.0, long=60.0, seeds=20, eps_seeds=5)
-QUICK = Horizons(short=2.0, long=4.0, seeds=3, eps_seeds=2)
+FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20)
+QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2)
 
 
-def _run(
-    name: str, config: str, overrides: Sequence[str], out: Path, plots: bool = True
+def _figure_seed() -> int:
+    """The shipped scenarios' seed: the figures use the run a user gets from `robtrack run`."""
+    from robtrack.scenario import load_scenario
+
+    return load_scenario(CONFIGS / "case1.yaml").switching.seed
+
+
+def studies(h: Horizons) -> dict[str, dict[str, Any]]:
+    """The report's sweeps (as SweepFile content, ``base`` relative to configs/)."""
+    seed = _figure_seed()
+    short_window = min(5.0, h.short / 2)
+    long_window = min(5.0, h.long / 2)
+    short = {"simulation.t_final": h.short, "output.final_window": short_window,
+             "output.transient": min(TRANSIENT_S, h.short / 4)}  # fmt: skip
+    long_ = {"simulation.t_final": h.long, "output.final_window": long_window}
+    compare = {"theorem2": {}, "hinf": HINF}
+    return {
+        "figures_case1": dict(base="case1.yaml", overrides=short, seeds=[seed]),
+        "figures_case2": dict(base="case2.yaml", overrides=short, seeds=[seed]),
+        "figures_compare": dict(base="case2.yaml", overrides=short, variants=compare, seeds=[seed]),
+        "kv12-2": dict(base="case1_kv12-2.yaml", overrides=short, seeds=[seed]),
+        "seeds": dict(base="case1.yaml", overrides=short, seeds=h.seeds),
+        "eps": dict(
+            base="case1.yaml",
+            overrides=short,
+            grid={"observer.eps": list(EPS_VALUES)},
+            seeds=h.eps_seeds,
+        ),
+        "compare": dict(
+            base="case2.yaml", overrides=short, variants=compare, seeds=h.compare_seeds
+        ),
+        "long_case1": dict(
+            base="case1.yaml",
+            overrides=long_,
+            variants={"observer": {}, "true_velocity": {"observer.type": "none"}},
+            seeds=h.long_seeds,
+        ),
+        "long_case2": dict(base="case2.yaml", overrides=long_, seeds=h.long_seeds),
+    }
+
+
+def run_studies(
+    out: Path, h: Horizons, overrides: Sequence[str], workers: int | None, progress: bool
 ) -> dict[str, Any]:
-    """Run (or reuse) one scenario into out/runs/<name>/; returns its summary."""
-    from robtrack.experiment import run_scenario
-    from robtrack.sweep import scenario_hash
+    """Run (or reuse) every study; returns the measurements the report is written from."""
+    from robtrack.batch import run_sweep
+    from robtrack.scenario import parse_override
+    from robtrack.sweep import SweepFile, expand_sweep
 
-    scenario = load_scenario(CONFIGS / config, list(overrides))
-    scenario = scenario.model_copy(update={"name": name})
-    run_dir = out / "runs" / name
-    digest = scenario_hash(scenario)
-    summary_path = run_dir / "summary.json"
-    if summary_path.is_file():
-        summary = json.loads(summary_path.read_text())
-        figures_ok = not plots or (run_dir / "figures" / "tracking.png").is_file()
-        if summary.get("scenario_hash") == digest and figures_ok:
-            return summary
-    return run_scenario(scenario, run_dir, plots=plots, extra={"scenario_hash": digest}).summary
+    user = {".".join(parts): value for parts, value in map(parse_override, overrides)}
+    m: dict[str, Any] = {"overrides": list(overrides), "horizons": asdict(h), "studies": {},
+                         "t_final": {}}  # fmt: skip
+    for name, content in studies(h).items():
+        content = {**content, "overrides": {**content["overrides"], **user}}
+        sweep = SweepFile.model_validate({"name": name, **content})
+        runs = expand_sweep(sweep, CONFIGS, f"report study {name}")
+        keep = name.startswith("figures")
+        if progress:
+            print(f"robtrack report: study {name} ({len(runs)} runs)", flush=True)
+        outcome = run_sweep(sweep, runs, out / "studies" / name, workers=workers, resume=True,
+                            keep_traces=keep, progress=progress, figures=False)  # fmt: skip
+        failed = [row for row in outcome.rows if row["status"] == "error"]
+        if failed:
+            raise RuntimeError(f"report study {name}: {failed[0]['run_id']}: {failed[0]['error']}")
+        m["t_final"][name] = sorted({run.scenario.simulation.t_final for run in runs})
+        m["studies"][name] = [
+            {"run_id": run.run_id, "variant": run.variant, "seed": run.seed,
+             "grid": run.grid_values, "dir": str(Path("studies") / name / "runs" / run.run_id),
+             "summary": json.loads((out / "studies" / name / "runs" / run.run_id /
+                                    "summary.json").read_text())}
+            for run in runs
+        ]  # fmt: skip
+    return m
 
 
-def _slope(run_dir: Path, window: float) -> float:
-    from robtrack.io import read_trace
-
-    trace = read_trace(run_dir / "trace.h5")
-    late = trace.time >= trace.time[-1] - window
-    return float(np.polyfit(trace.time[late], trace.estimate[late], 1)[0])
+# --- verdicts ----------------------------------------------------------------------------------
 
 
 def _fmt(values: Sequence[float], digits: int = 3) -> str:
     return " / ".join(f"{v:.{digits}g}" for v in values)
 
 
+def _runs(m: dict[str, Any], study: str, variant: str | None = None) -> list[dict[str, Any]]:
+    return [r for r in m["studies"][study] if variant is None or r["variant"] == variant]
+
+
+def _split(runs: list[dict[str, Any]]) -> tuple[list[dict], list[dict]]:
+    ok = [r["summary"] for r in runs if not r["summary"]["diverged"]]
+    diverged = [r["summary"] for r in runs if r["summary"]["diverged"]]
+    return ok, diverged
+
+
+def _median_joints(summaries: list[dict[str, Any]], key: str) -> list[float]:
+    return np.median([s[key] for s in summaries], axis=0).tolist()
+
+
+def _divergence_text(diverged: list[dict[str, Any]], total: int) -> str:
+    times = [s["divergence_time"] for s in diverged]
+    reasons = sorted({s["divergence_reason"] for s in diverged})
+    return (f"{len(diverged)}/{total} runs diverged, at {statistics.median(times):.4g} s (median; "
+            f"{min(times):.4g}–{max(times):.4g} s; bound passed: {', '.join(reasons)})")  # fmt: skip
+
+
+def _best_text(summaries: list[dict[str, Any]], window: float) -> str:
+    best = [s["best_window_error"] for s in summaries if s["best_window_error"] is not None]
+    when = [s["best_window_end"] for s in summaries if s["best_window_end"] is not None]
+    if not best:
+        return ""
+    return (f"; the smallest max \\|e\\| over a {window:g} s window was {statistics.median(best):.3g} "
+            f"rad (median), reached at t ≈ {statistics.median(when):.3g} s")  # fmt: skip
+
+
 def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """(claim, verdict, evidence) rows from the measurements, by the module's thresholds."""
+    """(claim, verdict, evidence) rows from the measurements, by the module's thresholds.
+
+    A verdict is "shown", "partly", "not shown", or "undecided" when the runs it would rest on
+    diverged (no verdict is granted from a diverged run).
+    """
     rows = []
-    for case in ("case1", "case2"):
-        err = m[f"{case}_long"]["max_abs_error_final"]
-        ok = max(err) < CONVERGED_RAD and not m[f"{case}_long"]["diverged"]
-        rows.append((f"{case}: tracking error converges to zero",
-                     "shown" if ok else "not shown",
-                     f"max \\|e\\| over the last {m['window']:g} s: {_fmt(m[case]['max_abs_error_final'])} rad "
-                     f"at {m['short']:g} s, {_fmt(err)} rad at {m['long']:g} s "
-                     f"(threshold {CONVERGED_RAD} rad)"))  # fmt: skip
-        slope = m[f"{case}_slope"]
-        rows.append((f"{case}: adaptive estimate bounded",
-                     "shown" if abs(slope) < BOUNDED_SLOPE else "not shown",
-                     f"slope over the final window {slope:.3g} /s (threshold {BOUNDED_SLOPE} /s), "
-                     f"final value {m[f'{case}_long']['final_estimate']:.3g}"))  # fmt: skip
-    observer, reference = m["case1"], m["case1_true_velocity"]
-    ratio = max(observer["max_abs_error_final"]) / max(reference["max_abs_error_final"])
-    ok = not observer["diverged"] and ratio <= OBSERVER_FACTOR
-    rows.append(("no velocity measurement needed (observer vs true velocity)",
-                 "shown" if ok else "not shown",
-                 f"final error with observer {_fmt(observer['max_abs_error_final'])} vs true velocity "
-                 f"{_fmt(reference['max_abs_error_final'])} rad (ratio {ratio:.3g}, threshold "
-                 f"{OBSERVER_FACTOR}){'; the observer run diverged' if observer['diverged'] else ''}"))  # fmt: skip
-    thm2, hinf = m["compare_theorem2"], m["compare_hinf"]
-    fractions = [a / b for a, b in zip(thm2["torque_range"], hinf["torque_range"], strict=True)]
-    ok = all(f < TORQUE_RANGE_FRACTION for f in fractions)
-    rows.append(("torque range reduced versus the H∞ baseline (stand-in for ref 25)",
-                 "shown" if ok else "not shown",
-                 f"range {_fmt(thm2['torque_range'])} vs {_fmt(hinf['torque_range'])} N·m "
-                 f"(fractions {_fmt(fractions)}, threshold {TORQUE_RANGE_FRACTION})"))  # fmt: skip
-    smaller = [a < b for a, b in zip(thm2["rms_error"], hinf["rms_error"], strict=True)]
-    rows.append(("Theorem 2's error smaller than the baseline's (RMS, per joint)",
-                 "shown" if all(smaller) else ("partly" if any(smaller) else "not shown"),
-                 f"RMS e {_fmt(thm2['rms_error'])} vs {_fmt(hinf['rms_error'])} rad"))  # fmt: skip
+    long_t = m["t_final"]["long_case1"][0]
+    for case, study, variant in (
+        ("case1", "long_case1", "observer"),
+        ("case2", "long_case2", None),
+    ):
+        runs = _runs(m, study, variant)
+        ok, diverged = _split(runs)
+        window = runs[0]["summary"]["final_window_s"]
+        horizon = f"over {long_t:g} s, {len(runs)} seeds"
+        if diverged:
+            rows.append((f"{case}: tracking error converges to zero", "not shown",
+                         f"{horizon}: {_divergence_text(diverged, len(runs))}"
+                         f"{_best_text(diverged + ok, window)}"))  # fmt: skip
+        else:
+            worst = max(max(s["max_abs_error_final"]) for s in ok)
+            rows.append((f"{case}: tracking error converges to zero",
+                         "shown" if worst < CONVERGED_RAD else "not shown",
+                         f"{horizon}: max \\|e\\| over the last {window:g} s "
+                         f"{_fmt(_median_joints(ok, 'max_abs_error_final'))} rad (median), worst "
+                         f"{worst:.3g} (threshold {CONVERGED_RAD} rad){_best_text(ok, window)}"))  # fmt: skip
+        if diverged:
+            at = [s["final_estimate"] for s in diverged]
+            rows.append((f"{case}: adaptive estimate bounded", "not shown",
+                         f"{horizon}: the runs diverged (above) with the estimate at "
+                         f"{statistics.median(at):.3g} (median) when they did"))  # fmt: skip
+        else:
+            slopes = [s["estimate_slope_final"] for s in ok]
+            worst = max(abs(x) for x in slopes)
+            rows.append((f"{case}: adaptive estimate bounded",
+                         "shown" if worst < BOUNDED_SLOPE else "not shown",
+                         f"{horizon}: slope over the last {window:g} s up to {worst:.3g} /s "
+                         f"(threshold {BOUNDED_SLOPE} /s), final value "
+                         f"{statistics.median(s['final_estimate'] for s in ok):.3g} (median)"))  # fmt: skip
+    rows.append(_observer_verdict(m, long_t))
+    rows += _comparison_verdicts(m)
     return rows
 
 
-def build_report(
-    out: str | Path = "results/report", quick: bool = False, overrides: Sequence[str] = ()
-) -> Path:
-    """Run what the report needs and write ``REPORT.md``; returns its path.
+def _observer_verdict(m: dict[str, Any], long_t: float) -> tuple[str, str, str]:
+    claim = "no velocity measurement needed (observer vs true velocity)"
+    observer = _runs(m, "long_case1", "observer")
+    reference = _runs(m, "long_case1", "true_velocity")
+    obs_ok, obs_div = _split(observer)
+    ref_ok, ref_div = _split(reference)
+    horizon = f"case 1 over {long_t:g} s, {len(observer)} seeds"
+    if obs_div and not ref_div:
+        return (claim, "not shown", f"{horizon}: with the observer "
+                f"{_divergence_text(obs_div, len(observer))}; with true velocity none did")  # fmt: skip
+    if obs_div or ref_div:
+        parts = [f"with the observer {_divergence_text(obs_div, len(observer))}" if obs_div else
+                 "with the observer none diverged",
+                 f"with true velocity {_divergence_text(ref_div, len(reference))}"]  # fmt: skip
+        return (claim, "undecided", f"{horizon}: {'; '.join(parts)}: the loop itself diverges, so "
+                "the observer cannot be judged against it over this horizon")  # fmt: skip
+    obs = _median_joints(obs_ok, "max_abs_error_final")
+    ref = _median_joints(ref_ok, "max_abs_error_final")
+    ratio = max(obs) / max(ref)
+    return (claim, "shown" if ratio <= OBSERVER_FACTOR else "not shown",
+            f"{horizon}: final max \\|e\\| with the observer {_fmt(obs)} vs true velocity "
+            f"{_fmt(ref)} rad (medians; ratio {ratio:.3g}, threshold {OBSERVER_FACTOR})")  # fmt: skip
 
-    ``overrides`` are applied to every run (``--set`` syntax), e.g. to see how a verdict moves.
-    """
-    from robtrack import lmi
-    from robtrack.models import parameter_table
 
-    out = Path(out)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    h = QUICK if quick else FULL
-    common = list(overrides)
-    short, long_ = [f"simulation.t_final={h.short}"], [f"simulation.t_final={h.long}"]
-    window = min(5.0, h.short / 2)
-    win = [f"output.final_window={window}"]
-    m: dict[str, Any] = {"window": window, "short": h.short, "long": h.long}
-    m["case1"] = _run("case1", "case1.yaml", short + win + common, out)
-    m["case2"] = _run("case2", "case2.yaml", short + win + common, out)
-    m["case1_long"] = _run("case1_long", "case1.yaml", long_ + win + common, out, plots=False)
-    m["case2_long"] = _run("case2_long", "case2.yaml", long_ + win + common, out, plots=False)
-    m["case1_true_velocity"] = _run("case1_true_velocity", "case1.yaml",
-                                    short + win + common + ["observer.type=none"], out, plots=False)  # fmt: skip
-    m["case1_kv12-2"] = _run(
-        "case1_kv12-2", "case1_kv12-2.yaml", short + win + common, out, plots=False
-    )
-    for case in ("case1", "case2"):
-        m[f"{case}_slope"] = _slope(out / "runs" / f"{case}_long", window)
-    hinf = ["controller.type=hinf", "controller.beta=0.01", "controller.nominal_load=1"]
-    m["compare_theorem2"] = _run(
-        "compare_theorem2", "case2.yaml", short + win + common, out, plots=False
-    )
-    m["compare_hinf"] = _run(
-        "compare_hinf", "case2.yaml", short + win + common + hinf, out, plots=False
-    )
-    seeds = {s: _run(f"seed{s:03d}", "case1.yaml", short + win + common + [f"switching.seed={s}"], out,
-                     plots=False) for s in range(h.seeds)}  # fmt: skip
-    eps = {(e, s): _run(f"eps{e:g}_seed{s:03d}", "case1.yaml",
-                        short + win + common + [f"observer.eps={e}", f"switching.seed={s}"], out, plots=False)
-           for e in (0.0025, 0.005, 0.01, 0.02) for s in range(h.eps_seeds)}  # fmt: skip
-
-    from robtrack.io import read_trace
-    from robtrack.plots import plot_comparison
-
-    figures = out / "figures"
-    traces = {"theorem2": read_trace(out / "runs" / "compare_theorem2" / "trace.h5"),
-              "hinf": read_trace(out / "runs" / "compare_hinf" / "trace.h5")}  # fmt: skip
-    comparison = plot_comparison(traces, figures)
-
-    case1_scenario: Scenario = load_scenario(CONFIGS / "case1.yaml")
-    theta, alpha = parameter_table("planar2", [{**(ld.model_extra or {}), "alpha": ld.alpha}
-                                               for ld in case1_scenario.robot.loads])  # fmt: skip
-    mats = lmi.scenario_matrices(case1_scenario)
-    paper_13 = lmi.evaluate_13(lmi.PAPER_P, mats["A"], mats["B"], np.zeros((4, 4)), mats["c"])
-    kv_scenario = load_scenario(CONFIGS / "case1_kv12-2.yaml")
-    mats_kv = lmi.scenario_matrices(kv_scenario)
-    paper_kv = lmi.evaluate_13(
-        lmi.PAPER_P, mats_kv["A"], mats_kv["B"], np.zeros((4, 4)), mats_kv["c"]
-    )
-    solved = lmi.solve_for_scenario(case1_scenario)
-    rho_star, _ = lmi.minimum_rho(mats["A"], mats["B"], mats["Q"], case1_scenario.controller.r)
-
-    lines = [
-        "# robtrack reproduction report",
-        "",
-        f"Generated by `robtrack report{' --quick' if quick else ''}` (robtrack {__version__}). "
-        f"Horizons: {h.short:g} s (figures), {h.long:g} s (long runs); final window {window:g} s."
-        + (
-            " **Quick mode: short horizons, verdicts about these short runs only.**"
-            if quick
-            else ""
-        ),
-        "",
-        "## 1. Table 1 as used (OCR-corrected)",
-        "",
-        "| σ | m1 | r1 | l1 | m2 | r2 | α | J1 | J2 | m2 r2 l1 | ‖φ_σ‖ |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    thm2 = {r["seed"]: r["summary"] for r in _runs(m, "compare", "theorem2")}
+    hinf = {r["seed"]: r["summary"] for r in _runs(m, "compare", "hinf")}
+    pairs = [
+        (thm2[s], hinf[s]) for s in thm2 if not thm2[s]["diverged"] and not hinf[s]["diverged"]
     ]
-    for k, load in enumerate(case1_scenario.robot.loads):
+    left_out = len(thm2) - len(pairs)
+    t_final = m["t_final"]["compare"][0]
+    horizon = (f"case 2 over {t_final:g} s, {len(pairs)} seeds"
+               + (f" ({left_out} left out: a run diverged)" if left_out else ""))  # fmt: skip
+    torque_claim = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
+    error_claim = "Theorem 2's error smaller than the baseline's (RMS, per joint)"
+    if not pairs:
+        why = f"case 2 over {t_final:g} s: every pair of runs had a diverged run"
+        return [(torque_claim, "undecided", why), (error_claim, "undecided", why)]
+
+    def fractions(key: str) -> list[float]:
+        return np.median([np.divide(a[key], b[key]) for a, b in pairs], axis=0).tolist()
+
+    whole = fractions("torque_range")
+    after = fractions("torque_range_after_transient")
+    transient = pairs[0][0]["transient_s"]
+    reduced_whole = all(f < TORQUE_RANGE_FRACTION for f in whole)
+    reduced_after = all(f < TORQUE_RANGE_FRACTION for f in after)
+    if reduced_whole and reduced_after:
+        verdict, carried = "shown", "both over the whole run and after the start-up transient"
+    elif reduced_whole:
+        verdict = "partly"
+        carried = ("over the whole run only, which the baseline's start-up peak sets; after the "
+                   "transient the ranges are not reduced")  # fmt: skip
+    elif reduced_after:
+        verdict, carried = "partly", "after the start-up transient only"
+    else:
+        verdict, carried = "not shown", "neither over the whole run nor after the transient"
+    torque = (torque_claim, verdict,
+              f"{horizon}: range fraction Theorem 2 / baseline {_fmt(whole)} over the whole run, "
+              f"{_fmt(after)} for t ≥ {transient:g} s (medians per joint; threshold "
+              f"{TORQUE_RANGE_FRACTION}): reduced {carried}")  # fmt: skip
+    ours = np.median([a["rms_error"] for a, _ in pairs], axis=0)
+    theirs = np.median([b["rms_error"] for _, b in pairs], axis=0)
+    smaller = ours < theirs
+    error = (error_claim,
+             "shown" if smaller.all() else ("partly" if smaller.any() else "not shown"),
+             f"{horizon}: RMS e {_fmt(ours)} vs {_fmt(theirs)} rad (medians per joint)")  # fmt: skip
+    return [torque, error]
+
+
+# --- the document ------------------------------------------------------------------------------
+
+
+def _summary(m: dict[str, Any], study: str, variant: str | None = None) -> dict[str, Any]:
+    return _runs(m, study, variant)[0]["summary"]
+
+
+def _header(m: dict[str, Any], quick: bool) -> list[str]:
+    from robtrack.provenance import code_hash
+
+    command = "robtrack report" + (" --quick" if quick else "")
+    command += "".join(f" --set {o}" for o in m["overrides"])
+    horizons = ", ".join(f"{name} {'/'.join(f'{t:g}' for t in ts)} s"
+                         for name, ts in m["t_final"].items())  # fmt: skip
+    lines = ["# robtrack reproduction report", "",
+             f"Generated by `{command}` (robtrack {__version__}, code {code_hash()}).", "",
+             f"- Overrides: {', '.join(f'`{o}`' for o in m['overrides']) or 'none'} (applied to "
+             "every run, after the study's own horizon; a grid or variant of a study still sets "
+             "its own key).",
+             f"- Horizons as run, per study: {horizons}.",
+             f"- Seeds: {m['horizons']['long_seeds']} per case in the long-horizon study, "
+             f"{m['horizons']['compare_seeds']} in the comparison, {m['horizons']['seeds']} for "
+             f"the seed spread, {m['horizons']['eps_seeds']} per ε."]  # fmt: skip
+    if quick:
+        lines.append("- **Quick mode: short horizons and few seeds; the verdicts are about these "
+                     "short runs only.**")  # fmt: skip
+    return [*lines, ""]
+
+
+def _table1(lines: list[str]) -> None:
+    from robtrack.models import parameter_table
+    from robtrack.scenario import load_scenario
+
+    scenario = load_scenario(CONFIGS / "case1.yaml")
+    theta, alpha = parameter_table("planar2", [{**(ld.model_extra or {}), "alpha": ld.alpha}
+                                               for ld in scenario.robot.loads])  # fmt: skip
+    lines += ["## 1. Table 1 as used (OCR-corrected)", "",
+              "| σ | m1 | r1 | l1 | m2 | r2 | α | J1 | J2 | m2 r2 l1 | ‖φ_σ‖ |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for k, load in enumerate(scenario.robot.loads):
         x = load.model_extra or {}
         lines.append(f"| {k + 1} | {x['m1']} | {x['r1']} | {x['l1']} | {x['m2']} | {x['r2']} | "
                      f"{load.alpha} | {theta[k, 0]:.4g} | {theta[k, 1]:.4g} | {theta[k, 2]:.4g} | "
                      f"{np.linalg.norm(np.concatenate([theta[k], alpha[k]])):.4g} |")  # fmt: skip
-    lines += [
-        "",
-        "## 2. P",
-        "",
-        f"The paper's P against (13) with Q = 0: λ_max(AᵀP + PA + cPBBᵀP) = "
-        f"{paper_13.lambda_max_unweighted:.4g} for kv = diag(12, 12) and "
-        f"{paper_kv.lambda_max_unweighted:.4g} for kv = diag(12, 2) (c = {mats['c']:.4g}).",
-        f"robtrack's solved P (minimum trace, Q = {case1_scenario.controller.lmi.Q}): eigenvalues "
-        f"{_fmt(np.linalg.eigvalsh(solved.P), 4)}, margin {solved.margin:.3g}. Smallest attainable "
-        f"ρ for these gains, r and Q: ρ* = {rho_star:.4g} (the paper uses ρ = 0.7).",
-        "",
-        "## 3. Figures 3 and 4 (Cases 1 and 2)",
-        "",
-    ]
-    for case, title in (("case1", "Case 1, Theorem 1"), ("case2", "Case 2, Theorem 2")):
-        rel = f"runs/{case}/figures"
+    lines.append("")
+
+
+def _p_section(lines: list[str]) -> None:
+    from robtrack import lmi
+    from robtrack.scenario import load_scenario
+
+    case1 = load_scenario(CONFIGS / "case1.yaml")
+    mats = lmi.scenario_matrices(case1)
+    paper_13 = lmi.evaluate_13(lmi.PAPER_P, mats["A"], mats["B"], np.zeros((4, 4)), mats["c"])
+    mats_kv = lmi.scenario_matrices(load_scenario(CONFIGS / "case1_kv12-2.yaml"))
+    paper_kv = lmi.evaluate_13(
+        lmi.PAPER_P, mats_kv["A"], mats_kv["B"], np.zeros((4, 4)), mats_kv["c"]
+    )
+    solved = lmi.solve_for_scenario(case1)
+    rho_star, _ = lmi.minimum_rho(mats["A"], mats["B"], mats["Q"], case1.controller.r)
+    settings = case1.controller.lmi
+    lines += ["## 2. P", "",
+              f"The paper's P against (13) with Q = 0: λ_max(AᵀP + PA + cPBBᵀP) = "
+              f"{paper_13.lambda_max_unweighted:.4g} for kv = diag(12, 12) and "
+              f"{paper_kv.lambda_max_unweighted:.4g} for kv = diag(12, 2) (c = {mats['c']:.4g}).",
+              f"robtrack's solved P (`controller.P: solve`: objective {settings.objective}, "
+              f"λ_max(P) ≤ {settings.max_eigenvalue:g}, Q = {settings.Q}): eigenvalues "
+              f"{_fmt(np.linalg.eigvalsh(solved.P), 4)}, margin {solved.margin:.3g}. Smallest "
+              f"attainable ρ for these gains, r and Q: ρ* = {rho_star:.4g} (the paper uses ρ = 0.7).",
+              ""]  # fmt: skip
+
+
+def _figures(out: Path, m: dict[str, Any], lines: list[str]) -> None:
+    from robtrack.io import read_trace
+    from robtrack.plots import plot_comparison, plot_run
+
+    lines += ["## 3. Figures 3 and 4 (Cases 1 and 2, the shipped seed)", ""]
+    for study, case, title in (("figures_case1", "case1", "Case 1, Theorem 1"),
+                               ("figures_case2", "case2", "Case 2, Theorem 2")):  # fmt: skip
+        run = _runs(m, study)[0]
+        trace = read_trace(out / run["dir"] / "trace.h5")
+        paths = plot_run(trace, out / "figures" / case, title)
+        s = run["summary"]
         lines += [f"### {title}", "",
-                  f"max |e| final {_fmt(m[case]['max_abs_error_final'])} rad, peak |τ| "
-                  f"{_fmt(m[case]['peak_torque'])} N·m, final estimate {m[case]['final_estimate']:.3g}.",
-                  "", f"![{title}]({rel}/tracking.png)", "", f"![estimate]({rel}/estimate.png)", "",
-                  f"![observer]({rel}/observer.png)", "", f"![EᵀPE]({rel}/lyapunov.png)", ""]  # fmt: skip
-    lines += [
-        "## 4. Figures 5 and 6: Theorem 2 against the H∞ baseline",
-        "",
-        "The paper's ref 25 law is not printed: `hinf` (Chen, Lee & Feng 1994, β = 0.01, nominal "
-        "model = load 1) stands in for it.",
-        "",
-        "| controller | max \\|e\\| final [rad] | RMS e [rad] | peak \\|τ\\| [N·m] | torque range [N·m] |",
-        "|---|---|---|---|---|",
-    ]
+                  f"max |e| final {_fmt(s['max_abs_error_final'])} rad, peak |τ| "
+                  f"{_fmt(s['peak_torque'])} N·m, final estimate {s['final_estimate']:.3g}.", ""]  # fmt: skip
+        lines += [f"![{p.stem}]({p.relative_to(out).as_posix()})" for p in paths] + [""]
+    lines += ["## 4. Figures 5 and 6: Theorem 2 against the H∞ baseline", "",
+              "The paper's ref 25 law is not printed: `hinf` (Chen, Lee & Feng 1994, β = 0.01, "
+              "nominal model = load 1) stands in for it.", "",
+              "| controller | max \\|e\\| final [rad] | RMS e [rad] | peak \\|τ\\| [N·m] | "
+              "torque range [N·m] | after the transient [N·m] |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    traces = {}
     for name in ("theorem2", "hinf"):
-        s = m[f"compare_{name}"]
+        run = _runs(m, "figures_compare", name)[0]
+        s = run["summary"]
+        traces[name] = read_trace(out / run["dir"] / "trace.h5")
         lines.append(f"| {name} | {_fmt(s['max_abs_error_final'])} | {_fmt(s['rms_error'])} | "
-                     f"{_fmt(s['peak_torque'])} | {_fmt(s['torque_range'])} |")  # fmt: skip
+                     f"{_fmt(s['peak_torque'])} | {_fmt(s['torque_range'])} | "
+                     f"{_fmt(s['torque_range_after_transient'])} |")  # fmt: skip
+    comparison = plot_comparison(traces, out / "figures")
     lines += [""] + [f"![{p.stem}](figures/{p.name})" for p in comparison] + [""]
-    lines += ["## 5. The paper's claims", "", "| claim | verdict | evidence |", "|---|---|---|"]
+
+
+def _long_horizon(m: dict[str, Any], lines: list[str]) -> None:
+    t_long = m["t_final"]["long_case1"][0]
+    lines += [f"## 5. The long horizon ({t_long:g} s)", "",
+              "Each run of the long-horizon study: when and why it diverged (the first divergence "
+              "bound it passed: `simulation.error_bound`, `torque_bound`, `estimate_bound`, "
+              "`position_bound`), the best tracking it achieved (the smallest max \\|e\\| over a "
+              "window of `output.final_window` seconds, and when that window ended), and the "
+              "estimate at the end of the run (at divergence, for a diverged run).", "",
+              "| case | variant | seed | status | ended at [s] | divergence | best max \\|e\\| "
+              "[rad] | at [s] | estimate at the end |",
+              "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for study, case in (("long_case1", "case 1"), ("long_case2", "case 2")):
+        for run in _runs(m, study):
+            s = run["summary"]
+            best = s["best_window_error"]
+            at = s["best_window_end"]
+            lines.append(
+                f"| {case} | {run['variant']} | {run['seed']} | {s['status']} | {s['t_end']:.4g} | "
+                f"{s['divergence_reason'] or '–'} | {'–' if best is None else f'{best:.3g}'} | "
+                f"{'–' if at is None else f'{at:.3g}'} | {s['final_estimate']:.4g} |"
+            )
+    lines.append("")
+
+
+def _sensitivity(m: dict[str, Any], lines: list[str]) -> None:
+    ok, diverged = _split(_runs(m, "seeds"))
+    t_short = m["t_final"]["seeds"][0]
+    lines += ["## 7. Sensitivity", ""]
+    if ok:
+        errs = np.array([s["max_abs_error_final"] for s in ok])
+        lines.append(f"Over {len(ok)} switching seeds that finished ok (case 1, {t_short:g} s; "
+                     f"{len(diverged)} diverged, left out): max |e| final median "
+                     f"{_fmt(np.median(errs, 0))}, min {_fmt(errs.min(0))}, max "
+                     f"{_fmt(errs.max(0))} rad.")  # fmt: skip
+    else:
+        lines.append(f"Every one of the {len(diverged)} seed runs diverged within {t_short:g} s.")
+    lines += ["", "| ε | runs ok | diverged (at [s]) | median max \\|e\\| final over the ok runs "
+              "[rad] |", "|---|---|---|---|"]  # fmt: skip
+    for eps in EPS_VALUES:
+        group = [r for r in _runs(m, "eps") if r["grid"]["observer.eps"] == eps]
+        ok, diverged = _split(group)
+        med = _fmt(_median_joints(ok, "max_abs_error_final")) if ok else "–"
+        when = ", ".join(f"{s['divergence_time']:.3g}" for s in diverged)
+        lines.append(f"| {eps:g} | {len(ok)} | {len(diverged)}{f' ({when})' if when else ''} | "
+                     f"{med} |")  # fmt: skip
+    kv = _summary(m, "kv12-2")
+    lines += ["", f"Both kv readings run: kv = diag(12, 2) ends at "
+              f"{_fmt(kv['max_abs_error_final'])} rad (diverged: {kv['diverged']}).", ""]  # fmt: skip
+
+
+def build_report(
+    out: str | Path = "results/report",
+    quick: bool = False,
+    overrides: Sequence[str] = (),
+    workers: int | None = None,
+    progress: bool = False,
+) -> Path:
+    """Run (or reuse) what the report needs and write ``REPORT.md``; returns its path.
+
+    ``overrides`` are applied to every run (``--set`` syntax), e.g. to see how a verdict moves;
+    the report's header lists them with the horizons the runs really had.
+    """
+    from robtrack.io import write_text
+
+    out = Path(out)
+    (out / "studies").mkdir(parents=True, exist_ok=True)
+    h = QUICK if quick else FULL
+    if quick and workers is None:
+        workers = 1  # a few short runs: in-process beats starting worker processes
+    m = run_studies(out, h, overrides, workers, progress)
+    lines = _header(m, quick)
+    _table1(lines)
+    _p_section(lines)
+    _figures(out, m, lines)
+    _long_horizon(m, lines)
+    lines += ["## 6. The paper's claims", "",
+              "Each verdict names the horizon and the seeds it rests on.", "",
+              "| claim | verdict | evidence |", "|---|---|---|"]  # fmt: skip
     lines += [f"| {c} | **{v}** | {e} |" for c, v, e in verdicts(m)]
-    kv = m["case1_kv12-2"]
-    lines += ["", f"Both kv readings run: kv = diag(12, 2) ends at {_fmt(kv['max_abs_error_final'])} rad "
-              f"(diverged: {kv['diverged']}).", ""]  # fmt: skip
-    errs = np.array([s["max_abs_error_final"] for s in seeds.values()])
-    lines += [
-        "## 6. Sensitivity",
-        "",
-        f"Over {len(seeds)} switching seeds (case 1): max |e| final median {_fmt(np.median(errs, 0))}, "
-        f"min {_fmt(errs.min(0))}, max {_fmt(errs.max(0))} rad.",
-        "",
-        "| ε | median max \\|e\\| final [rad] | diverged |",
-        "|---|---|---|",
-    ]
-    for e in (0.0025, 0.005, 0.01, 0.02):
-        group = [v for (ee, _), v in eps.items() if ee == e]
-        med = np.median([v["max_abs_error_final"] for v in group], axis=0)
-        lines.append(f"| {e:g} | {_fmt(med)} | {sum(v['diverged'] for v in group)}/{len(group)} |")
-    lines += [
-        "",
-        "## 7. Errata and the realizable law",
-        "",
-    ]
+    lines.append("")
+    _sensitivity(m, lines)
+    lines += ["## 8. Errata and the realizable law", ""]
     docs = CONFIGS.parent / "docs"
     for name in ("errata.md", "control-law.md"):
         path = docs / name
@@ -268,8 +487,6 @@ def build_report(
         else:
             lines += [f"See `docs/{name}` in robtrack's source.", ""]
     report = out / "REPORT.md"
-    from robtrack.io import write_text
-
     write_text(report, "\n".join(lines))
     write_text(out / "measurements.json", json.dumps(m, indent=2, default=float) + "\n")
     return report

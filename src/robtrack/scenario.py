@@ -263,6 +263,9 @@ class Simulation(Strict):
 
 class Output(Strict):
     final_window: Positive = Field(5.0, description="[s] window of the *_final metrics")
+    transient: NonNegative = Field(
+        2.0, description="[s] start-up transient left out of the *_after_transient metrics"
+    )
     plots: bool = True
 
 

@@ -110,9 +110,15 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
         sweep = SweepFile.model_validate(raw)
     except ValidationError as exc:
         raise InputError(format_validation_error(str(path), exc)) from None
-    base_path = (path.parent / sweep.base).resolve()
+    return sweep, expand_sweep(sweep, path.parent, str(path))
+
+
+def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSpec]:
+    """The runs of a sweep whose ``base`` is relative to ``folder`` (or absolute); ``where``
+    names the sweep in error messages."""
+    base_path = (Path(folder) / sweep.base).resolve()
     if not base_path.is_file():
-        raise InputError(f"{path}: base: scenario file not found: {sweep.base}")
+        raise InputError(f"{where}: base: scenario file not found: {sweep.base}")
     base = read_yaml(base_path)
     base.setdefault("name", base_path.stem)
     variants = sweep.variants or {"base": {}}
@@ -127,7 +133,7 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
                 parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
                 tree: dict[str, Any] = yaml.safe_load(yaml.safe_dump(base))
-                where = f"{path} ({run_id})"
+                run_where = f"{where} ({run_id})"
                 try:
                     for key, value in [
                         *sweep.overrides.items(),
@@ -137,13 +143,13 @@ def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
                     ]:
                         apply_override(tree, key.split("."), value, key)
                     tree["name"] = f"{sweep.name}/{run_id}"
-                    scenario = scenario_from_dict(tree, where)
+                    scenario = scenario_from_dict(tree, run_where)
                 except InputError as exc:
                     message = str(exc).removeprefix("--set ")
                     raise InputError(
-                        message if message.startswith(str(path)) else f"{where}: {message}"
+                        message if message.startswith(where) else f"{run_where}: {message}"
                     ) from None
                 runs.append(
                     RunSpec(run_id, variant, grid_values, seed, scenario, scenario_hash(scenario))
                 )
-    return sweep, runs
+    return runs
