@@ -71,12 +71,16 @@ def execute_run(run_id: str, scenario_yaml: str, run_dir: str, keep_trace: bool)
     try:
         scenario = scenario_from_dict(yaml.safe_load(scenario_yaml), run_id)
         extra = {"run_id": run_id, "scenario_hash": scenario_hash(scenario)}
-        outcome = run_scenario(scenario, run_dir, plots=False, trace=keep_trace, extra=extra)
-        trace = outcome.result.trace
         stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
-        curve = np.column_stack([trace.time[::stride], np.linalg.norm(trace.e[::stride], axis=1)])
-        with atomic_path(Path(run_dir) / "curve.npy") as tmp, open(tmp, "wb") as f:
-            np.save(f, curve)
+
+        def write_curve(folder: Path, result: Any) -> None:
+            trace = result.trace
+            norms = np.linalg.norm(trace.e[::stride], axis=1)
+            with atomic_path(folder / "curve.npy") as tmp, open(tmp, "wb") as f:
+                np.save(f, np.column_stack([trace.time[::stride], norms]))
+
+        outcome = run_scenario(scenario, run_dir, plots=False, trace=keep_trace, extra=extra,
+                               extra_files=write_curve, lock=False)  # fmt: skip
         summary = outcome.summary
         return {"run_id": run_id, "status": summary["status"], "error": "", "summary": summary}
     except InputError as exc:
@@ -146,10 +150,41 @@ def _run_local(batches: list[list], workers: int, on_done: Callable[[list], None
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=_die_with_parent,
+        initargs=(os.getpid(),),
+    )
+    try:
         futures = [pool.submit(execute_batch, batch) for batch in batches]
         for future in as_completed(futures):
             on_done(future.result())
+    except BaseException:
+        # Ctrl-C or a failure: no new batch starts, and running workers are stopped now
+        for process in list(getattr(pool, "_processes", {}).values()):
+            process.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: exit as soon as the sweep process is gone (even after its SIGKILL,
+    which no handler sees), so no orphan keeps writing runs behind a --resume."""
+    import threading
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(0.2)
+
+    threading.Thread(target=watch, daemon=True, name="robtrack-parent-watch").start()
+    import signal
+
+    # Ctrl-C goes to the whole process group: the parent handles it and stops the workers.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_dask(
@@ -167,7 +202,11 @@ def _run_dask(
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True)
+        # loopback only, and no dashboard: nothing listens beyond this machine unless asked
+        cluster = LocalCluster(
+            n_workers=max(1, workers), threads_per_worker=1, processes=True,
+            host="127.0.0.1", dashboard_address=None,
+        )  # fmt: skip
         client = Client(cluster)
     try:
         futures = client.map(execute_batch, batches, pure=False)
@@ -220,10 +259,16 @@ def run_sweep(
     # no more processes than runs: a sweep of one run pays no worker start-up
     workers = max(1, min(workers, len(pending)))
     batches = _batches(pending, workers)
-    if executor == "dask":
-        _run_dask(batches, scheduler, workers, on_done)
-    else:
-        _run_local(batches, workers, on_done)
+    try:
+        if executor == "dask":
+            _run_dask(batches, scheduler, workers, on_done)
+        else:
+            _run_local(batches, workers, on_done)
+    except KeyboardInterrupt:
+        # what finished is kept: the partial summary, then the interruption goes on up
+        rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
+        write_csv(out / "summary.partial.csv", rows)
+        raise
     rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
     figure_paths: list[Path] = []
     if not interrupted:

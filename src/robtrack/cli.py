@@ -16,7 +16,7 @@ import typer
 
 from robtrack import __version__
 
-EXIT_OK, EXIT_ERROR, EXIT_INVALID, EXIT_DIVERGED = 0, 1, 2, 3
+EXIT_OK, EXIT_ERROR, EXIT_INVALID, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 app = typer.Typer(
     add_completion=False,
@@ -49,7 +49,7 @@ def _guard(action: Callable[[], int | None]) -> None:
     except typer.Exit:
         raise
     except KeyboardInterrupt:
-        _fail("interrupted", EXIT_ERROR)
+        _fail("interrupted (finished runs are kept; --resume goes on from them)", EXIT_INTERRUPTED)
     except Exception as exc:  # anything unexpected: one line, status 1
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
@@ -201,14 +201,14 @@ def compare(
     def body() -> int:
         from robtrack.batch import run_sweep
         from robtrack.errors import InputError
-        from robtrack.sweep import load_sweep
+        from robtrack.sweep import load_sweep, slug
 
         if executor not in ("local", "dask"):
             raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
         if workers is not None and workers < 1:
             raise InputError("--workers: needs a positive number")
         sweep, runs = load_sweep(sweep_file)
-        target = out or Path("results") / sweep.name
+        target = out or Path("results") / slug(sweep.name)
         typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
         outcome = run_sweep(
             sweep,

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from robtrack.io import write_json, write_text, write_trace
+from robtrack.io import replaced_folder, write_json, write_text, write_trace
 from robtrack.metrics import summarize
 from robtrack.scenario import Scenario
 from robtrack.simulation import SimulationResult, build_system, simulate
@@ -22,8 +23,10 @@ class RunOutcome:
 
 
 def default_out_dir(scenario: Scenario) -> Path:
-    """``results/<scenario name>/``."""
-    return Path("results") / scenario.name
+    """``results/<scenario name>/``, the name made a single safe path component."""
+    from robtrack.sweep import slug
+
+    return Path("results") / slug(scenario.name)
 
 
 def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
@@ -48,33 +51,53 @@ def run_scenario(
     announce: bool = False,
     trace: bool = True,
     extra: dict[str, Any] | None = None,
+    extra_files: Callable[[Path, SimulationResult], None] | None = None,
+    lock: bool = True,
 ) -> RunOutcome:
     """Simulate ``scenario`` and write trace.h5, summary.json, scenario.yaml and figures.
 
-    Everything that can be invalid (the scenario, P) is checked before the first file is written,
-    so an invalid input leaves an existing results folder untouched. ``trace=False`` skips
-    trace.h5 (large sweeps); ``extra`` keys are added to summary.json, which is written last, so
-    a folder with a summary.json holds a finished run.
+    Everything that can be invalid (the scenario, P, an unwritable or busy output folder) is
+    checked before the simulation starts. The run is written into a staging folder that then
+    replaces ``out_dir`` whole (:func:`robtrack.io.replaced_folder`): an interrupted run leaves
+    the previous results as they were. ``trace=False`` skips trace.h5 (large sweeps);
+    ``extra`` keys are added to summary.json; ``extra_files(folder, result)`` writes more files
+    into the run (the sweep's curve.npy); ``lock=False`` skips the writer lock (a sweep's own
+    run folders, which only it writes).
     """
     system = build_system(scenario)  # raises InputError before anything is written
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
-    if announce:
-        from robtrack.kernel import is_compiled_on_disk
-        from robtrack.simulation import kernel_variant
+    with replaced_folder(out, lock=lock) as staging:
+        if announce:
+            from robtrack.kernel import is_compiled_on_disk
+            from robtrack.simulation import kernel_variant
 
-        if not is_compiled_on_disk(kernel_variant(system)):
-            message = "compiling the simulation kernel for this model and controller (once, ~10 s)"
-            print(f"robtrack: {message}...", file=sys.stderr, flush=True)
-    result = simulate(scenario, system)
-    summary = {**run_summary(result, scenario), **(extra or {})}
-    out.mkdir(parents=True, exist_ok=True)
-    if trace:
-        write_trace(out / "trace.h5", result.trace)
-    write_text(out / "scenario.yaml", scenario.to_yaml())
-    figures: list[Path] = []
-    if scenario.output.plots if plots is None else plots:
-        from robtrack.plots import plot_run
+            if not is_compiled_on_disk(kernel_variant(system)):
+                message = (
+                    "compiling the simulation kernel for this model and controller (once, ~10 s)"
+                )
+                print(f"robtrack: {message}...", file=sys.stderr, flush=True)
+        result = simulate(scenario, system)
+        summary = {**run_summary(result, scenario), **(extra or {})}
+        if trace:
+            write_trace(staging / "trace.h5", result.trace)
+        write_text(staging / "scenario.yaml", scenario.to_yaml())
+        if extra_files is not None:
+            extra_files(staging, result)
+        figures: list[Path] = []
+        if scenario.output.plots if plots is None else plots:
+            figures = _figures(result, staging, scenario.name)
+            summary["figures"] = [p.name for p in figures]
+        write_json(staging / "summary.json", summary)
+    return RunOutcome(result, summary, out, [out / "figures" / p.name for p in figures])
 
-        figures = plot_run(result.trace, out / "figures", scenario.name)
-    write_json(out / "summary.json", summary)
-    return RunOutcome(result, summary, out, figures)
+
+def _figures(result: SimulationResult, folder: Path, name: str) -> list[Path]:
+    """The run's figures; a figure that fails is reported, never the run's failure."""
+    from robtrack.plots import plot_run
+
+    try:
+        return plot_run(result.trace, folder / "figures", name)
+    except Exception as exc:  # the simulation's status, not the plotting's, is the run's
+        print(f"robtrack: warning: figures not drawn ({type(exc).__name__}: {exc})",
+              file=sys.stderr)  # fmt: skip
+        return []

@@ -20,19 +20,89 @@ import numpy as np
 from robtrack.trace import TRACE_UNITS, Trace
 
 
+def current_umask() -> int:
+    """The process's umask (read by setting and restoring it)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds."""
+    """Yield a temporary path beside ``path``; rename it onto ``path`` if the block succeeds.
+
+    The file ends with the permissions the umask gives a new file (mkstemp's are 0600).
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+@contextmanager
+def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
+    """Yield an empty staging folder; when the block succeeds it replaces ``target`` whole.
+
+    The staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
+    siblings of ``target``: a reader sees the old run or the new one, never a mix. If the process
+    dies between the two renames of the swap, the next writer puts the old run back before
+    anything else; leftovers of killed writers are removed. With ``lock`` the writer holds an
+    exclusive lock on ``.<name>.lock`` (flock, released by the kernel even on SIGKILL), so a
+    second writer into the same folder fails at once with an InputError.
+    """
+    import fcntl
+    import shutil
+    import uuid
+
+    from robtrack.errors import InputError
+
+    target = Path(target)
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(parent / f".{target.name}.lock", os.O_RDWR | os.O_CREAT, 0o666) if lock else -1
+    except OSError as exc:
+        raise InputError(f"{target}: cannot write the output folder ({exc.strerror})") from None
+    try:
+        if lock:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise InputError(
+                    f"{target}: another robtrack process is writing this folder now"
+                ) from None
+        olds = sorted(parent.glob(f".{target.name}.old-*"), key=lambda p: p.stat().st_mtime)
+        if olds and not target.exists():
+            os.rename(olds.pop(), target)  # a swap was cut short: the old run comes back
+        for stale in [*olds, *parent.glob(f".{target.name}.tmp-*")]:
+            shutil.rmtree(stale, ignore_errors=True)
+        try:
+            staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
+        except OSError as exc:
+            raise InputError(f"{target}: cannot write the output folder ({exc.strerror})") from None
+        os.chmod(staging, 0o777 & ~current_umask())
+        try:
+            yield staging
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        if target.exists():
+            old = parent / f".{target.name}.old-{uuid.uuid4().hex[:8]}"
+            os.rename(target, old)
+            os.rename(staging, target)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(staging, target)
+    finally:
+        if lock:
+            os.close(fd)
 
 
 def write_text(path: str | Path, text: str) -> None:

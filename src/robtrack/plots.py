@@ -142,7 +142,10 @@ def plot_lyapunov(trace: Trace, path: Path, name: str = "") -> Path:
 
 
 def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
-    """All figures of one run into ``out_dir``; returns their paths."""
+    """All figures of one run into ``out_dir``; returns their paths (none for a run that
+    recorded fewer than two samples: there is no curve to draw)."""
+    if trace.time.size < 2:
+        return []
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     return [

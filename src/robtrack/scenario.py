@@ -8,6 +8,7 @@ the schema does not have is an error, not a silent no-op.
 from __future__ import annotations
 
 import math
+import re
 import types
 import typing
 from collections.abc import Iterable, Sequence
@@ -23,19 +24,28 @@ Matrix = list[list[float]]
 Vector = list[float]
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+#: a divergence bound: positive, +∞ (``.inf``) switches it off
+Bound = Annotated[float, Field(gt=0, allow_inf_nan=True)]
+#: the largest expected number of switching events a scenario may draw
+MAX_SWITCHES = 10_000_000
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # strict: no bool-as-number or string-as-number coercion (``t_final: true`` is an error);
+    # allow_inf_nan=False: NaN and ±∞ are refused everywhere except where a field allows +∞
+    # (the divergence bounds and the torque limit, documented in docs/interfaces.md).
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
 class Load(BaseModel):
     """One load (subsystem σ): the model's physical parameters and the friction α (eq. 2)."""
 
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
 
     name: str | None = None
-    alpha: Vector = Field(description="friction [α0_1, α1_1, α2_1, α0_2, …] (N·m, N·m·s^½, N·m·s)")
+    alpha: list[NonNegative] = Field(
+        description="friction [α0_1, α1_1, α2_1, α0_2, …] (N·m, N·m·s^½, N·m·s), each ≥ 0"
+    )
 
 
 class Robot(Strict):
@@ -60,6 +70,8 @@ class Robot(Strict):
                 raise ValueError(f"loads.{i}: missing {', '.join(missing)} for model {self.model}")
             if unknown:
                 raise ValueError(f"loads.{i}: unknown field {unknown[0]!r} for model {self.model}")
+            for name in spec.load_fields:
+                _check_physical(f"loads.{i}.{name}", (load.model_extra or {})[name], name == "g")
             n = spec.joints(load.model_extra or {})
             if len(load.alpha) != 3 * n:
                 raise ValueError(
@@ -240,16 +252,38 @@ class Simulation(Strict):
     # instant where one of these is passed. The defaults are far outside anything a working loop
     # of the shipped arms does (|e| < 0.6 rad, |τ| < 300 N·m, estimate < 30) and catch runs
     # that blow up without a NaN. ``.inf`` switches a bound off.
-    position_bound: Positive = Field(100.0, description="|q_j| bound [rad]")
-    error_bound: Positive = Field(math.pi, description="|e_j| = |q_j − q_d,j| bound [rad]")
-    torque_bound: Positive = Field(1e4, description="|τ_j| bound [N·m]")
-    estimate_bound: Positive = Field(1e3, description="|φ̂| or |Ŷ| bound [1]")
+    position_bound: Bound = Field(100.0, description="|q_j| bound [rad]")
+    error_bound: Bound = Field(math.pi, description="|e_j| = |q_j − q_d,j| bound [rad]")
+    torque_bound: Bound = Field(1e4, description="|τ_j| bound [N·m]")
+    estimate_bound: Bound = Field(1e3, description="|φ̂| or |Ŷ| bound [1]")
+    # A budget on work and memory, so that no scenario can hang the machine or exhaust its
+    # memory: raise them deliberately for a bigger run.
+    max_steps: int = Field(
+        2_000_000_000, gt=0, description="refuse runs of more RK4 steps (about 20 min)"
+    )
+    max_memory_mb: float = Field(
+        4000.0, gt=0, description="refuse runs whose recorded trace would need more [MB]"
+    )
 
     @model_validator(mode="after")
     def _check_grid(self) -> Simulation:
+        if not self.dt < self.t_final:
+            raise ValueError(
+                f"dt = {self.dt:g} s must be smaller than t_final = {self.t_final:g} s"
+            )
+        if self.record_dt > self.t_final:
+            raise ValueError(
+                f"record_dt = {self.record_dt:g} s must not exceed t_final = {self.t_final:g} s"
+            )
         stride = self.record_dt / self.dt
         if abs(stride - round(stride)) > 1e-6 * stride or round(stride) < 1:
             raise ValueError(f"record_dt = {self.record_dt} is not a multiple of dt = {self.dt}")
+        steps = self.t_final / self.dt
+        if steps > self.max_steps:
+            raise ValueError(
+                f"t_final / dt = {steps:.4g} RK4 steps exceeds the budget max_steps = "
+                f"{self.max_steps:g} (raise simulation.max_steps to run it)"
+            )
         return self
 
     @property
@@ -302,6 +336,8 @@ class Scenario(Strict):
             _check_square_or_diag("controller.M0", self.controller.M0, n)
         if not isinstance(self.controller.P, str):
             _check_square_or_diag("controller.P", self.controller.P, 2 * n, square_only=True)
+        for name, size in (("Q", 2 * n), ("H", 2 * n)):
+            _check_weight(f"controller.lmi.{name}", getattr(self.controller.lmi, name), size)
         for i, term in enumerate(self.disturbance):
             if term.joints != "all":
                 bad = [j for j in term.joints if not 1 <= j <= n]
@@ -319,9 +355,60 @@ class Scenario(Strict):
             )
         return self
 
+    @model_validator(mode="after")
+    def _check_budget(self) -> Scenario:
+        sim = self.simulation
+        n = self.robot.joints
+        samples = sim.t_final / sim.record_dt + 2
+        # time, σ, state (4n + 1), q_d, τ, ω: 7n + 3 float64 per sample
+        megabytes = samples * (7 * n + 3) * 8 / 1e6
+        if megabytes > sim.max_memory_mb:
+            raise ValueError(
+                f"simulation: the trace of {samples:.4g} samples would need {megabytes:.4g} MB, "
+                f"over the budget max_memory_mb = {sim.max_memory_mb:g} "
+                "(raise simulation.record_dt, "
+                "or simulation.max_memory_mb to run it)"
+            )
+        sw = self.switching
+        if sw.type == "random" and sim.t_final / sw.mean_dwell > MAX_SWITCHES:
+            raise ValueError(
+                f"switching.mean_dwell: t_final / mean_dwell = {sim.t_final / sw.mean_dwell:.4g} "
+                f"expected switches, over the budget of {MAX_SWITCHES:g}"
+            )
+        if sw.type == "schedule" and len(sw.times or []) > MAX_SWITCHES:
+            raise ValueError(f"switching.times: more than {MAX_SWITCHES:g} switches")
+        return self
+
     def to_yaml(self) -> str:
         """The resolved scenario as YAML text (defaults filled in, overrides applied)."""
         return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+
+
+def _check_physical(where: str, value: Any, zero_ok: bool = False) -> None:
+    """A model parameter: a finite number > 0 (≥ 0 for gravity), or a list of such numbers."""
+    values = value if isinstance(value, list) else [value]
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError(f"{where}: needs a finite number, got {v!r}")
+        if v < 0 or (v == 0 and not zero_ok):
+            raise ValueError(f"{where}: needs a value {'≥' if zero_ok else '>'} 0, got {v!r}")
+    if not values:
+        raise ValueError(f"{where}: needs at least one value")
+
+
+def _check_weight(where: str, value: Any, n: int) -> None:
+    """An LMI weight: a scalar, n diagonal values or an n × n matrix, symmetric and ≥ 0."""
+    import numpy as np
+
+    if isinstance(value, list):
+        _check_square_or_diag(where, value, n)
+    matrix = np.asarray(value, dtype=float)
+    matrix = matrix * np.eye(n) if matrix.ndim == 0 else matrix
+    matrix = np.diag(matrix) if matrix.ndim == 1 else matrix
+    if not np.allclose(matrix, matrix.T, rtol=1e-9, atol=1e-12):
+        raise ValueError(f"{where}: needs a symmetric matrix")
+    if np.linalg.eigvalsh(0.5 * (matrix + matrix.T)).min() < 0:
+        raise ValueError(f"{where}: needs a positive semidefinite weight")
 
 
 def _check_square_or_diag(where: str, value: Any, n: int, square_only: bool = False) -> None:
@@ -344,7 +431,9 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not key.strip() or any(not p for p in parts):
         raise InputError(f"--set {text}: empty key")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = parse_yaml(raw) if raw.strip() else None
+    except InputError as exc:
+        raise InputError(f"--set {key}: {exc}") from None
     except yaml.YAMLError as exc:
         raise InputError(
             f"--set {key}: value is not valid YAML ({exc.__class__.__name__})"
@@ -419,7 +508,7 @@ def format_validation_error(source: str, exc: ValidationError) -> str:
     if first["type"] == "extra_forbidden":
         msg = "unknown field (misspelled?)"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-    return f"{source}: {loc or '(top level)'}: {msg}{more}"
+    return f"{source}: {loc + ': ' if loc else ''}{msg}{more}"
 
 
 def scenario_from_dict(
@@ -438,21 +527,81 @@ def scenario_from_dict(
         raise InputError(format_validation_error(source, exc)) from None
 
 
+#: the largest scenario or sweep file robtrack reads [bytes]
+MAX_FILE_BYTES = 1_000_000
+#: the deepest nesting of mappings and lists accepted in a file
+MAX_DEPTH = 50
+
+
+class _NoAliasLoader(yaml.SafeLoader):
+    """Safe YAML without anchors and aliases: an alias bomb ("billion laughs") is refused while
+    it is parsed, before anything expands."""
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            line = event.start_mark.line + 1
+            raise InputError(f"YAML aliases (*{event.anchor}) are not accepted, at line {line}")
+        self._depth = getattr(self, "_depth", 0) + 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise InputError(f"nested deeper than {MAX_DEPTH} levels at line {mark.line + 1}")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+# YAML 1.1 (PyYAML) reads 1e-4 and 2e9 as strings; YAML 1.2 and every user read them as numbers.
+_NoAliasLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """YAML text → Python values, without aliases and with bounded nesting (InputError)."""
+    return yaml.load(text, Loader=_NoAliasLoader)
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping, with one-line errors naming the file."""
+    """Read a YAML mapping, with one-line errors naming the file.
+
+    Only regular files of at most :data:`MAX_FILE_BYTES` are read (not a FIFO, a device or
+    /dev/zero); undecodable text, aliases and pathological nesting are input errors.
+    """
+    import stat
+
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        info = path.stat()
     except FileNotFoundError:
         raise InputError(f"{path}: file not found") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{path}: not a regular file")
+    if info.st_size > MAX_FILE_BYTES:
+        raise InputError(f"{path}: {info.st_size} bytes, over the limit of {MAX_FILE_BYTES}")
     try:
-        tree = yaml.safe_load(text)
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        tree = parse_yaml(text)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise InputError(f"{path}: not valid YAML{where}") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested too deeply") from None
     if not isinstance(tree, dict):
         raise InputError(f"{path}: the top level must be a mapping")
     return tree

@@ -24,7 +24,14 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from robtrack import __version__, provenance
 from robtrack.errors import InputError
@@ -52,6 +59,24 @@ class SweepFile(BaseModel):
     expect_divergence: bool = Field(
         False, description="diverged runs are an expected outcome: compare exits 0 with them"
     )
+    max_runs: int = Field(
+        100_000, gt=0, description="refuse sweeps of more runs (a budget; raise it deliberately)"
+    )
+
+    @model_validator(mode="after")
+    def _check_size(self) -> SweepFile:
+        count = max(1, len(self.variants)) * len(self.seed_list_lazy())
+        for values in self.grid.values():
+            count *= len(values)
+        if count > self.max_runs:
+            raise ValueError(
+                f"the sweep has {count:g} runs, over the budget max_runs = {self.max_runs:g} "
+                "(raise max_runs in the sweep file to run it)"
+            )
+        return self
+
+    def seed_list_lazy(self) -> range | list[int]:
+        return range(self.seeds) if isinstance(self.seeds, int) else self.seeds
 
     @field_validator("seeds")
     @classmethod
@@ -68,6 +93,10 @@ class SweepFile(BaseModel):
         for path, values in value.items():
             if not values:
                 raise ValueError(f"grid.{path}: needs at least one value")
+            shown = [yaml.safe_dump(v, default_flow_style=True).strip() for v in values]
+            repeated = sorted({v for v in shown if shown.count(v) > 1})
+            if repeated:
+                raise ValueError(f"grid.{path}: the value {repeated[0]} is given twice")
         return value
 
     @property
@@ -88,11 +117,13 @@ class RunSpec:
 
 
 def slug(value: Any) -> str:
-    """A value as a file-name-safe token (letters, digits, '.', '+', '-'; the rest '_')."""
+    """A value as a file-name-safe token (letters, digits, '.', '+', '-'; the rest '_'; no
+    leading dot), so a name can never become a path that leaves its folder."""
     text = (
         value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True).strip()
     )
-    return re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text)).strip("_") or "x"
+    token = re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text)).strip("_").lstrip(".")
+    return token or "x"
 
 
 def scenario_hash(scenario: Scenario) -> str:
@@ -152,4 +183,13 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
                 runs.append(
                     RunSpec(run_id, variant, grid_values, seed, scenario, scenario_hash(scenario))
                 )
+    seen: dict[str, RunSpec] = {}
+    for run in runs:
+        if run.run_id in seen:
+            other = seen[run.run_id]
+            raise InputError(
+                f"{where}: variants {other.variant!r} and {run.variant!r} give the same run id "
+                f"{run.run_id!r} (names differ only in characters a folder name cannot hold)"
+            )
+        seen[run.run_id] = run
     return runs
