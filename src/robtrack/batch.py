@@ -265,7 +265,14 @@ def run_sweep(
         else:
             _run_local(batches, workers, on_done)
     except KeyboardInterrupt:
-        # what finished is kept: the partial summary, then the interruption goes on up
+        # what finished is kept (also the runs of batches still in flight that had finished
+        # theirs on disk): the partial summary, then the interruption goes on up
+        for run in runs:
+            finished = None if run.run_id in results else _finished_summary(
+                run, out / "runs" / run.run_id)  # fmt: skip
+            if finished is not None:
+                results[run.run_id] = {"run_id": run.run_id, "status": finished["status"],
+                                       "error": "", "summary": finished}  # fmt: skip
         rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
         write_csv(out / "summary.partial.csv", rows)
         raise

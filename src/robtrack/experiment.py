@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -41,6 +42,8 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     summary["P"] = trace.P.tolist() if trace.P is not None else None
     summary["robtrack_version"] = trace.robtrack_version
     summary["status"] = "diverged" if result.diverged else "ok"
+    # ties summary.json to the scenario.yaml and trace.h5 of the same run
+    summary["scenario_sha256"] = hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
     return summary
 
 

@@ -71,7 +71,10 @@ class Robot(Strict):
             if unknown:
                 raise ValueError(f"loads.{i}: unknown field {unknown[0]!r} for model {self.model}")
             for name in spec.load_fields:
-                _check_physical(f"loads.{i}.{name}", (load.model_extra or {})[name], name == "g")
+                _check_physical(
+                    f"loads.{i}.{name}", (load.model_extra or {})[name],
+                    vector=name in spec.vector_fields, zero_ok=name in spec.zero_allowed,
+                )  # fmt: skip
             n = spec.joints(load.model_extra or {})
             if len(load.alpha) != 3 * n:
                 raise ValueError(
@@ -384,9 +387,12 @@ class Scenario(Strict):
         return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
 
 
-def _check_physical(where: str, value: Any, zero_ok: bool = False) -> None:
-    """A model parameter: a finite number > 0 (≥ 0 for gravity), or a list of such numbers."""
-    values = value if isinstance(value, list) else [value]
+def _check_physical(where: str, value: Any, vector: bool, zero_ok: bool) -> None:
+    """A model parameter: a finite number > 0 (≥ 0 where ``zero_ok``), or with ``vector`` a
+    non-empty list of such numbers."""
+    if vector != isinstance(value, list):
+        raise ValueError(f"{where}: needs {'a list of numbers' if vector else 'a number'}")
+    values = value if vector else [value]
     for v in values:
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ValueError(f"{where}: needs a finite number, got {v!r}")

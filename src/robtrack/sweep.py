@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import itertools
+import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -93,10 +94,10 @@ class SweepFile(BaseModel):
         for path, values in value.items():
             if not values:
                 raise ValueError(f"grid.{path}: needs at least one value")
-            shown = [yaml.safe_dump(v, default_flow_style=True).strip() for v in values]
+            shown = [json.dumps(v, sort_keys=True, default=str) for v in values]
             repeated = sorted({v for v in shown if shown.count(v) > 1})
             if repeated:
-                raise ValueError(f"grid.{path}: the value {repeated[0]} is given twice")
+                raise ValueError(f"{path}: the value {repeated[0]} is given twice")
         return value
 
     @property
@@ -122,7 +123,8 @@ def slug(value: Any) -> str:
     text = (
         value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True).strip()
     )
-    token = re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text)).strip("_").lstrip(".")
+    token = re.sub(r"[^A-Za-z0-9.+-]+", "_", str(text))
+    token = re.sub(r"_+", "_", re.sub(r"\.\.+", "_", token)).strip("_.")
     return token or "x"
 
 

@@ -43,6 +43,10 @@ class ModelSpec:
         Load mapping → rigid-body parameter vector θ.
     joints : callable
         Load mapping → number of joints n.
+    vector_fields : frozenset of str
+        The load fields that are lists (one value per joint); the others are single numbers.
+    zero_allowed : frozenset of str
+        The load fields that may be 0 (gravity); every other one must be > 0.
     """
 
     name: str
@@ -50,6 +54,8 @@ class ModelSpec:
     load_fields: tuple[str, ...]
     theta_from_load: Callable[[Mapping[str, object]], np.ndarray]
     joints: Callable[[Mapping[str, object]], int]
+    vector_fields: frozenset[str] = frozenset()
+    zero_allowed: frozenset[str] = frozenset()
 
 
 MODELS: dict[str, ModelSpec] = {
@@ -62,9 +68,15 @@ MODELS: dict[str, ModelSpec] = {
         point_masses.LOAD_FIELDS,
         point_masses.theta_from_load,
         lambda load: len(load["masses"]),  # type: ignore[arg-type]
+        vector_fields=frozenset({"masses"}),
     ),
     "chen1994": ModelSpec(
-        "chen1994", 2, chen1994.LOAD_FIELDS, chen1994.theta_from_load, lambda load: 2
+        "chen1994",
+        2,
+        chen1994.LOAD_FIELDS,
+        chen1994.theta_from_load,
+        lambda load: 2,
+        zero_allowed=frozenset({"g"}),
     ),
 }
 
