@@ -34,3 +34,5 @@ simulation:
   t_final: 20.0
   dt: 5.0e-4
   record_dt: 1.0e-3
+  # the example starts 4 rad from the trajectory: the default |e| bound (π rad) would stop it
+  error_bound: 10.0

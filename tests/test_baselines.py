@@ -116,7 +116,7 @@ def test_chen1994_energy_with_gravity_is_conserved():
             "disturbance": [],
             "switching": {"type": "none"},
             "controller": {"type": "pd", "kp": [0, 0], "kv": [0, 0]},  # τ = M0 q̈_d = 0
-            "simulation": {"t_final": 3.0, "dt": 2e-4, "record_dt": 1e-2},
+            "simulation": {"t_final": 3.0, "dt": 2e-4, "record_dt": 1e-2, "error_bound": 10.0},
         }
     )
     tr = simulate(scenario_from_dict(tree)).trace
@@ -144,7 +144,7 @@ def test_exact_model_tracks_to_1e6_within_10s(model, kind):
             "disturbance": [],
             "switching": {"type": "none"},
             "observer": {"type": "none"},
-            "simulation": {"t_final": 10.0, "dt": 5e-4, "record_dt": 1e-3},
+            "simulation": {"t_final": 10.0, "dt": 5e-4, "record_dt": 1e-3, "error_bound": 10.0},
         }
     )
     tree["controller"] = {

@@ -356,10 +356,11 @@ def test_outputs_honour_the_umask(tmp_path):
 
 def test_a_run_diverging_at_its_first_step_keeps_its_status_with_plots_on(tmp_path):
     code, output = invoke("run", CONFIGS / "case1.yaml", "--out", tmp_path / "r",
-                          "--set", "simulation.error_bound=0.01")  # fmt: skip
+                          "--set", "simulation.torque_bound=0.01")  # fmt: skip
     assert code == 3, output
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
-    assert summary["divergence_reason"] == "error" and summary["t_end"] == 0.0
+    assert summary["divergence_reason"] == "torque" and summary["t_end"] == 0.0
+    assert summary["figures"] == []  # one sample: nothing to draw, and no crash
 
 
 def test_compare_exits_1_when_a_run_fails(tmp_path, monkeypatch):

@@ -44,6 +44,8 @@ TORQUE_RANGE_FRACTION = 0.9
 TRANSIENT_S = 2.0
 
 EPS_VALUES = (0.0025, 0.005, 0.01, 0.02)
+#: the observer's ε over the long horizon (0.005, the default, is in the long-horizon study)
+LONG_EPS_VALUES = (0.0005, 0.001, 0.0025)
 HINF = {"controller.type": "hinf", "controller.beta": 0.01, "controller.nominal_load": 1}
 
 
@@ -101,6 +103,12 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
             seeds=h.long_seeds,
         ),
         "long_case2": dict(base="case2.yaml", overrides=long_, seeds=h.long_seeds),
+        "long_eps": dict(
+            base="case1.yaml",
+            overrides=long_,
+            grid={"observer.eps": list(LONG_EPS_VALUES)},
+            seeds=h.long_seeds,
+        ),
     }
 
 
@@ -130,7 +138,8 @@ def run_studies(
         m["t_final"][name] = sorted({run.scenario.simulation.t_final for run in runs})
         m["studies"][name] = [
             {"run_id": run.run_id, "variant": run.variant, "seed": run.seed,
-             "grid": run.grid_values, "dir": str(Path("studies") / name / "runs" / run.run_id),
+             "grid": run.grid_values, "eps": run.scenario.observer.eps,
+             "dir": str(Path("studies") / name / "runs" / run.run_id),
              "summary": json.loads((out / "studies" / name / "runs" / run.run_id /
                                     "summary.json").read_text())}
             for run in runs
@@ -417,6 +426,26 @@ def _long_horizon(m: dict[str, Any], lines: list[str]) -> None:
                 f"{s['divergence_reason'] or '–'} | {'–' if best is None else f'{best:.3g}'} | "
                 f"{'–' if at is None else f'{at:.3g}'} | {s['final_estimate']:.4g} |"
             )
+    lines.append("")
+    lines += [f"Case 1 over {t_long:g} s for smaller ε (the default is 0.005; the true-velocity "
+              "reference is the limit ε → 0):", "",
+              "| ε | runs ok | diverged (at [s]) | max \\|e\\| over the last window [rad] | "
+              "estimate at the end | largest \\|slope\\| over the last window [1/s] |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    groups = [(eps, [r for r in _runs(m, "long_eps") if r["grid"]["observer.eps"] == eps])
+              for eps in LONG_EPS_VALUES]  # fmt: skip
+    groups += [(_runs(m, "long_case1", "observer")[0]["eps"], _runs(m, "long_case1", "observer")),
+               ("true velocity", _runs(m, "long_case1", "true_velocity"))]  # fmt: skip
+    for eps, group in groups:
+        ok, diverged = _split(group)
+        times = [s["divergence_time"] for s in diverged]
+        when = f" ({statistics.median(times):.4g}, median)" if times else ""
+        err = _fmt(_median_joints(ok, "max_abs_error_final")) if ok else "–"
+        est = f"{statistics.median(s['final_estimate'] for s in ok):.3g}" if ok else "–"
+        slope = f"{max(abs(s['estimate_slope_final']) for s in ok):.3g}" if ok else "–"
+        label = eps if isinstance(eps, str) else f"{eps:g}"
+        lines.append(f"| {label} | {len(ok)} | {len(diverged)}{when} | {err} | "
+                     f"{est} | {slope} |")  # fmt: skip
     lines.append("")
 
 

@@ -232,6 +232,12 @@ def build_system(scenario: Scenario) -> System:
     )
     qd0 = trajectory.offset + (trajectory.amplitude * np.sin(trajectory.phase)).sum(axis=1)
     dqd0 = (trajectory.amplitude * trajectory.frequency * np.cos(trajectory.phase)).sum(axis=1)
+    worst = float(np.abs(q0 - qd0).max())
+    if worst > scenario.simulation.error_bound:
+        raise InputError(
+            f"initial.q: the initial error max |q_j(0) − q_d,j(0)| = {worst:.4g} rad already "
+            f"exceeds simulation.error_bound = {scenario.simulation.error_bound:g} rad"
+        )
     x0[:n] = q0
     x0[n : 2 * n] = dq0
     if scenario.observer.type == "none":
