@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import yaml
 from tests.conftest import CONFIGS
 from tests.test_cli import robtrack
@@ -112,7 +114,8 @@ def test_a_diverging_variant_is_recorded_and_the_others_go_on(tmp_path):
     assert not (tmp_path / "out" / "figures" / "envelope_unstable.png").exists()
     table = (tmp_path / "out" / "table.md").read_text()
     # counts per row; the diverged runs are listed, not averaged: their row has no medians
-    assert "| ok | 2 | 0 | 0 |" in table and "| unstable | 0 | 2 | 0 | – |" in table
+    assert "| ok | 2 | 0 | 0 |" in table
+    assert re.search(r"\| unstable \| 0 \| 2 \(at [0-9.]+ s, median\) \| 0 \| – \|", table)
     assert f"{rows[2]['run_id']}: diverged at t = " in table
     stats = read_csv(tmp_path / "out" / "summary_stats.csv")
     assert {r["variant"] for r in stats} == {"ok"}

@@ -391,7 +391,12 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
             medians = [statistics.median(float(r[k]) for r in ok)
                        for k in _joint_columns(ok, metric)]  # fmt: skip
             cells.append(" / ".join(f"{v:.4g}" for v in medians) if medians else "–")
-        counts_cells = [str(counts["ok"]), str(counts["diverged"]), str(counts["error"])]
+        times = [float(r["divergence_time"]) for r in group if r["status"] == "diverged"
+                 and r.get("divergence_time") not in ("", None)]  # fmt: skip
+        diverged = str(counts["diverged"])
+        if times:
+            diverged += f" (at {statistics.median(times):.4g} s, median)"
+        counts_cells = [str(counts["ok"]), diverged, str(counts["error"])]
         lines.append("| " + " | ".join([*key, *counts_cells, *cells]) + " |")
         for r in group:
             if r["status"] == "diverged":
