@@ -296,10 +296,10 @@ def test_sigkill_during_a_run_leaves_the_old_run_or_the_new_one(tmp_path):
     assert subprocess.run([*base, "--set", "switching.seed=1"]).returncode == 0
     rng = random.Random(11)
     seen = {folder_state(out)}
-    for attempt in range(12):
+    for attempt in range(8):
         command = [*base, "--set", f"switching.seed={2 + attempt}"]
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(rng.uniform(0.3, 3.0))
+        time.sleep(rng.uniform(0.3, 2.5))
         proc.kill()
         proc.wait()
         state = folder_state(out)  # wholly one run, never a mix

@@ -40,10 +40,16 @@ def _fail(message: str, status: int) -> None:
 
 def _guard(action: Callable[[], int | None]) -> None:
     """Run a command body, mapping robtrack's errors to one-line messages and exit statuses."""
+    import warnings
+
     from robtrack.errors import InputError
 
     try:
-        status = action()
+        # Library warnings (numpy's RuntimeWarnings, a solver's "may be inaccurate") are held
+        # back: an invalid input gets its one line alone; otherwise each becomes one line.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            status = action()
     except InputError as exc:
         _fail(str(exc), EXIT_INVALID)
     except typer.Exit:
@@ -53,6 +59,8 @@ def _guard(action: Callable[[], int | None]) -> None:
     except Exception as exc:  # anything unexpected: one line, status 1
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
+        for message in dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught):
+            typer.echo(f"robtrack: warning: {message}", err=True)
         raise typer.Exit(status or EXIT_OK)
 
 
