@@ -163,6 +163,12 @@ def solve_p(
                 extra["rho_min"] = rho_star
             except InputError:
                 extra["rho_min"] = None
+        if result.feasible and result.margin < lmi.LOW_MARGIN:
+            extra["warning"] = (
+                f"the margin {result.margin:.3g} is below {lmi.LOW_MARGIN:g}: P satisfies "
+                f"({result.inequality}) only barely and gives a weak controller"
+            )
+            typer.echo(f"robtrack: warning: {extra['warning']}", err=True)
         if as_json:
             payload = {**result.to_json(), **extra}
             typer.echo(json.dumps(payload))

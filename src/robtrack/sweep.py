@@ -46,9 +46,9 @@ from robtrack.scenario import (
 
 
 class SweepFile(BaseModel):
-    """The validated content of a sweep file (unknown keys rejected)."""
+    """The validated content of a sweep file (unknown keys rejected, no coercion, finite)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
     name: str = "sweep"
     description: str = ""
