@@ -5,8 +5,9 @@
 branch from every division in the hot loop (the kernel detects non-finite states itself).
 
 numba invalidates a cached function only when *its own* source file changes, not when a function
-it calls does. The cache therefore lives in a folder named after a hash of robtrack's modules,
-so an edit anywhere in the kernel's call tree (or an upgrade) recompiles.
+it calls does. The cache therefore lives in a folder named after a hash of robtrack's compiled
+modules (:func:`robtrack.provenance.kernel_code_hash`), so an edit anywhere in the kernel's call
+tree (or an upgrade) recompiles, and an edit of the plots, CLI or report does not.
 ``NUMBA_CACHE_DIR`` still wins when the user sets it.
 """
 
@@ -17,13 +18,13 @@ from pathlib import Path
 
 import numba as nb
 
-from robtrack.provenance import code_hash
+from robtrack.provenance import kernel_code_hash
 
 
 def cache_dir() -> Path:
     """Where the compiled kernel is cached (``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack)."""
     base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
-    return base / f"numba-{code_hash()}"
+    return base / f"numba-{kernel_code_hash()}"
 
 
 if not os.environ.get("NUMBA_CACHE_DIR"):

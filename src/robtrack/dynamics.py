@@ -22,6 +22,10 @@ from robtrack.models import chen1994, planar2, point_masses
 PLANAR2 = 0
 POINT_MASSES = 1
 CHEN1994 = 2
+#: the compiled dispatch below, id → model module: every branch of every dispatch function is
+#: one of these, and an id that is not here stops with an error instead of falling through to
+#: another model's physics (tests/test_contracts.py checks the registry against it)
+COMPILED_MODELS = {PLANAR2: planar2, POINT_MASSES: point_masses, CHEN1994: chen1994}
 
 
 @jit
@@ -31,8 +35,10 @@ def inertia(model_id, w, q, theta, out, n, aux):
         planar2.inertia(w, q, theta, out, n, aux)
     elif model_id == CHEN1994:
         chen1994.inertia(w, q, theta, out, n, aux)
-    else:
+    elif model_id == POINT_MASSES:
         point_masses.inertia(w, q, theta, out, n, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
 
 
 @jit
@@ -42,8 +48,10 @@ def coriolis(model_id, w, q, dq, theta, out, n, aux):
         planar2.coriolis(w, q, dq, theta, out, n, aux)
     elif model_id == CHEN1994:
         chen1994.coriolis(w, q, dq, theta, out, n, aux)
-    else:
+    elif model_id == POINT_MASSES:
         point_masses.coriolis(w, q, dq, theta, out, n, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
 
 
 @jit
@@ -53,8 +61,10 @@ def gravity(model_id, w, q, theta, out, n, aux):
         planar2.gravity(w, q, theta, out, n, aux)
     elif model_id == CHEN1994:
         chen1994.gravity(w, q, theta, out, n, aux)
-    else:
+    elif model_id == POINT_MASSES:
         point_masses.gravity(w, q, theta, out, n, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
 
 
 @jit
@@ -87,8 +97,10 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
         planar2.regressor(w, q, dq, ddq, out, n, p, aux)
     elif model_id == CHEN1994:
         chen1994.regressor(w, q, dq, ddq, out, n, p, aux)
-    else:
+    elif model_id == POINT_MASSES:
         point_masses.regressor(w, q, dq, ddq, out, n, p, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
     for i in range(n):
         row = out + i * p + n_theta
         for k in range(3 * n):

@@ -20,6 +20,7 @@ from numba import literally
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import jit
+from robtrack._numba_compat import cached_on_disk, literal_entry_point
 from robtrack.closed_loop import closed_loop_rhs
 
 #: classical RK4: stage times c_s and weights b_s
@@ -185,35 +186,22 @@ def entry_point(args: tuple, variant: tuple[int, int, int, int, int]):
     """The compiled kernel for one (n, m, model, observer kind, controller kind), callable.
 
     numba resolves ``literally`` arguments anew on every call through the dispatcher, which
-    costs about 50 ms; the compiled overload's own entry point does not. ``args`` are the
-    kernel's arguments before the variant, used once to compile (or load) the overload.
+    costs about 50 ms; the compiled overload's own entry point does not
+    (:mod:`robtrack._numba_compat`). ``args`` are the kernel's arguments before the variant,
+    used once to compile (or load) the overload.
     """
     if variant not in _ENTRY_POINTS:
         x0, dt, _, _, *rest = args
         # a zero-step run on copies: the scratch's caches stay as pack() left them
         copies = [a.copy() if isinstance(a, np.ndarray) else a for a in rest]
         integrate(x0, dt, 0, 1, *copies, *variant)
-        for signature, compiled in integrate.overloads.items():
-            literals = tuple(getattr(t, "literal_value", None) for t in signature[-len(variant) :])
-            if literals == tuple(variant):
-                _ENTRY_POINTS[variant] = compiled.entry_point
-                break
-        else:  # pragma: no cover - numba always records the literal overload
+        compiled = literal_entry_point(integrate, variant)
+        if compiled is None:  # pragma: no cover - numba always records the literal overload
             return integrate
+        _ENTRY_POINTS[variant] = compiled
     return _ENTRY_POINTS[variant]
 
 
 def is_compiled_on_disk(variant: tuple[int, ...]) -> bool:
     """Whether numba's on-disk cache already holds the kernel for this variant (best effort)."""
-    if variant in _ENTRY_POINTS:
-        return True
-    try:
-        index = integrate._cache._cache_file._load_index()  # numba internals
-        for key in index:
-            signature = key[0]
-            literals = tuple(getattr(t, "literal_value", None) for t in signature[-len(variant) :])
-            if literals == tuple(variant):
-                return True
-        return False
-    except Exception:
-        return False
+    return variant in _ENTRY_POINTS or cached_on_disk(integrate, variant)

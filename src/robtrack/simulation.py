@@ -212,7 +212,14 @@ def build_observer(scenario: Scenario) -> obsmod.Observer:
 
 def build_plant(scenario: Scenario) -> Plant:
     """The switched plant: θ and α of every load of ``robot.loads``."""
+    from robtrack.dynamics import COMPILED_MODELS
+
     spec = get_model(scenario.robot.model)
+    if spec.model_id not in COMPILED_MODELS:
+        raise InputError(
+            f"robot.model: {spec.name!r} (id {spec.model_id}) has no branch in the compiled "
+            "dispatch of robtrack.dynamics"
+        )
     loads = [{**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads]
     theta, alpha = parameter_table(scenario.robot.model, loads)
     return Plant(spec.model_id, theta.shape[1], theta, alpha)

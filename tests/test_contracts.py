@@ -1,0 +1,175 @@
+"""Contracts over every registry entry: a model or controller is tested the moment it is
+registered, and one registered without an independent numpy reference here fails.
+
+Models: M symmetric positive definite and equal to the reference; Ṁ − 2C skew-symmetric (Ṁ by
+central differences along q̇); W(q, q̇, q̈) φ = M q̈ + C q̇ + G + F; the registry's id has its
+own branch in the compiled dispatch. Controllers: the compiled law equals the reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from tests.conftest import CHEN_LOADS, TABLE1, chen1994_numpy, planar2_numpy
+from tests.test_controllers import reference_law
+
+from robtrack import controllers as ctl
+from robtrack import dynamics
+from robtrack.lmi import PAPER_P
+from robtrack.models import MODELS, parameter_table
+from robtrack.scenario import scenario_from_dict
+from robtrack.simulation import build_controller, build_plant
+
+POINT_LOADS = [{"masses": [2.0, 0.5, 1.5], "alpha": [0.3, 0.1, 0.2] * 3}]
+
+
+def point_masses_numpy(q, dq, load):
+    n = len(q)
+    return np.diag(load["masses"]), np.zeros((n, n)), np.zeros(n)
+
+
+def planar2_mcg(q, dq, load):
+    M, C, _, _, _ = planar2_numpy(q, dq, np.zeros(2), load)
+    return M, C, np.zeros(2)
+
+
+#: model name → (loads to test with, numpy (M, C, G) of (q, q̇, load))
+MODEL_REFERENCES = {
+    "planar2": (TABLE1, planar2_mcg),
+    "chen1994": (CHEN_LOADS, chen1994_numpy),
+    "point_masses": (POINT_LOADS, point_masses_numpy),
+}
+
+
+def friction_numpy(dq, alpha):
+    alpha = np.asarray(alpha).reshape(-1, 3)
+    a = np.abs(dq)
+    return np.sign(dq) * (alpha[:, 0] - alpha[:, 1] * np.sqrt(a) + alpha[:, 2] * a)
+
+
+def test_every_registered_model_has_a_reference_and_a_compiled_branch():
+    assert set(MODELS) == set(MODEL_REFERENCES)
+    ids = [spec.model_id for spec in MODELS.values()]
+    assert len(set(ids)) == len(ids)
+    for spec in MODELS.values():
+        module = dynamics.COMPILED_MODELS[spec.model_id]
+        assert module.theta_from_load is spec.theta_from_load, spec.name
+
+
+def test_an_id_outside_the_compiled_dispatch_stops_with_an_error():
+    with pytest.raises(ValueError, match="unknown model id"):
+        dynamics.mass_matrix(max(dynamics.COMPILED_MODELS) + 1, np.zeros(2), np.ones(3))
+
+
+state = st.floats(-3.0, 3.0, allow_nan=False)
+
+
+@pytest.mark.parametrize("name", sorted(MODEL_REFERENCES))
+@settings(max_examples=40, deadline=None)
+@given(data=st.data())
+def test_model_contract(name, data):
+    loads, reference = MODEL_REFERENCES[name]
+    spec = MODELS[name]
+    k = data.draw(st.integers(0, len(loads) - 1))
+    load = loads[k]
+    n = spec.joints(load)
+    q, dq, ddq = (np.array(data.draw(st.lists(state, min_size=n, max_size=n))) for _ in range(3))
+    theta, alpha = parameter_table(name, loads)
+    theta, alpha = theta[k], alpha[k]
+    M = dynamics.mass_matrix(spec.model_id, q, theta)
+    C = dynamics.coriolis_matrix(spec.model_id, q, dq, theta)
+    G = dynamics.gravity_vector(spec.model_id, q, theta)
+    M_ref, C_ref, G_ref = reference(q, dq, load)
+    np.testing.assert_allclose(M, M.T, atol=1e-12)
+    assert np.linalg.eigvalsh(M).min() > 0
+    np.testing.assert_allclose(M, M_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(C, C_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(G, G_ref, rtol=1e-12, atol=1e-12)
+    h = 1e-6
+    M_dot = (dynamics.mass_matrix(spec.model_id, q + h * dq, theta)
+             - dynamics.mass_matrix(spec.model_id, q - h * dq, theta)) / (2 * h)  # fmt: skip
+    N = M_dot - 2 * C
+    np.testing.assert_allclose(N, -N.T, atol=1e-6)
+    W = dynamics.regressor_matrix(spec.model_id, q, dq, ddq, len(theta))
+    F = friction_numpy(dq, alpha)
+    np.testing.assert_allclose(W @ np.concatenate([theta, alpha]), M @ ddq + C @ dq + G + F,
+                               rtol=1e-10, atol=1e-10)  # fmt: skip
+
+
+def two_joint_scenario(kind: str, model: str = "planar2"):
+    loads = TABLE1 if model == "planar2" else CHEN_LOADS
+    return scenario_from_dict({
+        "robot": {"model": model, "loads": loads},
+        "initial": {"q": [0.0, 0.0]},
+        "trajectory": {"joints": [{}, {}]},
+        "controller": {"type": kind, "kp": [[12.0, 1.0], [0.0, 10.0]], "kv": [12.0, 3.0],
+                       "M0": [[1.3, 0.1], [0.1, 1.0]], "beta": 0.05, "hinf_rate": 2.0},
+    })  # fmt: skip
+
+
+ADAPTIVE_OPTIONS = {
+    "gamma": 0.7, "delta": 0.5, "upsilon": 0.1, "rho": 0.7, "r": 0.5, "boundary_floor": 0.0,
+    "leakage": 0.0, "projection": None, "regressor": "estimated", "linear_gain": "rho",
+    "torque_limit": None,
+}  # fmt: skip
+
+
+def adaptive_reference(kind):
+    def law(sc, t, q, e, s, qd, dqd, ddqd, est):
+        c = sc.controller
+        M0, kp, kv = np.asarray(c.M0), np.asarray(c.kp), np.diag(c.kv)
+        return reference_law(kind, ADAPTIVE_OPTIONS, t, q, e, s, qd, dqd, ddqd, est, PAPER_P,
+                             M0, kp, kv)  # fmt: skip
+
+    return law
+
+
+def nominal_reference(kind):
+    def law(sc, t, q, e, s, qd, dqd, ddqd, est):
+        c = sc.controller
+        M, C, G = planar2_mcg(q, dqd + s, TABLE1[0])
+        if kind == "hinf":
+            rate = c.hinf_rate
+            tau = M @ (ddqd - rate * s) + C @ (dqd - rate * e) + G - (s + rate * e) / c.beta
+        else:
+            v = ddqd - np.asarray(c.kp) @ e - np.diag(c.kv) @ s
+            tau = M @ v + C @ (dqd + s) + G
+        return tau, 0.0
+
+    return law
+
+
+#: controller type → numpy law (scenario, t, q, e, ŝ, q_d, q̇_d, q̈_d, estimate) → (τ, estimate')
+CONTROLLER_REFERENCES = {
+    "theorem1": adaptive_reference("theorem1"),
+    "theorem2": adaptive_reference("theorem2"),
+    "pd": adaptive_reference("pd"),
+    "hinf": nominal_reference("hinf"),
+    "computed_torque": nominal_reference("computed_torque"),
+}
+
+
+def test_every_registered_controller_has_a_reference():
+    assert set(ctl.CONTROLLER_KINDS) == set(CONTROLLER_REFERENCES)
+    kinds = list(ctl.CONTROLLER_KINDS.values())
+    assert len(set(kinds)) == len(kinds)
+
+
+vec2 = st.lists(state, min_size=2, max_size=2).map(np.array)
+
+
+@pytest.mark.parametrize("kind", sorted(CONTROLLER_REFERENCES))
+@settings(max_examples=30, deadline=None)
+@given(t=st.floats(0, 30), q=vec2, e=vec2, s=vec2, qd=vec2, dqd=vec2, ddqd=vec2,
+       est=st.floats(0.0, 10.0))  # fmt: skip
+def test_controller_contract(kind, t, q, e, s, qd, dqd, ddqd, est):
+    sc = two_joint_scenario(kind)
+    P = PAPER_P
+    tau, d_est = ctl.evaluate_control_law(
+        build_plant(sc), build_controller(sc, P), t, q, e, s, qd, dqd, ddqd, est
+    )
+    tau_ref, d_est_ref = CONTROLLER_REFERENCES[kind](sc, t, q, e, s, qd, dqd, ddqd, est)
+    np.testing.assert_allclose(tau, tau_ref, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(d_est, d_est_ref, rtol=1e-9, atol=1e-9)
