@@ -112,3 +112,39 @@ def test_the_torque_verdict_says_which_window_carries_it(quick_report):
         s["torque_range_after_transient"] = [1.0, 1.0]
     verdict, evidence = next((v, e) for c, v, e in verdicts(m) if c == torque_row)
     assert verdict == "partly" and "over the whole run only" in evidence
+
+
+@pytest.mark.slow
+def test_the_report_finds_its_scenarios_in_an_installed_wheel(tmp_path):
+    import subprocess
+    import sys
+    import zipfile
+
+    from tests.conftest import ROOT
+
+    import shutil
+
+    # build from a copy: setuptools writes build/ and egg-info beside the sources
+    source = tmp_path / "source"
+    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("*.egg-info",
+                                                                              "__pycache__"))  # fmt: skip
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, source / name)
+    build = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(source), "-w", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert build.returncode == 0, build.stderr
+    (wheel,) = tmp_path.glob("robtrack-*.whl")
+    zipfile.ZipFile(wheel).extractall(tmp_path / "site")
+    site = str(tmp_path / "site")
+    code = (
+        "from robtrack.report import CONFIGS, studies, QUICK; "
+        "from robtrack.scenario import load_scenario; "
+        f"assert str(CONFIGS).startswith({site!r}), CONFIGS; "
+        "[load_scenario(CONFIGS / s['base']) for s in studies(QUICK).values()]; "
+        "print('ok')"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path, env={"PYTHONPATH": str(tmp_path / "site")})  # fmt: skip
+    assert proc.stdout.strip() == "ok", proc.stderr

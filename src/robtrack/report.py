@@ -25,7 +25,11 @@ import numpy as np
 
 from robtrack import __version__
 
-CONFIGS = Path(__file__).resolve().parents[2] / "configs"
+#: the shipped scenarios, package data (the repository's configs/ links here), so the report runs
+#: from an installed wheel too
+CONFIGS = Path(__file__).resolve().parent / "configs"
+#: the repository's docs, embedded in the report when robtrack runs from a source checkout
+DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 # --- verdict thresholds ------------------------------------------------------------------------
 #: "converges to zero" is granted when no long run diverged and max |e_j| over the final window
@@ -507,9 +511,8 @@ def build_report(
     lines.append("")
     _sensitivity(m, lines)
     lines += ["## 8. Errata and the realizable law", ""]
-    docs = CONFIGS.parent / "docs"
     for name in ("errata.md", "control-law.md"):
-        path = docs / name
+        path = DOCS / name
         if path.is_file():  # a source checkout: include the text, one heading level down
             text = path.read_text(encoding="utf-8")
             lines += [re.sub(r"^(#+)", r"\1##", line) for line in text.splitlines()] + [""]
