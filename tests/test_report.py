@@ -116,18 +116,17 @@ def test_the_torque_verdict_says_which_window_carries_it(quick_report):
 
 @pytest.mark.slow
 def test_the_report_finds_its_scenarios_in_an_installed_wheel(tmp_path):
+    import shutil
     import subprocess
     import sys
     import zipfile
 
     from tests.conftest import ROOT
 
-    import shutil
-
     # build from a copy: setuptools writes build/ and egg-info beside the sources
     source = tmp_path / "source"
-    shutil.copytree(ROOT / "src", source / "src", ignore=shutil.ignore_patterns("*.egg-info",
-                                                                              "__pycache__"))  # fmt: skip
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__")
+    shutil.copytree(ROOT / "src", source / "src", ignore=skip)
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, source / name)
     build = subprocess.run(
