@@ -1,0 +1,161 @@
+"""P for a scenario: its matrices, its given P checked, its P solved, and a readable report."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from robtrack.errors import InputError
+from robtrack.lmi.checks import (
+    PAPER_P,
+    PResult,
+    as_matrix,
+    closed_loop_matrices,
+    evaluate_13,
+    evaluate_24,
+    require_hurwitz,
+    riccati_coefficient,
+)
+from robtrack.lmi.solvers import best_margin_13, solve_13, solve_24
+
+if TYPE_CHECKING:
+    from robtrack.scenario import Scenario
+
+
+def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
+    """A, B, Q, H, c and the inequality that the scenario's controller needs."""
+    ctrl = scenario.controller
+    n = scenario.robot.joints
+    kp, kv = as_matrix(ctrl.kp, n), as_matrix(ctrl.kv, n)
+    A, B = closed_loop_matrices(kp, kv)
+    return {
+        "A": A,
+        "B": B,
+        "Q": as_matrix(ctrl.lmi.Q, 2 * n),
+        "H": as_matrix(ctrl.lmi.H, 2 * n),
+        "c": riccati_coefficient(ctrl.rho, ctrl.r),
+        "inequality": "24" if ctrl.type == "theorem2" else "13",
+    }
+
+
+def _require_attenuation_order(scenario: Scenario, m: dict[str, Any]) -> None:
+    """Theorem 1's proof needs ρ² ≤ r (c ≥ 0); refuse ρ² > r unless violations are allowed."""
+    ctrl = scenario.controller
+    if m["inequality"] == "13" and m["c"] < 0 and not ctrl.lmi.allow_violation:
+        raise InputError(
+            f"controller.rho: ρ² = {ctrl.rho**2:.4g} > r = {ctrl.r:.4g} makes c = 1/ρ² − 1/r "
+            f"= {m['c']:.4g} < 0, but Theorem 1's proof needs ρ² ≤ r "
+            "(set controller.lmi.allow_violation: true to solve it anyway)"
+        )
+
+
+def check_P(scenario: Scenario, P: np.ndarray) -> PResult:
+    """Evaluate a given P against the scenario's inequality (no solver)."""
+    m = scenario_matrices(scenario)
+    if m["inequality"] == "24":
+        return evaluate_24(P, m["A"], m["H"])
+    return evaluate_13(P, m["A"], m["B"], m["Q"], m["c"])
+
+
+def validate_P_matrix(P: np.ndarray, where: str = "controller.P") -> None:
+    """Symmetric and positive definite, or InputError saying which."""
+    if P.ndim != 2 or P.shape[0] != P.shape[1]:
+        raise InputError(f"{where}: P must be square, got shape {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise InputError(f"{where}: P has non-finite entries")
+    asym = float(np.abs(P - P.T).max())
+    if asym > 1e-9 * max(1.0, float(np.abs(P).max())):
+        raise InputError(f"{where}: P is not symmetric (max |P − Pᵀ| = {asym:.3g})")
+    lam = float(np.linalg.eigvalsh(P).min())
+    if lam <= 0:
+        raise InputError(f"{where}: P is not positive definite (smallest eigenvalue {lam:.4g})")
+
+
+def solve_for_scenario(scenario: Scenario) -> PResult:
+    """Solve the scenario's inequality; InputError if A is not Hurwitz or no P exists."""
+    m = scenario_matrices(scenario)
+    settings = scenario.controller.lmi
+    require_hurwitz(m["A"], "controller.kp/kv")
+    _require_attenuation_order(scenario, m)
+    if m["inequality"] == "24":
+        result = solve_24(
+            m["A"], m["H"], settings.objective, settings.margin, settings.max_eigenvalue
+        )
+    else:
+        result = solve_13(
+            m["A"], m["B"], m["Q"], m["c"], settings.objective, settings.margin,
+            settings.max_eigenvalue,
+        )  # fmt: skip
+    if not result.feasible:
+        which = f"({result.inequality})"
+        if np.all(np.isfinite(result.P)):
+            detail = f"best margin found {result.margin:.4g}"
+        elif result.inequality == "13" and m["c"] > 0:
+            best = best_margin_13(m["A"], m["B"], m["Q"], m["c"])
+            detail = f"no P exists; the best margin attainable is {best:.4g} (needs > 0)"
+        else:
+            detail = "no P found"
+        raise InputError(
+            f"controller.P: inequality {which} is infeasible: {detail} "
+            f"(solver status {result.status})"
+        )
+    return result
+
+
+def given_P(scenario: Scenario) -> np.ndarray:
+    """The P the scenario states ('paper' or a matrix); InputError for 'solve' or a wrong size."""
+    spec = scenario.controller.P
+    n = scenario.robot.joints
+    if isinstance(spec, str) and spec == "solve":
+        raise InputError("controller.P: 'solve' states no P to check")
+    if isinstance(spec, str):
+        if n != 2:
+            raise InputError(
+                f"controller.P: 'paper' is the paper's 4×4 P, but the robot has {n} joints"
+            )
+        return PAPER_P.copy()
+    return np.asarray(spec, dtype=float)
+
+
+def checked_given_P(scenario: Scenario) -> PResult:
+    """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality."""
+    P = given_P(scenario)
+    validate_P_matrix(P)
+    m = scenario_matrices(scenario)
+    require_hurwitz(m["A"], "controller.kp/kv")
+    _require_attenuation_order(scenario, m)
+    return check_P(scenario, P)
+
+
+def format_report(result: PResult, scenario: Scenario, extra: dict[str, Any] | None = None) -> str:
+    """A readable report of a solved or checked P."""
+    extra = extra or {}
+    ctrl = scenario.controller
+    weight = "Q" if result.inequality == "13" else "H"
+    if result.inequality == "13":
+        form = "AᵀP + PA + Q + c PBBᵀP ≤ 0"
+        lhs = "AᵀP + PA + cPBBᵀP"
+    else:
+        form = "AᵀP + PA + H ≤ 0"
+        lhs = "AᵀP + PA"
+    lines = [
+        f"inequality ({result.inequality}): {form}",
+        f"  c = 1/ρ² − 1/r = {result.c:.6g} (ρ = {ctrl.rho:g}, r = {ctrl.r:g})"
+        if result.inequality == "13"
+        else "",
+        f"  {weight} = {getattr(ctrl.lmi, weight)!r}; objective: {result.objective}",
+        f"P ({'checked' if result.objective == 'check' else 'solved'}):",
+        np.array2string(result.P, precision=6, suppress_small=True, max_line_width=120),
+        f"eigenvalues of P: {np.array2string(result.eigenvalues, precision=6)}",
+        f"λ_max({lhs}) = {result.lambda_max_unweighted:.6g}",
+        f"margin −λ_max(left side with {weight}) = {result.margin:.6g}  "
+        f"-> {'satisfied' if result.feasible else 'VIOLATED'}",
+        f"solver: {result.solver}, status: {result.status}, time {result.solve_time_s:.3f} s",
+    ]
+    if extra.get("rho_min") is not None:
+        lines.append(
+            f"smallest attainable ρ for these gains, r and Q: ρ* = {extra['rho_min']:.6g} "
+            f"(scenario ρ = {ctrl.rho:g})"
+        )
+    return "\n".join(line for line in lines if line)
