@@ -40,13 +40,13 @@ NOMINAL_MODEL = frozenset({"hinf", "computed_torque"})
 #: controllers that carry an adaptive scalar estimate
 ADAPTIVE = frozenset({"theorem1", "theorem2"})
 
-# Indices into Controller.params.
+# Indices into ControllerArrays.params.
 (GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT,
  BETA, NOMINAL_ROW, HINF_RATE) = range(11)  # fmt: skip
 N_PARAMS = 11
 
 
-class Controller(NamedTuple):
+class ControllerArrays(NamedTuple):
     """Compiled-side controller settings (all arrays float64, C-contiguous)."""
 
     kind: int
@@ -163,7 +163,7 @@ def control_law(lay, t, w, estimate, n, n_theta, model, kind, load_index):
 
 def evaluate_control_law(
     plant,
-    ctrl: Controller,
+    ctrl: ControllerArrays,
     t: float,
     q: np.ndarray,
     e: np.ndarray,
@@ -179,13 +179,13 @@ def evaluate_control_law(
     ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor and
     the nominal model; ``load`` (1-based) is the active load, for ``nominal_load: switched``.
     """
-    from robtrack.observer import HIGH_GAIN, Observer
-    from robtrack.signals import Disturbance, Trajectory
+    from robtrack.observer import HIGH_GAIN, ObserverArrays
+    from robtrack.signals import DisturbanceArrays, TrajectoryArrays
 
     n = len(q)
-    traj = Trajectory(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
-    dist = Disturbance(np.zeros((1, 6)), np.zeros((1, n)))
-    obs = Observer(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
+    traj = TrajectoryArrays(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
+    dist = DisturbanceArrays(np.zeros((1, 6)), np.zeros((1, n)))
+    obs = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
     lay, w = L.pack(plant, traj, dist, obs, ctrl)
     o = L.scratch_offsets(n, plant.n_theta)
     for offset, value in (

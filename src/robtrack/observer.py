@@ -25,7 +25,7 @@ HIGH_GAIN = 1
 KAPPA1, KAPPA2, EPS, SATURATION = range(4)
 
 
-class Observer(NamedTuple):
+class ObserverArrays(NamedTuple):
     """Compiled-side observer settings: ``params = [κ1, κ2, ε [s], L [rad/s] (inf: none)]``."""
 
     kind: int
@@ -36,8 +36,8 @@ class Observer(NamedTuple):
 def velocity_estimate(kind, par, params, w, e_hat2, true_de, out, n):
     """ŝ into w[out]: sat_L(ê2) for the high-gain observer, the true ė for the reference.
 
-    ``params`` is the offset in ``par`` of an :class:`Observer`'s params; the others are offsets
-    into the scratch ``w``.
+    ``params`` is the offset in ``par`` of an :class:`ObserverArrays`'s params; the others are
+    offsets into the scratch ``w``.
     """
     if kind == TRUE_VELOCITY:
         for j in range(n):
@@ -65,7 +65,7 @@ def observer_rhs(par, params, w, e, e_hat1, e_hat2, d_e_hat1, d_e_hat2, n):
         w[d_e_hat2 + j] = g2 * innovation
 
 
-def estimate_velocity(obs: Observer, e_hat2: np.ndarray, true_de: np.ndarray) -> np.ndarray:
+def estimate_velocity(obs: ObserverArrays, e_hat2: np.ndarray, true_de: np.ndarray) -> np.ndarray:
     """ŝ for given ê2 and ė [rad/s] (a convenience for Python callers)."""
     n = len(e_hat2)
     w = np.concatenate([e_hat2, true_de, np.zeros(n)]).astype(float)

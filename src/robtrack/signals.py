@@ -1,9 +1,9 @@
 """Time signals of a scenario: desired trajectory, disturbance torque, switching signal.
 
-Trajectories and disturbances are packed into small arrays (see :class:`Trajectory`,
-:class:`Disturbance`) that the compiled kernel evaluates with analytic derivatives; the switching
-signal is drawn here, in Python, once per run, from the scenario's seed, and handed to the kernel
-as the grid steps where the active load changes.
+Trajectories and disturbances are packed into small arrays (see :class:`TrajectoryArrays`,
+:class:`DisturbanceArrays`) that the compiled kernel evaluates with analytic derivatives; the
+switching signal is drawn here, in Python, once per run, from the scenario's seed, and handed to
+the kernel as the grid steps where the active load changes.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import numpy as np
 
 from robtrack._jit import jit
 
-#: disturbance term kinds (column 0 of Disturbance.terms)
+#: disturbance term kinds (column 0 of DisturbanceArrays.terms)
 SMOOTH_TERM = 0  # offset + amplitude · exp(−decay t) · sin(frequency t + phase)
 SQUARE_TERM = 1  # offset + amplitude · sgn(sin(frequency t + phase))
 
 
-class Trajectory(NamedTuple):
+class TrajectoryArrays(NamedTuple):
     """q_d,j(t) = offset_j + Σ_k amplitude_jk sin(frequency_jk t + phase_jk) [rad].
 
     Frequencies in [rad/s], phases in [rad].
@@ -32,7 +32,7 @@ class Trajectory(NamedTuple):
     phase: np.ndarray  # (n, K)
 
 
-class Disturbance(NamedTuple):
+class DisturbanceArrays(NamedTuple):
     """ω(t) [N·m]: a sum of terms, each applied to the joints where ``mask`` is 1."""
 
     terms: np.ndarray  # (T, 6): kind, offset, amplitude, decay, frequency, phase
@@ -43,7 +43,7 @@ class Disturbance(NamedTuple):
 def desired_into(n, n_terms, par, offset, amplitude, frequency, phase, t, w, qd, dqd, ddqd):
     """q_d, q̇_d, q̈_d at time t [s] into w[qd], w[dqd], w[ddqd] (n each).
 
-    ``offset`` … ``phase`` are offsets into ``par`` of a :class:`Trajectory`'s fields
+    ``offset`` … ``phase`` are offsets into ``par`` of a :class:`TrajectoryArrays`'s fields
     (amplitude, frequency and phase row-major, n × ``n_terms``).
     """
     for j in range(n):
@@ -82,7 +82,7 @@ def disturbance_into(n, n_terms, par, terms, mask, t, w, out):
 
 
 def evaluate_trajectory(
-    traj: Trajectory, times: np.ndarray
+    traj: TrajectoryArrays, times: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q_d, q̇_d, q̈_d at each time, as (len(times), n) arrays, by the kernel's own code."""
     n, n_terms = traj.amplitude.shape
@@ -97,7 +97,7 @@ def evaluate_trajectory(
     return out[:, 0], out[:, 1], out[:, 2]
 
 
-def evaluate_disturbance(dist: Disturbance, times: np.ndarray, n: int) -> np.ndarray:
+def evaluate_disturbance(dist: DisturbanceArrays, times: np.ndarray, n: int) -> np.ndarray:
     """ω at each time, as a (len(times), n) array, by the kernel's own code."""
     par = np.concatenate([dist.terms.ravel(), dist.mask.ravel()]).astype(float)
     n_terms = dist.terms.shape[0]

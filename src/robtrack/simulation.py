@@ -27,9 +27,9 @@ from robtrack.scenario import Scenario
 from robtrack.signals import (
     SMOOTH_TERM,
     SQUARE_TERM,
-    Disturbance,
+    DisturbanceArrays,
     SwitchingSignal,
-    Trajectory,
+    TrajectoryArrays,
     random_switching,
     snap_schedule,
 )
@@ -40,10 +40,10 @@ class System(NamedTuple):
     """Everything the kernel needs for one run."""
 
     plant: Plant
-    trajectory: Trajectory
-    disturbance: Disturbance
-    observer: obsmod.Observer
-    controller: ctl.Controller
+    trajectory: TrajectoryArrays
+    disturbance: DisturbanceArrays
+    observer: obsmod.ObserverArrays
+    controller: ctl.ControllerArrays
     switching: SwitchingSignal
     x0: np.ndarray
     P: np.ndarray
@@ -75,7 +75,7 @@ def non_realizable_labels(scenario: Scenario) -> list[str]:
     return labels
 
 
-def build_trajectory(scenario: Scenario) -> Trajectory:
+def build_trajectory(scenario: Scenario) -> TrajectoryArrays:
     joints = scenario.trajectory.joints
     width = max(1, max(len(j.terms) for j in joints))
     n = len(joints)
@@ -89,10 +89,10 @@ def build_trajectory(scenario: Scenario) -> Trajectory:
             frequency[i, k] = term.frequency
             # cos(wt + p) = sin(wt + p + π/2): one evaluation path for both kinds.
             phase[i, k] = term.phase + (math.pi / 2 if term.kind == "cos" else 0.0)
-    return Trajectory(offset, amplitude, frequency, phase)
+    return TrajectoryArrays(offset, amplitude, frequency, phase)
 
 
-def build_disturbance(scenario: Scenario) -> Disturbance:
+def build_disturbance(scenario: Scenario) -> DisturbanceArrays:
     n = scenario.robot.joints
     terms = np.zeros((max(1, len(scenario.disturbance)), 6))
     mask = np.zeros((terms.shape[0], n))
@@ -109,7 +109,7 @@ def build_disturbance(scenario: Scenario) -> Disturbance:
             mask[k] = 1.0
         else:
             mask[k, [j - 1 for j in term.joints]] = 1.0
-    return Disturbance(terms, mask)
+    return DisturbanceArrays(terms, mask)
 
 
 def build_switching(scenario: Scenario) -> SwitchingSignal:
@@ -173,7 +173,7 @@ def run_notes(scenario: Scenario, p_check: PResult | None) -> list[str]:
     return notes
 
 
-def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
+def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.ControllerArrays:
     c = scenario.controller
     n = scenario.robot.joints
     M0 = np.eye(n) if c.M0 == "identity" else as_matrix(c.M0, n)
@@ -190,7 +190,7 @@ def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
     params[ctl.HINF_RATE] = c.hinf_rate
     params[ctl.NOMINAL_ROW] = -1.0 if c.nominal_load == "switched" else c.nominal_load - 1
     contiguous = np.ascontiguousarray
-    return ctl.Controller(
+    return ctl.ControllerArrays(
         ctl.CONTROLLER_KINDS[c.type],
         1 if c.regressor == "desired" else 0,
         params,
@@ -203,11 +203,11 @@ def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.Controller:
     )
 
 
-def build_observer(scenario: Scenario) -> obsmod.Observer:
+def build_observer(scenario: Scenario) -> obsmod.ObserverArrays:
     o = scenario.observer
     kind = obsmod.TRUE_VELOCITY if o.type == "none" else obsmod.HIGH_GAIN
     limit = np.inf if o.saturation is None else o.saturation
-    return obsmod.Observer(kind, np.array([o.kappa1, o.kappa2, o.eps, limit], dtype=float))
+    return obsmod.ObserverArrays(kind, np.array([o.kappa1, o.kappa2, o.eps, limit], dtype=float))
 
 
 def build_plant(scenario: Scenario) -> Plant:
