@@ -85,33 +85,23 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
              "output.transient": min(TRANSIENT_S, h.short / 4)}  # fmt: skip
     long_ = {"simulation.t_final": h.long, "output.final_window": long_window}
     compare = {"theorem2": {}, "hinf": HINF}
+
+    def study(base: str, overrides: dict, seeds: Any, **more: Any) -> dict[str, Any]:
+        return dict(base=base, overrides=overrides, seeds=seeds, **more)
+
+    observer_variants = {"observer": {}, "true_velocity": {"observer.type": "none"}}
     return {
-        "figures_case1": dict(base="case1.yaml", overrides=short, seeds=[seed]),
-        "figures_case2": dict(base="case2.yaml", overrides=short, seeds=[seed]),
-        "figures_compare": dict(base="case2.yaml", overrides=short, variants=compare, seeds=[seed]),
-        "kv12-2": dict(base="case1_kv12-2.yaml", overrides=short, seeds=[seed]),
-        "seeds": dict(base="case1.yaml", overrides=short, seeds=h.seeds),
-        "eps": dict(
-            base="case1.yaml",
-            overrides=short,
-            grid={"observer.eps": list(EPS_VALUES)},
-            seeds=h.eps_seeds,
-        ),
-        "compare": dict(
-            base="case2.yaml", overrides=short, variants=compare, seeds=h.compare_seeds
-        ),
-        "long_case1": dict(
-            base="case1.yaml",
-            overrides=long_,
-            variants={"observer": {}, "true_velocity": {"observer.type": "none"}},
-            seeds=h.long_seeds,
-        ),
-        "long_case2": dict(base="case2.yaml", overrides=long_, seeds=h.long_seeds),
-        "long_eps": dict(
-            base="case1.yaml",
-            overrides=long_,
-            grid={"observer.eps": list(LONG_EPS_VALUES)},
-            seeds=h.long_seeds,
+        "figures_case1": study("case1.yaml", short, [seed]),
+        "figures_case2": study("case2.yaml", short, [seed]),
+        "figures_compare": study("case2.yaml", short, [seed], variants=compare),
+        "kv12-2": study("case1_kv12-2.yaml", short, [seed]),
+        "seeds": study("case1.yaml", short, h.seeds),
+        "eps": study("case1.yaml", short, h.eps_seeds, grid={"observer.eps": list(EPS_VALUES)}),
+        "compare": study("case2.yaml", short, h.compare_seeds, variants=compare),
+        "long_case1": study("case1.yaml", long_, h.long_seeds, variants=observer_variants),
+        "long_case2": study("case2.yaml", long_, h.long_seeds),
+        "long_eps": study(
+            "case1.yaml", long_, h.long_seeds, grid={"observer.eps": list(LONG_EPS_VALUES)}
         ),
     }
 

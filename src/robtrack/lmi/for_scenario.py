@@ -7,16 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robtrack.errors import InputError
-from robtrack.lmi.checks import (
-    PAPER_P,
-    PResult,
-    as_matrix,
-    closed_loop_matrices,
-    evaluate_13,
-    evaluate_24,
-    require_hurwitz,
-    riccati_coefficient,
-)
+from robtrack.lmi import checks
 from robtrack.lmi.solvers import best_margin_13, solve_13, solve_24
 
 if TYPE_CHECKING:
@@ -27,14 +18,14 @@ def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
     """A, B, Q, H, c and the inequality that the scenario's controller needs."""
     ctrl = scenario.controller
     n = scenario.robot.joints
-    kp, kv = as_matrix(ctrl.kp, n), as_matrix(ctrl.kv, n)
-    A, B = closed_loop_matrices(kp, kv)
+    kp, kv = checks.as_matrix(ctrl.kp, n), checks.as_matrix(ctrl.kv, n)
+    A, B = checks.closed_loop_matrices(kp, kv)
     return {
         "A": A,
         "B": B,
-        "Q": as_matrix(ctrl.lmi.Q, 2 * n),
-        "H": as_matrix(ctrl.lmi.H, 2 * n),
-        "c": riccati_coefficient(ctrl.rho, ctrl.r),
+        "Q": checks.as_matrix(ctrl.lmi.Q, 2 * n),
+        "H": checks.as_matrix(ctrl.lmi.H, 2 * n),
+        "c": checks.riccati_coefficient(ctrl.rho, ctrl.r),
         "inequality": "24" if ctrl.type == "theorem2" else "13",
     }
 
@@ -50,12 +41,12 @@ def _require_attenuation_order(scenario: Scenario, m: dict[str, Any]) -> None:
         )
 
 
-def check_P(scenario: Scenario, P: np.ndarray) -> PResult:
+def check_P(scenario: Scenario, P: np.ndarray) -> checks.PResult:
     """Evaluate a given P against the scenario's inequality (no solver)."""
     m = scenario_matrices(scenario)
     if m["inequality"] == "24":
-        return evaluate_24(P, m["A"], m["H"])
-    return evaluate_13(P, m["A"], m["B"], m["Q"], m["c"])
+        return checks.evaluate_24(P, m["A"], m["H"])
+    return checks.evaluate_13(P, m["A"], m["B"], m["Q"], m["c"])
 
 
 def validate_P_matrix(P: np.ndarray, where: str = "controller.P") -> None:
@@ -72,11 +63,11 @@ def validate_P_matrix(P: np.ndarray, where: str = "controller.P") -> None:
         raise InputError(f"{where}: P is not positive definite (smallest eigenvalue {lam:.4g})")
 
 
-def solve_for_scenario(scenario: Scenario) -> PResult:
+def solve_for_scenario(scenario: Scenario) -> checks.PResult:
     """Solve the scenario's inequality; InputError if A is not Hurwitz or no P exists."""
     m = scenario_matrices(scenario)
     settings = scenario.controller.lmi
-    require_hurwitz(m["A"], "controller.kp/kv")
+    checks.require_hurwitz(m["A"], "controller.kp/kv")
     _require_attenuation_order(scenario, m)
     if m["inequality"] == "24":
         result = solve_24(
@@ -114,21 +105,23 @@ def given_P(scenario: Scenario) -> np.ndarray:
             raise InputError(
                 f"controller.P: 'paper' is the paper's 4×4 P, but the robot has {n} joints"
             )
-        return PAPER_P.copy()
+        return checks.PAPER_P.copy()
     return np.asarray(spec, dtype=float)
 
 
-def checked_given_P(scenario: Scenario) -> PResult:
+def checked_given_P(scenario: Scenario) -> checks.PResult:
     """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality."""
     P = given_P(scenario)
     validate_P_matrix(P)
     m = scenario_matrices(scenario)
-    require_hurwitz(m["A"], "controller.kp/kv")
+    checks.require_hurwitz(m["A"], "controller.kp/kv")
     _require_attenuation_order(scenario, m)
     return check_P(scenario, P)
 
 
-def format_report(result: PResult, scenario: Scenario, extra: dict[str, Any] | None = None) -> str:
+def format_report(
+    result: checks.PResult, scenario: Scenario, extra: dict[str, Any] | None = None
+) -> str:
     """A readable report of a solved or checked P."""
     extra = extra or {}
     ctrl = scenario.controller
