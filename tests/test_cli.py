@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -209,3 +210,38 @@ def test_help_and_version():
     assert robtrack("--help").returncode == 0
     proc = robtrack("--version")
     assert proc.returncode == 0 and proc.stdout.startswith("robtrack ")
+
+
+def test_every_run_records_what_produced_it(tmp_path):
+    proc = run_config(tmp_path, "simulation.t_final=0.5", "switching.seed=3")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    prov = summary["provenance"]
+    assert prov["overrides"] == ["simulation.t_final=0.5", "switching.seed=3"]
+    assert prov["command"][:2] == ["robtrack", "run"] and "--no-plots" in prov["command"]
+    assert len(prov["code_hash"]) == 16 and prov["robtrack_version"]
+    assert {"python", "numpy", "numba"} <= set(prov["host"])
+    if (ROOT / ".git").exists():
+        assert re.fullmatch(r"[0-9a-f]{40}", prov["git_commit"]) and prov["git_dirty"] in (
+            True,
+            False,
+        )
+    with h5py.File(tmp_path / "trace.h5") as f:
+        assert json.loads(f.attrs["provenance"]) == prov
+
+
+def test_a_sweep_run_records_the_overrides_that_made_it(tmp_path):
+    from robtrack.batch import run_sweep
+    from robtrack.sweep import load_sweep
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "p", "base": str(CONFIGS / "case1.yaml"), "seeds": [4],
+        "overrides": {"simulation.t_final": 0.2}, "variants": {"fast": {"observer.eps": 0.002}},
+    }))  # fmt: skip
+    sweep, runs = load_sweep(path)
+    run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False, figures=False)
+    summary = json.loads((tmp_path / "out" / "runs" / runs[0].run_id / "summary.json").read_text())
+    assert summary["provenance"]["overrides"] == [
+        "simulation.t_final=0.2", "observer.eps=0.002", "switching.seed=4",
+    ]  # fmt: skip

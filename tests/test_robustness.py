@@ -391,7 +391,11 @@ def test_dask_listens_on_loopback_only_without_a_dashboard(tmp_path, monkeypatch
             seen.update(kwargs)
             super().__init__(*args, **kwargs)
 
+    import dask.distributed
+
+    # robtrack imports it through dask.distributed, which may have copied the name already
     monkeypatch.setattr(distributed, "LocalCluster", Recorder)
+    monkeypatch.setattr(dask.distributed, "LocalCluster", Recorder)
     from robtrack.batch import run_sweep
     from robtrack.sweep import load_sweep
 

@@ -50,8 +50,8 @@ class SweepOutcome:
     figures: list[Path]
 
 
-def execute_batch(tasks: Sequence[tuple[str, str, str, bool]]) -> list[dict[str, Any]]:
-    """Run tasks (run id, resolved scenario YAML, run folder, keep trace) in this process.
+def execute_batch(tasks: Sequence[tuple]) -> list[dict[str, Any]]:
+    """Run tasks (run id, resolved scenario YAML, run folder, keep trace, overrides) here.
 
     Top-level so worker processes and Dask can import it; the compiled kernel stays loaded
     across the batch.
@@ -59,7 +59,14 @@ def execute_batch(tasks: Sequence[tuple[str, str, str, bool]]) -> list[dict[str,
     return [execute_run(*task) for task in tasks]
 
 
-def execute_run(run_id: str, scenario_yaml: str, run_dir: str, keep_trace: bool) -> dict[str, Any]:
+def execute_run(
+    run_id: str,
+    scenario_yaml: str,
+    run_dir: str,
+    keep_trace: bool,
+    overrides: Sequence[str] = (),
+    command: Sequence[str] | None = None,
+) -> dict[str, Any]:
     """One run; never raises: failures come back as status 'error' with the message."""
     import yaml
 
@@ -80,7 +87,8 @@ def execute_run(run_id: str, scenario_yaml: str, run_dir: str, keep_trace: bool)
                 np.save(f, np.column_stack([trace.time[::stride], norms]))
 
         outcome = run_scenario(scenario, run_dir, plots=False, trace=keep_trace, extra=extra,
-                               extra_files=write_curve, lock=False)  # fmt: skip
+                               extra_files=write_curve, lock=False, overrides=overrides,
+                               command=command)  # fmt: skip
         summary = outcome.summary
         return {"run_id": run_id, "status": summary["status"], "error": "", "summary": summary}
     except InputError as exc:
@@ -230,6 +238,7 @@ def run_sweep(
     stop_after: int | None = None,
     progress: bool = True,
     figures: bool = True,
+    command: Sequence[str] | None = None,
 ) -> SweepOutcome:
     """Run (or resume) a sweep into ``out_dir``; ``stop_after`` executes at most that many runs
     and then stops as an interrupted sweep would (for tests and partial runs)."""
@@ -237,7 +246,7 @@ def run_sweep(
     (out / "runs").mkdir(parents=True, exist_ok=True)
     workers = workers or os.cpu_count() or 1
     results: dict[str, dict[str, Any]] = {}
-    pending: list[tuple[str, str, str, bool]] = []
+    pending: list[tuple] = []
     for run in runs:
         run_dir = out / "runs" / run.run_id
         finished = _finished_summary(run, run_dir) if resume else None
@@ -245,7 +254,8 @@ def run_sweep(
             results[run.run_id] = {"run_id": run.run_id, "status": finished["status"], "error": "",
                                    "summary": finished}  # fmt: skip
         else:
-            pending.append((run.run_id, run.scenario.to_yaml(), str(run_dir), keep_traces))
+            pending.append((run.run_id, run.scenario.to_yaml(), str(run_dir), keep_traces,
+                            run.overrides, command))  # fmt: skip
     reused = len(results)
     interrupted = stop_after is not None and stop_after < len(pending)
     pending = pending[:stop_after] if stop_after is not None else pending

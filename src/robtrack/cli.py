@@ -109,7 +109,14 @@ def run(
         sc = _in_file(scenario, lambda: load_scenario(scenario, set_ or []))
         outcome = _in_file(
             scenario,
-            lambda: run_scenario(sc, out, plots=False if no_plots else None, announce=True),
+            lambda: run_scenario(
+                sc,
+                out,
+                plots=False if no_plots else None,
+                announce=True,
+                overrides=set_ or [],
+                command=["robtrack", *sys.argv[1:]],
+            ),
         )
         s = outcome.summary
         err = ", ".join(f"{v:.4g}" for v in s["max_abs_error_final"])
@@ -233,6 +240,7 @@ def compare(
             keep_traces=not no_traces,
             executor=executor,
             scheduler=scheduler,
+            command=["robtrack", *sys.argv[1:]],
         )
         statuses = [row["status"] for row in outcome.rows]
         failed, diverged = statuses.count("error"), statuses.count("diverged")

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import hashlib
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from robtrack.io import replaced_folder, write_json, write_text, write_trace
 from robtrack.metrics import summarize
+from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
 from robtrack.simulation import SimulationResult, build_system, simulate
 
@@ -44,6 +45,7 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     summary["status"] = "diverged" if result.diverged else "ok"
     # ties summary.json to the scenario.yaml and trace.h5 of the same run
     summary["scenario_sha256"] = hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
+    summary["provenance"] = trace.provenance
     return summary
 
 
@@ -56,6 +58,8 @@ def run_scenario(
     extra: dict[str, Any] | None = None,
     extra_files: Callable[[Path, SimulationResult], None] | None = None,
     lock: bool = True,
+    overrides: Sequence[str] = (),
+    command: Sequence[str] | None = None,
 ) -> RunOutcome:
     """Simulate ``scenario`` and write trace.h5, summary.json, scenario.yaml and figures.
 
@@ -65,7 +69,8 @@ def run_scenario(
     the previous results as they were. ``trace=False`` skips trace.h5 (large sweeps);
     ``extra`` keys are added to summary.json; ``extra_files(folder, result)`` writes more files
     into the run (the sweep's curve.npy); ``lock=False`` skips the writer lock (a sweep's own
-    run folders, which only it writes).
+    run folders, which only it writes). ``overrides`` (the ``--set`` texts applied to the
+    scenario file) and ``command`` (the command line) go into the run's provenance.
     """
     system = build_system(scenario)  # raises InputError before anything is written
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
@@ -80,6 +85,7 @@ def run_scenario(
                 )
                 print(f"robtrack: {message}...", file=sys.stderr, flush=True)
         result = simulate(scenario, system)
+        result.trace.provenance = run_provenance(overrides, command)
         summary = {**run_summary(result, scenario), **(extra or {})}
         if trace:
             write_trace(staging / "trace.h5", result.trace)

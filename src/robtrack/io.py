@@ -143,6 +143,7 @@ def write_trace(path: str | Path, trace: Trace) -> None:
         f.attrs["divergence_reason"] = trace.divergence_reason
         f.attrs["divergence_time"] = float(trace.divergence_time)
         f.attrs["divergence_detail"] = trace.divergence_detail
+        f.attrs["provenance"] = json.dumps(trace.provenance)
         f.attrs["non_realizable"] = json.dumps(trace.non_realizable)
         f.attrs["notes"] = json.dumps(trace.notes)
 
@@ -169,6 +170,7 @@ def read_trace(path: str | Path) -> Trace:
             divergence_reason=str(f.attrs.get("divergence_reason", "")),
             divergence_time=float(f.attrs.get("divergence_time", float("nan"))),
             divergence_detail=str(f.attrs.get("divergence_detail", "")),
+            provenance=json.loads(f.attrs.get("provenance", "{}")),
         )
 
 

@@ -1,4 +1,4 @@
-"""What produced an output: content hashes of robtrack's code.
+"""What produced an output: content hashes of robtrack's code, the git commit, the host.
 
 :func:`code_hash` covers every module of the installed package, so a resumed sweep or a reused
 report run re-executes whenever any code that could change its numbers changed, not only on a
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -44,3 +45,61 @@ def kernel_code_hash() -> str:
         digest.update(path.relative_to(_PACKAGE).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
+
+
+#: the repository a source checkout of robtrack lives in (absent for an installed wheel)
+_REPOSITORY = _PACKAGE.parents[1]
+
+
+@functools.cache
+def git_state() -> dict[str, object]:
+    """The commit and whether tracked files differ from it, when robtrack runs from a checkout."""
+    import subprocess
+
+    if not (_REPOSITORY / ".git").exists():
+        return {"git_commit": None, "git_dirty": None}
+    try:
+        commit = subprocess.run(["git", "-C", str(_REPOSITORY), "rev-parse", "HEAD"],
+                                capture_output=True, text=True, timeout=5, check=True)  # fmt: skip
+        status = subprocess.run(
+            ["git", "-C", str(_REPOSITORY), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True, text=True, timeout=5, check=True,
+        )  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return {"git_commit": None, "git_dirty": None}
+    return {"git_commit": commit.stdout.strip(), "git_dirty": bool(status.stdout.strip())}
+
+
+@functools.cache
+def host_facts() -> dict[str, str]:
+    """The interpreter, platform and the versions of the libraries that shape the numbers."""
+    import platform
+    from importlib import metadata
+
+    facts = {"python": platform.python_version(), "platform": f"{platform.system()} "
+             f"{platform.machine()}"}  # fmt: skip
+    for name in ("numpy", "numba", "llvmlite", "scipy", "cvxpy", "clarabel", "h5py"):
+        try:
+            facts[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            facts[name] = "absent"
+    return facts
+
+
+def run_provenance(overrides: Sequence[str] = (), command: Sequence[str] | None = None) -> dict:
+    """What produced a run: the overrides applied to its scenario file, the command line, the
+    version and code hashes, the git commit (from a checkout), the time and the host's facts."""
+    from datetime import UTC, datetime
+
+    from robtrack import __version__
+
+    return {
+        "overrides": list(overrides),
+        "command": list(command) if command is not None else None,
+        "robtrack_version": __version__,
+        "code_hash": code_hash(),
+        "kernel_code_hash": kernel_code_hash(),
+        **git_state(),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "host": host_facts(),
+    }

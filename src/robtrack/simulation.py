@@ -23,6 +23,7 @@ from robtrack.errors import InputError
 from robtrack.layout import pack
 from robtrack.lmi import PResult, as_matrix
 from robtrack.models import get_model, parameter_table
+from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
 from robtrack.signals import (
     SMOOTH_TERM,
@@ -357,6 +358,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         non_realizable=non_realizable_labels(scenario),
         notes=run_notes(scenario, system.p_check),
         diverged=diverged,
+        provenance=run_provenance(),
     )
     if diverged:
         trace.divergence_reason = DIVERGENCE_REASONS[int(reason_code)]

@@ -115,6 +115,8 @@ class RunSpec:
     seed: int
     scenario: Scenario
     scenario_hash: str = field(default="")
+    #: the overrides applied to the base scenario, as ``--set`` texts (the run's provenance)
+    overrides: list[str] = field(default_factory=list)
 
 
 def slug(value: Any) -> str:
@@ -167,13 +169,14 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
                 tree: dict[str, Any] = yaml.safe_load(yaml.safe_dump(base))
                 run_where = f"{where} ({run_id})"
+                applied = [
+                    *sweep.overrides.items(),
+                    *changes.items(),
+                    *grid_values.items(),
+                    ("switching.seed", seed),
+                ]
                 try:
-                    for key, value in [
-                        *sweep.overrides.items(),
-                        *changes.items(),
-                        *grid_values.items(),
-                        ("switching.seed", seed),
-                    ]:
+                    for key, value in applied:
                         apply_override(tree, key.split("."), value, key)
                     tree["name"] = f"{sweep.name}/{run_id}"
                     scenario = scenario_from_dict(tree, run_where)
@@ -183,7 +186,15 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
                         message if message.startswith(where) else f"{run_where}: {message}"
                     ) from None
                 runs.append(
-                    RunSpec(run_id, variant, grid_values, seed, scenario, scenario_hash(scenario))
+                    RunSpec(
+                        run_id,
+                        variant,
+                        grid_values,
+                        seed,
+                        scenario,
+                        scenario_hash(scenario),
+                        [f"{key}={json.dumps(value)}" for key, value in applied],
+                    )
                 )
     seen: dict[str, RunSpec] = {}
     for run in runs:

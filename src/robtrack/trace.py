@@ -60,6 +60,8 @@ class Trace:
     divergence_time: float = float("nan")
     #: the violated bound in words, e.g. "|tau_2| = 1.2e+04 N*m > torque_bound = 1e+04"
     divergence_detail: str = ""
+    #: what produced the run (robtrack.provenance.run_provenance): overrides, command, code, host
+    provenance: dict = field(default_factory=dict)
 
     @property
     def joints(self) -> int:
