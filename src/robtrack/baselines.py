@@ -39,9 +39,9 @@ def nominal_model_law(lay, w, n, n_theta, model, kind, load_index, beta, rate, n
     theta = lay[L.THETA_TABLE] + row * n_theta
     inertia(model, w, o.Q, theta, o.MASS, n, o.MODEL_AUX)
     coriolis(model, w, o.Q, o.DQ_HAT, theta, o.CORIOLIS, n, o.MODEL_AUX)
-    gravity(model, w, o.Q, theta, o.BIAS, n, o.MODEL_AUX)
+    gravity(model, w, o.Q, theta, o.GRAVITY, n, o.MODEL_AUX)
     for i in range(n):
-        acc = w[o.BIAS + i]
+        acc = w[o.GRAVITY + i]
         for j in range(n):
             Mij = w[o.MASS + i * n + j]
             Cij = w[o.CORIOLIS + i * n + j]

@@ -11,6 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robtrack import layout as L  # noqa: N812
+from robtrack import segments
 from robtrack._jit import jit
 from robtrack.controllers import control_law
 from robtrack.dynamics import coriolis, friction, gravity, inertia, solve_spd
@@ -28,8 +29,8 @@ class Plant(NamedTuple):
 
 
 def state_size(n: int) -> int:
-    """Length of the closed-loop state for n joints."""
-    return 4 * n + 1
+    """Length of the closed-loop state for n joints (robtrack.segments.STATE)."""
+    return segments.state_size(n)
 
 
 @jit
@@ -84,25 +85,21 @@ def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
     velocity_estimate(obs_kind, w, lay[L.OBS_PARAMS], w, e_hat2, de, o.S_HAT, n)
     d_estimate = control_law(lay, t, w, estimate, n, m, model, ctrl_kind, load_index)
 
-    mass, cor, bias, force, ddq = (
-        o.MASS,
-        o.CORIOLIS,
-        o.BIAS,
-        o.FORCE,
-        o.DDQ,
-    )
+    mass, cor, gravity_, friction_, rhs, ddq = (
+        o.MASS, o.CORIOLIS, o.GRAVITY, o.FRICTION, o.RHS, o.DDQ,
+    )  # fmt: skip
     tau, omega = o.TAU, o.OMEGA
     aux = o.MODEL_AUX
     inertia(model, w, q, theta, mass, n, aux)
     coriolis(model, w, q, dq, theta, cor, n, aux)
-    gravity(model, w, q, theta, bias, n, aux)
-    friction(w, dq, alpha, force, n)
+    gravity(model, w, q, theta, gravity_, n, aux)
+    friction(w, dq, alpha, friction_, n)
     for i in range(n):
-        acc = w[tau + i] + w[omega + i] - w[bias + i] - w[force + i]
+        acc = w[tau + i] + w[omega + i] - w[gravity_ + i] - w[friction_ + i]
         for j in range(n):
             acc -= w[cor + i * n + j] * w[dq + j]
-        w[force + i] = acc
-    ok = solve_spd(w, mass, force, ddq, n)
+        w[rhs + i] = acc
+    ok = solve_spd(w, mass, rhs, ddq, n)
 
     for j in range(n):
         w[dx + j] = w[dq + j]

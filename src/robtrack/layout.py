@@ -5,8 +5,9 @@ or extracts from a tuple, on every call. With the closed loop's ~50 arrays that 
 dominated the run time (about 0.9 µs of each right-hand-side evaluation). The kernel therefore
 sees two arrays only:
 
-- ``w`` (float64): first every scratch vector and matrix (:class:`ScratchOffsets`, whose
-  offsets depend on n and m only and so are compile-time constants in the kernel), then every
+- ``w`` (float64): first every scratch vector and matrix (declared in
+  :data:`robtrack.segments.SCRATCH`; their offsets, :class:`ScratchOffsets`, depend on n and m
+  only and so are compile-time constants in the kernel), then every
   constant of the run (parameter tables, trajectory, disturbance, observer and controller
   settings, gains, P blocks), each in a named segment;
 - ``lay`` (int64): sizes and kinds at the indices below, then the constants' offsets in ``w``.
@@ -22,12 +23,14 @@ Matrices are stored row-major: entry (i, j) of an n × n segment at ``o`` is ``a
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import NamedTuple
 
 import numpy as np
 
-from robtrack._jit import jit
+from robtrack._scratch import ScratchOffsets, scratch_offsets
 from robtrack.dynamics import MODEL_AUX_SIZE
+from robtrack.segments import scratch_slices
+
+__all__ = ["LAYOUT_SIZE", "ScratchOffsets", "pack", "scratch_offsets", "scratch_view"]
 
 # fmt: off
 # --- sizes and kinds: lay[index] --------------------------------------------------------------
@@ -48,132 +51,10 @@ LAYOUT_SIZE = 10 + len(_PAR_SEGMENTS)
 # fmt: on
 
 
-class ScratchOffsets(NamedTuple):
-    """Offsets of the scratch segments in ``w``: first in ``w``, so functions of n and m only."""
-
-    Q: int
-    DQ: int
-    E_HAT1: int
-    E_HAT2: int
-    D_E_HAT1: int
-    D_E_HAT2: int
-    THETA: int
-    ALPHA: int
-    QD: int
-    DQD: int
-    DDQD: int
-    E: int
-    DE: int
-    S_HAT: int
-    DDQ: int
-    FORCE: int
-    BIAS: int
-    MASS: int
-    CORIOLIS: int
-    Z: int
-    V: int
-    DQ_HAT: int
-    ROBUST: int
-    W: int
-    Y: int
-    U: int
-    PSI_T_Z: int
-    TAU: int
-    OMEGA: int
-    SIGNAL_TIME: int
-    BOUNDARY_TIME: int
-    BOUNDARY: int
-    LOAD_ROW: int
-    X: int
-    DX: int
-    MODEL_AUX: int
-    END: int
-
-
-@jit
-def scratch_offsets(n, m):
-    """The scratch offsets for n joints and m rigid-body parameters.
-
-    With n and m compile-time constants (as in the kernel) every offset folds to a constant,
-    so the hot loop reads no offsets from memory.
-    """
-    p = m + 3 * n
-    o0 = 0
-    o1 = o0 + n
-    o2 = o1 + n
-    o3 = o2 + n
-    o4 = o3 + n
-    o5 = o4 + n
-    o6 = o5 + n
-    o7 = o6 + m
-    o8 = o7 + 3 * n
-    o9 = o8 + n
-    o10 = o9 + n
-    o11 = o10 + n
-    o12 = o11 + n
-    o13 = o12 + n
-    o14 = o13 + n
-    o15 = o14 + n
-    o16 = o15 + n
-    o17 = o16 + n
-    o18 = o17 + n * n
-    o19 = o18 + n * n
-    o20 = o19 + n
-    o21 = o20 + n
-    o22 = o21 + n
-    o23 = o22 + n
-    o24 = o23 + n * p
-    o25 = o24 + n
-    o26 = o25 + n
-    o27 = o26 + p
-    o28 = o27 + n
-    o29 = o28 + n
-    o30 = o29 + 1
-    o31 = o30 + 1
-    o32 = o31 + 1
-    o33 = o32 + 1
-    o34 = o33 + 4 * n + 1
-    o35 = o34 + 4 * n + 1
-    o36 = o35 + MODEL_AUX_SIZE
-    return ScratchOffsets(
-        o0,
-        o1,
-        o2,
-        o3,
-        o4,
-        o5,
-        o6,
-        o7,
-        o8,
-        o9,
-        o10,
-        o11,
-        o12,
-        o13,
-        o14,
-        o15,
-        o16,
-        o17,
-        o18,
-        o19,
-        o20,
-        o21,
-        o22,
-        o23,
-        o24,
-        o25,
-        o26,
-        o27,
-        o28,
-        o29,
-        o30,
-        o31,
-        o32,
-        o33,
-        o34,
-        o35,
-        o36,
-    )
+def scratch_view(w: np.ndarray, n: int, m: int) -> dict[str, np.ndarray]:
+    """The scratch part of a packed array as named views (robtrack.segments.SCRATCH), for
+    debugging and tests: ``scratch_view(w, 2, 3)["TAU"]`` is τ."""
+    return {name: w[part] for name, part in scratch_slices(n, m).items()}
 
 
 class _Packer:

@@ -25,6 +25,7 @@ from robtrack.lmi import PResult, as_matrix
 from robtrack.models import get_model, parameter_table
 from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
+from robtrack.segments import state_slices
 from robtrack.signals import (
     SMOOTH_TERM,
     SQUARE_TERM,
@@ -246,14 +247,16 @@ def build_system(scenario: Scenario) -> System:
             f"initial.q: the initial error max |q_j(0) − q_d,j(0)| = {worst:.4g} rad already "
             f"exceeds simulation.error_bound = {scenario.simulation.error_bound:g} rad"
         )
-    x0[:n] = q0
-    x0[n : 2 * n] = dq0
+    part = state_slices(n)
+    x0[part["q"]] = q0
+    x0[part["dq"]] = dq0
     if scenario.observer.type == "none":
-        x0[2 * n : 3 * n] = q0 - qd0
-        x0[3 * n : 4 * n] = dq0 - dqd0
+        x0[part["e_hat"]] = q0 - qd0
+        x0[part["de_hat"]] = dq0 - dqd0
     elif scenario.observer.initial == "measured":
-        x0[2 * n : 3 * n] = q0 - qd0  # e(0) is measured; ê2(0) = 0
-    x0[4 * n] = scenario.controller.estimate0 if scenario.controller.type in ctl.ADAPTIVE else 0.0
+        x0[part["e_hat"]] = q0 - qd0  # e(0) is measured; ê2(0) = 0
+    adaptive = scenario.controller.type in ctl.ADAPTIVE
+    x0[part["estimate"]] = scenario.controller.estimate0 if adaptive else 0.0
     return System(
         plant,
         trajectory,
@@ -336,19 +339,20 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt
     diverged = reason_code != 0
+    part = state_slices(n)
     reached = sw.switch_steps <= steps
     trace = Trace(
         time=times,
-        q=states[:, :n],
-        dq=states[:, n : 2 * n],
+        q=states[:, part["q"]],
+        dq=states[:, part["dq"]],
         q_d=q_d,
-        e=states[:, :n] - q_d,
-        e_hat=states[:, 2 * n : 3 * n],
-        de_hat=states[:, 3 * n : 4 * n],
+        e=states[:, part["q"]] - q_d,
+        e_hat=states[:, part["e_hat"]],
+        de_hat=states[:, part["de_hat"]],
         tau=tau,
         omega=omega,
         sigma=sigma,
-        estimate=states[:, 4 * n],
+        estimate=states[:, part["estimate"]][:, 0],
         switch_times=sw.switching_times(sim.dt)[reached],
         switch_loads=sw.switch_loads[reached].copy(),
         scenario_yaml=scenario.to_yaml(),
