@@ -173,3 +173,52 @@ def test_controller_contract(kind, t, q, e, s, qd, dqd, ddqd, est):
     tau_ref, d_est_ref = CONTROLLER_REFERENCES[kind](sc, t, q, e, s, qd, dqd, ddqd, est)
     np.testing.assert_allclose(tau, tau_ref, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(d_est, d_est_ref, rtol=1e-9, atol=1e-9)
+
+
+#: disturbance kind → (its scenario term, numpy ω(t) on one joint)
+DISTURBANCE_REFERENCES = {
+    "constant": ({"kind": "constant", "value": 1.5}, lambda t: 1.5 + 0 * t),
+    "sine": ({"kind": "sine", "amplitude": 2.0, "frequency": 5.0, "phase": 0.3},
+             lambda t: 2.0 * np.sin(5.0 * t + 0.3)),
+    "decaying_sine": ({"kind": "decaying_sine", "amplitude": 2.0, "decay": 0.5, "frequency": 5.0},
+                      lambda t: 2.0 * np.exp(-0.5 * t) * np.sin(5.0 * t)),
+    "square": ({"kind": "square", "amplitude": 0.7, "frequency": 2.0},
+               lambda t: 0.7 * np.sign(np.sin(2.0 * t))),
+}  # fmt: skip
+
+
+def test_every_disturbance_kind_has_a_reference():
+    from robtrack.signals import DISTURBANCE_KINDS
+
+    assert set(DISTURBANCE_KINDS) == set(DISTURBANCE_REFERENCES)
+
+
+@pytest.mark.parametrize("kind", sorted(DISTURBANCE_REFERENCES))
+def test_disturbance_contract(kind):
+    from robtrack.signals import evaluate_disturbance
+    from robtrack.simulation import build_disturbance
+
+    term, reference = DISTURBANCE_REFERENCES[kind]
+    sc = two_joint_scenario("pd").model_copy(deep=True)
+    tree = yaml_tree(sc)
+    tree["disturbance"] = [{**term, "joints": [2]}]
+    sc = scenario_from_dict(tree)
+    times = np.linspace(0.0, 7.0, 701)
+    omega = evaluate_disturbance(build_disturbance(sc), times, 2)
+    np.testing.assert_allclose(omega[:, 1], reference(times), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(omega[:, 0], 0.0)  # only on the joints it names
+
+
+def yaml_tree(scenario):
+    import yaml
+
+    return yaml.safe_load(scenario.to_yaml())
+
+
+def test_an_unknown_disturbance_kind_is_refused_with_the_known_ones():
+    from robtrack.errors import InputError
+
+    tree = yaml_tree(two_joint_scenario("pd"))
+    tree["disturbance"] = [{"kind": "step", "value": 1.0}]
+    with pytest.raises(InputError, match="unknown disturbance kind 'step'; known: constant"):
+        scenario_from_dict(tree)

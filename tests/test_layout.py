@@ -47,13 +47,13 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
 
     from robtrack.lmi import PAPER_P
     from robtrack.observer import HIGH_GAIN, ObserverArrays
-    from robtrack.signals import DisturbanceArrays, TrajectoryArrays
+    from robtrack.signals import ROW_SIZE, DisturbanceArrays, TrajectoryArrays
     from robtrack.simulation import build_controller, build_plant
 
     sc = two_joint_scenario("pd")
     plant, controller = build_plant(sc), build_controller(sc, PAPER_P)
     traj = TrajectoryArrays(np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1)))
-    dist = DisturbanceArrays(np.zeros((1, 6)), np.zeros((1, 2)))
+    dist = DisturbanceArrays(np.zeros((1, ROW_SIZE)), np.zeros((1, 2)))
     observer = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
     _, w = pack(plant, traj, dist, observer, controller)
     view = scratch_view(w, 2, plant.n_theta)

@@ -180,11 +180,11 @@ def evaluate_control_law(
     the nominal model; ``load`` (1-based) is the active load, for ``nominal_load: switched``.
     """
     from robtrack.observer import HIGH_GAIN, ObserverArrays
-    from robtrack.signals import DisturbanceArrays, TrajectoryArrays
+    from robtrack.signals import ROW_SIZE, DisturbanceArrays, TrajectoryArrays
 
     n = len(q)
     traj = TrajectoryArrays(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
-    dist = DisturbanceArrays(np.zeros((1, 6)), np.zeros((1, n)))
+    dist = DisturbanceArrays(np.zeros((1, ROW_SIZE)), np.zeros((1, n)))
     obs = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
     lay, w = L.pack(plant, traj, dist, obs, ctrl)
     o = L.scratch_offsets(n, plant.n_theta)

@@ -123,7 +123,7 @@ class DisturbanceTerm(Strict):
     amplitude·sgn(sin(frequency t + phase)).
     """
 
-    kind: Literal["constant", "sine", "decaying_sine", "square"]
+    kind: str = Field(description="a kind of robtrack.signals.DISTURBANCE_KINDS")
     value: float | None = None
     amplitude: float | None = None
     frequency: float | None = Field(None, description="[rad/s]")
@@ -133,12 +133,12 @@ class DisturbanceTerm(Strict):
 
     @model_validator(mode="after")
     def _check_kind(self) -> DisturbanceTerm:
-        need = {
-            "constant": ("value",),
-            "sine": ("amplitude", "frequency"),
-            "decaying_sine": ("amplitude", "frequency", "decay"),
-            "square": ("amplitude", "frequency"),
-        }[self.kind]
+        from robtrack.signals import DISTURBANCE_KINDS
+
+        if self.kind not in DISTURBANCE_KINDS:
+            known = ", ".join(DISTURBANCE_KINDS)
+            raise ValueError(f"kind: unknown disturbance kind {self.kind!r}; known: {known}")
+        need = DISTURBANCE_KINDS[self.kind].needs
         for name in need:
             if getattr(self, name) is None:
                 raise ValueError(f"a {self.kind} term needs {name!r}")

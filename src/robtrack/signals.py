@@ -9,15 +9,53 @@ the kernel as the grid steps where the active load changes.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from robtrack._jit import jit
 
-#: disturbance term kinds (column 0 of DisturbanceArrays.terms)
+# --- disturbance kinds: the one place a new kind of ω term is added -------------------------
+
+#: the compiled evaluator's branches (column 0 of a row of DisturbanceArrays.terms)
 SMOOTH_TERM = 0  # offset + amplitude · exp(−decay t) · sin(frequency t + phase)
 SQUARE_TERM = 1  # offset + amplitude · sgn(sin(frequency t + phase))
+#: the columns of one packed disturbance row
+DISTURBANCE_COLUMNS = ("branch", "offset", "amplitude", "decay", "frequency", "phase")
+ROW_SIZE = len(DISTURBANCE_COLUMNS)
+
+
+class DisturbanceKind(NamedTuple):
+    """A kind of disturbance term: the scenario fields it needs and its packed row."""
+
+    branch: int  # SMOOTH_TERM or SQUARE_TERM: the compiled evaluator's branch
+    needs: tuple[str, ...]  # the fields of robtrack.scenario.DisturbanceTerm it requires
+    row: Callable[[Any], tuple[float, float, float, float, float]]  # term → offset … phase
+
+
+#: kind name (a scenario's ``disturbance[i].kind``) → its definition
+DISTURBANCE_KINDS: dict[str, DisturbanceKind] = {
+    "constant": DisturbanceKind(SMOOTH_TERM, ("value",), lambda t: (t.value, 0.0, 0.0, 0.0, 0.0)),
+    "sine": DisturbanceKind(
+        SMOOTH_TERM, ("amplitude", "frequency"),
+        lambda t: (0.0, t.amplitude, 0.0, t.frequency, t.phase),
+    ),
+    "decaying_sine": DisturbanceKind(
+        SMOOTH_TERM, ("amplitude", "frequency", "decay"),
+        lambda t: (0.0, t.amplitude, t.decay, t.frequency, t.phase),
+    ),
+    "square": DisturbanceKind(
+        SQUARE_TERM, ("amplitude", "frequency"),
+        lambda t: (0.0, t.amplitude, 0.0, t.frequency, t.phase),
+    ),
+}  # fmt: skip
+
+
+def disturbance_row(term: Any) -> list[float]:
+    """The packed row (:data:`DISTURBANCE_COLUMNS`) of one scenario disturbance term."""
+    kind = DISTURBANCE_KINDS[term.kind]
+    return [float(kind.branch), *map(float, kind.row(term))]
 
 
 class TrajectoryArrays(NamedTuple):
@@ -35,7 +73,7 @@ class TrajectoryArrays(NamedTuple):
 class DisturbanceArrays(NamedTuple):
     """ω(t) [N·m]: a sum of terms, each applied to the joints where ``mask`` is 1."""
 
-    terms: np.ndarray  # (T, 6): kind, offset, amplitude, decay, frequency, phase
+    terms: np.ndarray  # (T, ROW_SIZE): the columns of DISTURBANCE_COLUMNS
     mask: np.ndarray  # (T, n)
 
 
@@ -66,11 +104,12 @@ def desired_into(n, n_terms, par, offset, amplitude, frequency, phase, t, w, qd,
 
 @jit
 def disturbance_into(n, n_terms, par, terms, mask, t, w, out):
-    """ω(t) [N·m] into w[out : out + n]; ``terms`` (T × 6) and ``mask`` (T × n) offsets in par."""
+    """ω(t) [N·m] into w[out : out + n]; ``terms`` (T × ROW_SIZE) and ``mask`` (T × n) are
+    offsets in par."""
     for j in range(n):
         w[out + j] = 0.0
     for k in range(n_terms):
-        row = terms + 6 * k
+        row = terms + ROW_SIZE * k
         kind = par[row]
         s = math.sin(par[row + 4] * t + par[row + 5])
         if kind == SQUARE_TERM:
@@ -104,7 +143,7 @@ def evaluate_disturbance(dist: DisturbanceArrays, times: np.ndarray, n: int) -> 
     out = np.empty((len(times), n))
     w = np.empty(n)
     for i, t in enumerate(np.asarray(times, dtype=float)):
-        disturbance_into(n, n_terms, par, 0, 6 * n_terms, float(t), w, 0)
+        disturbance_into(n, n_terms, par, 0, ROW_SIZE * n_terms, float(t), w, 0)
         out[i] = w
     return out
 

@@ -27,11 +27,11 @@ from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
 from robtrack.segments import state_slices
 from robtrack.signals import (
-    SMOOTH_TERM,
-    SQUARE_TERM,
+    ROW_SIZE,
     DisturbanceArrays,
     SwitchingSignal,
     TrajectoryArrays,
+    disturbance_row,
     random_switching,
     snap_schedule,
 )
@@ -95,18 +95,12 @@ def build_trajectory(scenario: Scenario) -> TrajectoryArrays:
 
 
 def build_disturbance(scenario: Scenario) -> DisturbanceArrays:
+    """ω's terms packed for the kernel (robtrack.signals.DISTURBANCE_KINDS) and their joints."""
     n = scenario.robot.joints
-    terms = np.zeros((max(1, len(scenario.disturbance)), 6))
+    terms = np.zeros((max(1, len(scenario.disturbance)), ROW_SIZE))
     mask = np.zeros((terms.shape[0], n))
     for k, term in enumerate(scenario.disturbance):
-        if term.kind == "constant":
-            row = [SMOOTH_TERM, term.value, 0.0, 0.0, 0.0, 0.0]
-        elif term.kind == "square":
-            row = [SQUARE_TERM, 0.0, term.amplitude, 0.0, term.frequency, term.phase]
-        else:
-            decay = term.decay if term.kind == "decaying_sine" else 0.0
-            row = [SMOOTH_TERM, 0.0, term.amplitude, decay, term.frequency, term.phase]
-        terms[k] = row
+        terms[k] = disturbance_row(term)
         if term.joints == "all":
             mask[k] = 1.0
         else:
