@@ -222,3 +222,17 @@ def test_an_unknown_disturbance_kind_is_refused_with_the_known_ones():
     tree["disturbance"] = [{"kind": "step", "value": 1.0}]
     with pytest.raises(InputError, match="unknown disturbance kind 'step'; known: constant"):
         scenario_from_dict(tree)
+
+
+def test_the_controller_registry_drives_validation_and_the_lmi():
+    from robtrack.errors import InputError
+    from robtrack.lmi import scenario_matrices
+
+    for name, spec in ctl.CONTROLLERS.items():
+        sc = two_joint_scenario(name)
+        assert scenario_matrices(sc)["inequality"] == (spec.inequality or "13")
+        assert (name in ctl.ADAPTIVE) == spec.adaptive
+    tree = yaml_tree(two_joint_scenario("pd"))
+    tree["controller"]["type"] = "lqr"
+    with pytest.raises(InputError, match="unknown controller 'lqr'; known: theorem1, theorem2"):
+        scenario_from_dict(tree)

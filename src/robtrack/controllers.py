@@ -27,18 +27,36 @@ from robtrack._jit import inline_jit
 from robtrack.baselines import COMPUTED_TORQUE, HINF, nominal_model_law
 from robtrack.dynamics import full_regressor
 
-#: controller kinds
+#: controller kinds: the compiled law's branches (control_law below, robtrack.baselines)
 PD = 0
 THEOREM1 = 1
 THEOREM2 = 2
-CONTROLLER_KINDS = {
-    "pd": PD, "theorem1": THEOREM1, "theorem2": THEOREM2,
-    "hinf": HINF, "computed_torque": COMPUTED_TORQUE,
-}  # fmt: skip
-#: controllers built on a nominal model (robtrack.baselines)
-NOMINAL_MODEL = frozenset({"hinf", "computed_torque"})
-#: controllers that carry an adaptive scalar estimate
-ADAPTIVE = frozenset({"theorem1", "theorem2"})
+
+
+class ControllerSpec(NamedTuple):
+    """What the Python side needs to know about one control law."""
+
+    kind: int  # the compiled law's branch
+    adaptive: bool  # carries the adaptive scalar estimate (φ̂ or Ŷ) and needs P
+    inequality: str | None  # the inequality its P must satisfy: "13", "24" or None (no P)
+    nominal_model: bool  # built on a nominal model (robtrack.baselines): nominal_load applies
+    summary: str
+
+
+#: controller type (a scenario's ``controller.type``) → its definition; the registry
+CONTROLLERS: dict[str, ControllerSpec] = {
+    "theorem1": ControllerSpec(THEOREM1, True, "13", False, "Theorem 1: adaptive H∞ (eqs. 11–12)"),
+    "theorem2": ControllerSpec(THEOREM2, True, "24", False, "Theorem 2: adaptive bound (22–23)"),
+    "pd": ControllerSpec(PD, False, None, False, "PD ablation τ = M0 v, no robust term"),
+    "hinf": ControllerSpec(HINF, False, None, True, "Chen–Lee–Feng 1994 H∞ tracking (ref 25)"),
+    "computed_torque": ControllerSpec(
+        COMPUTED_TORQUE, False, None, True, "computed torque on a nominal model"
+    ),
+}
+#: derived views of the registry
+CONTROLLER_KINDS = {name: spec.kind for name, spec in CONTROLLERS.items()}
+NOMINAL_MODEL = frozenset(name for name, spec in CONTROLLERS.items() if spec.nominal_model)
+ADAPTIVE = frozenset(name for name, spec in CONTROLLERS.items() if spec.adaptive)
 
 # Indices into ControllerArrays.params.
 (GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT,

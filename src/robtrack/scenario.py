@@ -207,7 +207,7 @@ class LMISettings(Strict):
 class Controller(Strict):
     """Control law and its gains (defaults: the paper's values)."""
 
-    type: Literal["theorem1", "theorem2", "pd", "hinf", "computed_torque"] = "theorem1"
+    type: str = Field("theorem1", description="a controller of robtrack.controllers.CONTROLLERS")
     kp: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s²]")
     kv: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s]")
     M0: Literal["identity"] | Vector | Matrix = "identity"
@@ -238,7 +238,12 @@ class Controller(Strict):
     )
 
     @model_validator(mode="after")
-    def _check_hinf(self) -> Controller:
+    def _check_type_and_hinf(self) -> Controller:
+        from robtrack.controllers import CONTROLLERS
+
+        if self.type not in CONTROLLERS:
+            known = ", ".join(CONTROLLERS)
+            raise ValueError(f"type: unknown controller {self.type!r}; known: {known}")
         if self.type == "hinf" and self.gamma_h is not None and not self.beta < self.gamma_h**2:
             raise ValueError(
                 f"hinf needs beta < gamma_h**2, got beta = {self.beta:g}, "

@@ -14,6 +14,13 @@ if TYPE_CHECKING:
     from robtrack.scenario import Scenario
 
 
+def _inequality(controller_type: str) -> str:
+    """The inequality a controller's P must satisfy ((13) unless the registry says (24))."""
+    from robtrack.controllers import CONTROLLERS
+
+    return CONTROLLERS[controller_type].inequality or "13"
+
+
 def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
     """A, B, Q, H, c and the inequality that the scenario's controller needs."""
     ctrl = scenario.controller
@@ -26,7 +33,7 @@ def scenario_matrices(scenario: Scenario) -> dict[str, Any]:
         "Q": checks.as_matrix(ctrl.lmi.Q, 2 * n),
         "H": checks.as_matrix(ctrl.lmi.H, 2 * n),
         "c": checks.riccati_coefficient(ctrl.rho, ctrl.r),
-        "inequality": "24" if ctrl.type == "theorem2" else "13",
+        "inequality": _inequality(ctrl.type),
     }
 
 
