@@ -53,9 +53,9 @@ def test_every_registered_model_has_a_reference_and_a_compiled_branch():
     assert set(MODELS) == set(MODEL_REFERENCES)
     ids = [spec.model_id for spec in MODELS.values()]
     assert len(set(ids)) == len(ids)
+    assert dynamics.COMPILED_MODELS == {spec.model_id: name for name, spec in MODELS.items()}
     for spec in MODELS.values():
-        module = dynamics.COMPILED_MODELS[spec.model_id]
-        assert module.theta_from_load is spec.theta_from_load, spec.name
+        assert spec.module.theta_from_load is spec.theta_from_load, spec.name
 
 
 def test_an_id_outside_the_compiled_dispatch_stops_with_an_error():

@@ -7,14 +7,18 @@ import itertools
 import numpy as np
 import pytest
 
-from robtrack import _scratch, segments
+from robtrack import segments
 from robtrack.closed_loop import state_size
 from robtrack.layout import pack, scratch_offsets, scratch_view
 
 
-def test_the_generated_scratch_module_is_current():
-    # regenerate with `python scripts/generate_layout.py` after editing segments.SCRATCH
-    assert open(_scratch.__file__, encoding="utf-8").read() == segments.scratch_source()
+def test_every_generated_module_is_current():
+    # regenerate with `python scripts/generate.py` after editing a table or the model registry
+    from robtrack.codegen import generated_modules
+
+    for path, source in generated_modules().items():
+        assert path.read_text(encoding="utf-8") == source(), f"{path.name} is stale"
+    assert {p.name for p in generated_modules()} == {"_scratch.py", "_model_dispatch.py"}
 
 
 @pytest.mark.parametrize(("n", "m"), [(1, 1), (2, 3), (2, 2), (6, 60)])

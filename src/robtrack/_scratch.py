@@ -1,5 +1,5 @@
 """Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH by
-``python scripts/generate_layout.py``. Do not edit; edit the table and regenerate.
+``python scripts/generate.py``. Do not edit; edit the table and regenerate.
 """
 
 from __future__ import annotations

@@ -7,6 +7,8 @@ The friction model is the paper's eq. (2) for every joint j,
 in regressor form F = f(q̇) α (eq. 3). The full regressor is W = [Y, f] with W φ = M q̈ + C q̇ + G + F
 and φ = [θ; α] (eq. 6). Compiled functions work on the flat scratch array ``w`` at integer
 offsets (see :mod:`robtrack.layout`); the functions at the end wrap them for Python callers.
+``inertia``, ``coriolis`` and ``gravity`` (model id first) are the generated dispatch of
+:mod:`robtrack._model_dispatch`, re-exported here.
 """
 
 from __future__ import annotations
@@ -16,55 +18,12 @@ import math
 import numpy as np
 
 from robtrack._jit import jit
-from robtrack.models import chen1994, planar2, point_masses
+from robtrack._model_dispatch import COMPILED_IDS, coriolis, gravity, inertia, regressor
 
-# Model ids, as registered in robtrack.models.MODELS.
-PLANAR2 = 0
-POINT_MASSES = 1
-CHEN1994 = 2
-#: the compiled dispatch below, id → model module: every branch of every dispatch function is
-#: one of these, and an id that is not here stops with an error instead of falling through to
-#: another model's physics (tests/test_contracts.py checks the registry against it)
-COMPILED_MODELS = {PLANAR2: planar2, POINT_MASSES: point_masses, CHEN1994: chen1994}
-
-
-@jit
-def inertia(model_id, w, q, theta, out, n, aux):
-    """M(q) [kg·m²] of the model into w[out : out + n²]."""
-    if model_id == PLANAR2:
-        planar2.inertia(w, q, theta, out, n, aux)
-    elif model_id == CHEN1994:
-        chen1994.inertia(w, q, theta, out, n, aux)
-    elif model_id == POINT_MASSES:
-        point_masses.inertia(w, q, theta, out, n, aux)
-    else:
-        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
-
-
-@jit
-def coriolis(model_id, w, q, dq, theta, out, n, aux):
-    """C(q, q̇) [kg·m²/s] into w[out : out + n²]."""
-    if model_id == PLANAR2:
-        planar2.coriolis(w, q, dq, theta, out, n, aux)
-    elif model_id == CHEN1994:
-        chen1994.coriolis(w, q, dq, theta, out, n, aux)
-    elif model_id == POINT_MASSES:
-        point_masses.coriolis(w, q, dq, theta, out, n, aux)
-    else:
-        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
-
-
-@jit
-def gravity(model_id, w, q, theta, out, n, aux):
-    """G(q) [N·m] into w[out : out + n]."""
-    if model_id == PLANAR2:
-        planar2.gravity(w, q, theta, out, n, aux)
-    elif model_id == CHEN1994:
-        chen1994.gravity(w, q, theta, out, n, aux)
-    elif model_id == POINT_MASSES:
-        point_masses.gravity(w, q, theta, out, n, aux)
-    else:
-        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
+#: the registered model ids the compiled dispatch knows (robtrack._model_dispatch, generated
+#: from robtrack.models.MODELS): an id that is not here stops with an error instead of falling
+#: through to another model's physics
+COMPILED_MODELS = COMPILED_IDS
 
 
 @jit
@@ -93,14 +52,7 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
     f(q̇) = blockdiag_j sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|] fills columns m … m + 3n − 1.
     """
     p = n_theta + 3 * n
-    if model_id == PLANAR2:
-        planar2.regressor(w, q, dq, ddq, out, n, p, aux)
-    elif model_id == CHEN1994:
-        chen1994.regressor(w, q, dq, ddq, out, n, p, aux)
-    elif model_id == POINT_MASSES:
-        point_masses.regressor(w, q, dq, ddq, out, n, p, aux)
-    else:
-        raise ValueError("unknown model id in the compiled dispatch (robtrack.dynamics)")
+    regressor(model_id, w, q, dq, ddq, out, n, p, aux)
     for i in range(n):
         row = out + i * p + n_theta
         for k in range(3 * n):

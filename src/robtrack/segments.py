@@ -7,7 +7,7 @@ units. Everything else is derived from these two tables:
 - the state's size and slices (:func:`state_size`, :func:`state_slices`), used to build x(0) and
   to unpack the recorded states into a trace;
 - the scratch offsets the compiled code reads, generated into :mod:`robtrack._scratch` by
-  ``python scripts/generate_layout.py`` (a test fails while the generated module is stale), so
+  ``python scripts/generate.py`` (a test fails while the generated module is stale), so
   that n and m stay compile-time constants and every offset folds to a number in the hot loop;
 - readable debug views of a packed scratch array (:func:`robtrack.layout.scratch_view`).
 
@@ -120,7 +120,7 @@ def scratch_source() -> str:
     names = [s.name for s in SCRATCH]
     lines = [
         '"""Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH by',
-        "``python scripts/generate_layout.py``. Do not edit; edit the table and regenerate.",
+        "``python scripts/generate.py``. Do not edit; edit the table and regenerate.",
         '"""',
         "",
         "from __future__ import annotations",

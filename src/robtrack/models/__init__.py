@@ -13,14 +13,18 @@ integer offsets (n joints, matrices row-major):
 and ``AUX_SIZE``, the scratch at ``aux`` (at most :data:`robtrack.layout.MODEL_AUX_SIZE`) the
 functions may keep between calls, e.g. trigonometric terms of q (initially NaN).
 
-To add a robot: write its module, give it an id in :data:`MODELS`, and add its branch to the
-dispatch in :mod:`robtrack.dynamics`. The simulator and the controllers never name a model.
+To add a robot: write its module, register it in :data:`MODELS` (one entry, with an id of its
+own), and regenerate the compiled dispatch (``python scripts/generate.py``, which writes
+:mod:`robtrack._model_dispatch`; a test fails while it is stale). The contract tests in
+``tests/test_contracts.py`` then ask for an independent numpy reference of the model. The
+simulator and the controllers never name a model.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -43,6 +47,8 @@ class ModelSpec:
         Load mapping → rigid-body parameter vector θ.
     joints : callable
         Load mapping → number of joints n.
+    module : module
+        The module with the compiled ``inertia``, ``coriolis``, ``gravity`` and ``regressor``.
     vector_fields : frozenset of str
         The load fields that are lists (one value per joint); the others are single numbers.
     zero_allowed : frozenset of str
@@ -54,13 +60,14 @@ class ModelSpec:
     load_fields: tuple[str, ...]
     theta_from_load: Callable[[Mapping[str, object]], np.ndarray]
     joints: Callable[[Mapping[str, object]], int]
+    module: ModuleType
     vector_fields: frozenset[str] = frozenset()
     zero_allowed: frozenset[str] = frozenset()
 
 
 MODELS: dict[str, ModelSpec] = {
     "planar2": ModelSpec(
-        "planar2", 0, planar2.LOAD_FIELDS, planar2.theta_from_load, lambda load: 2
+        "planar2", 0, planar2.LOAD_FIELDS, planar2.theta_from_load, lambda load: 2, planar2
     ),
     "point_masses": ModelSpec(
         "point_masses",
@@ -68,6 +75,7 @@ MODELS: dict[str, ModelSpec] = {
         point_masses.LOAD_FIELDS,
         point_masses.theta_from_load,
         lambda load: len(load["masses"]),  # type: ignore[arg-type]
+        point_masses,
         vector_fields=frozenset({"masses"}),
     ),
     "chen1994": ModelSpec(
@@ -76,6 +84,7 @@ MODELS: dict[str, ModelSpec] = {
         chen1994.LOAD_FIELDS,
         chen1994.theta_from_load,
         lambda load: 2,
+        chen1994,
         zero_allowed=frozenset({"g"}),
     ),
 }
