@@ -1,0 +1,90 @@
+"""docs/extending.md's worked example, applied to a scratch copy of the package and run.
+
+The page's code blocks that start with ``# file: PATH`` are written to PATH, those that start
+with ``# append to: PATH`` are appended to it; then the generated modules are regenerated and a
+pendulum (the new model) tracks under Theorem 1 with a cosine disturbance (the new kind).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+import pytest
+from tests.conftest import ROOT
+
+RUN = """
+import numpy as np
+import robtrack
+from robtrack import dynamics
+from robtrack.models import MODELS
+from robtrack.scenario import scenario_from_dict
+
+spec = MODELS["pendulum"]
+theta = spec.theta_from_load({"m": 2.0, "l": 0.5, "g": 9.81})
+q, dq, ddq = np.array([0.4]), np.array([-1.2]), np.array([0.7])
+M = dynamics.mass_matrix(spec.model_id, q, theta)
+G = dynamics.gravity_vector(spec.model_id, q, theta)
+W = dynamics.regressor_matrix(spec.model_id, q, dq, ddq, 2)
+alpha = np.zeros(3)
+assert np.allclose(M, [[0.5]]) and np.allclose(G, [2.0 * 9.81 * 0.5 * np.sin(0.4)])
+assert np.allclose(W @ np.concatenate([theta, alpha]), M @ ddq + G)
+scenario = scenario_from_dict({
+    "name": "pendulum",
+    "robot": {"model": "pendulum", "loads": [
+        {"m": 1.0, "l": 0.5, "g": 9.81, "alpha": [0.1, 0.0, 0.05]},
+        {"m": 2.0, "l": 0.5, "g": 9.81, "alpha": [0.2, 0.0, 0.1]}]},
+    "initial": {"q": [0.3]},
+    "trajectory": {"joints": [{"terms": [{"amplitude": 0.5, "frequency": 1.0}]}]},
+    "disturbance": [{"kind": "cosine", "amplitude": 0.5, "frequency": 3.0}],
+    "controller": {"type": "theorem1", "kp": [12.0], "kv": [12.0], "P": "solve"},
+    "simulation": {"t_final": 4.0},
+})
+result = robtrack.simulate(scenario)
+omega = result.trace.omega[:, 0]
+assert np.allclose(omega, 0.5 * np.cos(3.0 * result.trace.time))
+error = robtrack.summarize(result, 1.0)["max_abs_error_final"][0]
+assert not result.diverged and error < 0.2, (result.diverged, error)  # from 0.3 rad
+print("ok", error)
+"""
+
+
+def blocks(text: str) -> list[tuple[str, str, str]]:
+    """(action, path, code) of the page's applicable python blocks."""
+    found = []
+    for code in re.findall(r"```python\n(.*?)```", text, flags=re.S):
+        first, _, rest = code.partition("\n")
+        match = re.match(r"# (file|append to): (\S+)", first)
+        if match:
+            found.append((match.group(1), match.group(2), rest))
+    return found
+
+
+@pytest.mark.slow
+def test_the_worked_example_of_docs_extending_runs(tmp_path):
+    copy = tmp_path / "checkout"
+    shutil.copytree(ROOT / "src", copy / "src",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
+    shutil.copytree(ROOT / "scripts", copy / "scripts")
+    steps = blocks((ROOT / "docs" / "extending.md").read_text(encoding="utf-8"))
+    assert [a for a, _, _ in steps] == ["file", "append to", "append to"]
+    for action, path, code in steps:
+        target = copy / path
+        if action == "file":
+            assert not target.exists()
+            target.write_text(code, encoding="utf-8")
+        else:
+            target.write_text(target.read_text(encoding="utf-8") + "\n" + code, encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(copy / "src"),
+           "ROBTRACK_CACHE_DIR": str(tmp_path / "cache")}  # fmt: skip
+    generate = subprocess.run([sys.executable, str(copy / "scripts" / "generate.py")],
+                              capture_output=True, text=True, env=env, timeout=120)  # fmt: skip
+    assert generate.returncode == 0, generate.stderr
+    dispatch = (copy / "src" / "robtrack" / "_model_dispatch.py").read_text(encoding="utf-8")
+    assert "pendulum.inertia(" in dispatch
+    run = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env,
+                         timeout=600, cwd=tmp_path)  # fmt: skip
+    assert run.returncode == 0 and run.stdout.startswith("ok"), run.stderr[-3000:]
