@@ -1,0 +1,68 @@
+"""docs/interfaces.md documents exactly what robtrack writes: every summary.json key, trace.h5
+dataset and attribute, and summary.csv column that a run or a sweep produces is in its tables."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import h5py
+from tests.conftest import CONFIGS, ROOT
+from tests.test_cli import robtrack
+
+DOC = (ROOT / "docs" / "interfaces.md").read_text(encoding="utf-8")
+
+
+def section(title: str) -> str:
+    start = DOC.index(title)
+    end = DOC.find("\n## ", start + 1)
+    following = DOC.find("\n### ", start + 1)
+    ends = [e for e in (end, following) if e > 0]
+    return DOC[start : min(ends) if ends else len(DOC)]
+
+
+def documented_names(text: str) -> set[str]:
+    """Every `name` in the first column of the section's table rows (split at commas)."""
+    names = set()
+    for line in text.splitlines():
+        if line.startswith("| `"):
+            first = line.split("|")[1]
+            names.update(re.findall(r"`([^`]+)`", first))
+    return names
+
+
+def test_summary_trace_and_csv_are_documented(tmp_path):
+    proc = robtrack("compare", write_sweep(tmp_path), "--out", tmp_path / "out", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = (tmp_path / "out" / "runs").iterdir()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    summary_doc = documented_names(section("### `summary.json`"))
+    assert set(summary) <= summary_doc, set(summary) - summary_doc
+    with h5py.File(run_dir / "trace.h5") as f:
+        datasets, attributes = set(f), set(f.attrs)
+    trace_section = section("### `trace.h5`")
+    assert datasets <= documented_names(trace_section), datasets - documented_names(trace_section)
+    for name in attributes:
+        assert f"`{name}`" in trace_section, name
+    header = (tmp_path / "out" / "summary.csv").read_text().splitlines()[0].split(",")
+    csv_doc = section("## The sweep folder")
+    assert "`<key>_<joint>`" in csv_doc and "one column per grid path" in csv_doc
+    for column in header:
+        per_joint = re.fullmatch(r"(.+)_(\d+)", column)
+        documented = (
+            f"`{column}`" in csv_doc
+            or column == "observer.eps"  # the sweep's grid path
+            or (per_joint is not None and per_joint.group(1) in summary_doc)
+        )
+        assert documented, column
+
+
+def write_sweep(tmp_path):
+    import yaml
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "doc", "base": str(CONFIGS / "case1.yaml"), "seeds": 1,
+        "overrides": {"simulation.t_final": 0.3}, "grid": {"observer.eps": [0.005]},
+    }))  # fmt: skip
+    return path
