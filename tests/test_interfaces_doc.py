@@ -66,3 +66,27 @@ def write_sweep(tmp_path):
         "overrides": {"simulation.t_final": 0.3}, "grid": {"observer.eps": [0.005]},
     }))  # fmt: skip
     return path
+
+
+def test_a_trace_opens_in_xarray_and_pandas_with_named_dimensions(tmp_path):
+    import numpy as np
+
+    import robtrack
+
+    proc = robtrack_run(tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    ds = robtrack.load_trace(tmp_path / "trace.h5")
+    assert ds["q"].dims == ("time", "joint") and ds["switch_times"].dims == ("switch",)
+    assert ds["tau"].attrs["units"] == "N*m" and ds["tau"].attrs["long_name"]
+    assert ds.attrs["status"] == "ok" and ds.attrs["seed"] == 16 and ds.attrs["dt"] == 2e-4
+    assert list(ds["joint_name"].values.astype(str)) == ["joint 1", "joint 2"]
+    trace = robtrack.read_trace(tmp_path / "trace.h5")
+    np.testing.assert_array_equal(ds["e"].values, trace.e)
+    frame = trace.to_pandas()
+    assert frame.index.name == "time" and list(frame.columns[:2]) == ["q_1", "q_2"]
+    np.testing.assert_array_equal(frame["tau_2"].to_numpy(), trace.tau[:, 1])
+
+
+def robtrack_run(out):
+    return robtrack("run", CONFIGS / "case1.yaml", "--out", out, "--no-plots",
+                    "--set", "simulation.t_final=0.5")  # fmt: skip

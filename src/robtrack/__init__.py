@@ -27,6 +27,7 @@ _EXPORTS = {
     "summarize": "robtrack.metrics",
     "run_scenario": "robtrack.experiment",
     "read_trace": "robtrack.io",
+    "load_trace": "robtrack.io",
     "write_trace": "robtrack.io",
     "InputError": "robtrack.errors",
 }

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from robtrack.trace import TRACE_UNITS, Trace
+from robtrack.trace import TRACE_DIMS, TRACE_LONG_NAMES, TRACE_UNITS, Trace
 
 
 def current_umask() -> int:
@@ -129,13 +129,24 @@ def _json_safe(data: Any) -> Any:
 def write_trace(path: str | Path, trace: Trace) -> None:
     """Write ``trace.h5`` (datasets at the root, each with a ``units`` attribute) atomically."""
     import h5py
+    import yaml
 
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         for name, units in TRACE_UNITS.items():
             ds = f.create_dataset(name, data=np.asarray(getattr(trace, name)))
             ds.attrs["units"] = units
+            ds.attrs["long_name"] = TRACE_LONG_NAMES[name]
         if trace.P is not None:
-            f.create_dataset("P", data=trace.P).attrs["units"] = "1"
+            ds = f.create_dataset("P", data=trace.P)
+            ds.attrs["units"] = "1"
+            ds.attrs["long_name"] = "the P the controller used"
+        _dimension_scales(f, trace)
+        facts = yaml.safe_load(trace.scenario_yaml) if trace.scenario_yaml else {}
+        simulation = facts.get("simulation", {})
+        f.attrs["dt"] = float(simulation.get("dt", float("nan")))
+        f.attrs["record_dt"] = float(simulation.get("record_dt", float("nan")))
+        f.attrs["seed"] = int(facts.get("switching", {}).get("seed", -1))
+        f.attrs["status"] = "diverged" if trace.diverged else "ok"
         f.attrs["scenario"] = trace.scenario_yaml
         f.attrs["robtrack_version"] = trace.robtrack_version
         f.attrs["created"] = trace.created
@@ -146,6 +157,47 @@ def write_trace(path: str | Path, trace: Trace) -> None:
         f.attrs["provenance"] = json.dumps(trace.provenance)
         f.attrs["non_realizable"] = json.dumps(trace.non_realizable)
         f.attrs["notes"] = json.dumps(trace.notes)
+
+
+def _dimension_scales(f: Any, trace: Trace) -> None:
+    """Name every axis (HDF5 dimension scales, as netCDF-4 does), so xarray and other netCDF
+    readers see ``time``, ``joint``, ``switch`` and ``P_row``/``P_col`` instead of phony
+    dimensions; ``joint_name`` labels the joints."""
+    n = trace.joints
+    f["time"].make_scale("time")
+    scales = {
+        "joint": np.arange(1, n + 1),
+        "switch": np.arange(1, trace.switch_times.size + 1),
+    }
+    if trace.P is not None:
+        scales["P_row"] = scales["P_col"] = np.arange(1, 2 * n + 1)
+    for name, values in scales.items():
+        f.create_dataset(name, data=values).make_scale(name)
+    f.create_dataset("joint_name", data=[f"joint {j}".encode() for j in range(1, n + 1)])
+    f["joint_name"].dims[0].attach_scale(f["joint"])
+    for name, dims in TRACE_DIMS.items():
+        if name == "time":
+            continue
+        for axis, dim in enumerate(dims):
+            f[name].dims[axis].attach_scale(f[dim])
+    if trace.P is not None:
+        f["P"].dims[0].attach_scale(f["P_row"])
+        f["P"].dims[1].attach_scale(f["P_col"])
+
+
+def load_trace(path: str | Path) -> Any:
+    """A ``trace.h5`` as an :class:`xarray.Dataset` (dimensions ``time``, ``joint``, ``switch``;
+    units and long names as attributes; the run's facts as the dataset's attributes).
+
+    Needs the optional extra ``robtrack[xarray]`` (xarray and h5netcdf).
+    """
+    try:
+        import xarray
+    except ImportError:
+        raise ImportError(
+            "load_trace needs xarray and h5netcdf: pip install 'robtrack[xarray]'"
+        ) from None
+    return xarray.open_dataset(path, engine="h5netcdf").load()
 
 
 def read_trace(path: str | Path) -> Trace:

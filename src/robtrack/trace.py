@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -21,6 +22,33 @@ TRACE_UNITS: dict[str, str] = {
     "estimate": "1",
     "switch_times": "s",
     "switch_loads": "1",
+}
+
+#: dataset name → its dimensions (HDF5 dimension scales in trace.h5)
+TRACE_DIMS: dict[str, tuple[str, ...]] = {
+    "time": ("time",),
+    **{name: ("time", "joint") for name in ("q", "dq", "q_d", "e", "e_hat", "de_hat", "tau",
+                                            "omega")},
+    "sigma": ("time",),
+    "estimate": ("time",),
+    "switch_times": ("switch",),
+    "switch_loads": ("switch",),
+}  # fmt: skip
+#: dataset name → what it is (the ``long_name`` attribute)
+TRACE_LONG_NAMES: dict[str, str] = {
+    "time": "recording instant",
+    "q": "joint position",
+    "dq": "joint velocity",
+    "q_d": "desired joint position",
+    "e": "tracking error q - q_d",
+    "e_hat": "observer state e_hat1 (estimate of e)",
+    "de_hat": "observer state e_hat2 (estimate of de/dt)",
+    "tau": "applied joint torque",
+    "omega": "disturbance torque",
+    "sigma": "active load (1-based)",
+    "estimate": "adaptive estimate (phi_hat or Y_hat)",
+    "switch_times": "instant of a load switch",
+    "switch_loads": "load active after the switch (1-based)",
 }
 
 
@@ -66,6 +94,21 @@ class Trace:
     @property
     def joints(self) -> int:
         return int(self.q.shape[1])
+
+    def to_pandas(self) -> Any:
+        """The time series as a :class:`pandas.DataFrame` indexed by time [s], one column per
+        quantity and joint (``q_1``, ``q_2``, …, ``sigma``, ``estimate``); needs pandas."""
+        import pandas as pd
+
+        columns: dict[str, np.ndarray] = {}
+        for name, dims in TRACE_DIMS.items():
+            if dims == ("time", "joint"):
+                values = getattr(self, name)
+                for j in range(values.shape[1]):
+                    columns[f"{name}_{j + 1}"] = values[:, j]
+            elif dims == ("time",) and name != "time":
+                columns[name] = getattr(self, name)
+        return pd.DataFrame(columns, index=pd.Index(self.time, name="time"))
 
     @property
     def velocity_error(self) -> np.ndarray:
