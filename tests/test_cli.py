@@ -245,3 +245,17 @@ def test_a_sweep_run_records_the_overrides_that_made_it(tmp_path):
     assert summary["provenance"]["overrides"] == [
         "simulation.t_final=0.2", "observer.eps=0.002", "switching.seed=4",
     ]  # fmt: skip
+
+
+def test_only_the_figures_that_apply_are_drawn(tmp_path):
+    from robtrack.plots import MAX_POINTS, _decimated
+
+    proc = robtrack("run", CONFIGS / "chen1994.yaml", "--out", tmp_path / "chen",
+                    "--set", "simulation.t_final=1")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    # hinf with true velocity: no estimate, no observer, no P
+    assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == ["tracking.png"]
+    time = np.linspace(0, 300, 300_001)
+    values = np.sin(time) + (time == 150.0) * 5.0
+    t, v = _decimated(time, values)
+    assert len(t) <= MAX_POINTS and v.max() == values.max() and v.min() == values.min()

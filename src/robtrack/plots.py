@@ -7,6 +7,7 @@ Intervals where a load other than load 1 is active are shaded on every time axis
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -59,31 +60,81 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
+#: above this many samples a curve is drawn as its min/max envelope over bins (same look, a
+#: fraction of the points): a 300 s run records 300 001 samples
+MAX_POINTS = 20_000
+#: joint j's line style, so that lines differ by more than colour (colour-blind-safe)
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def _style(j: int) -> dict:
+    return {"color": f"C{j % 10}", "linestyle": LINE_STYLES[j % len(LINE_STYLES)]}
+
+
+def _decimated(time: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(time, values) as min/max pairs over bins when there are more than MAX_POINTS samples,
+    keeping every extreme a reader would see at the figure's resolution."""
+    if time.size <= MAX_POINTS:
+        return time, values
+    bins = MAX_POINTS // 2
+    edges = np.linspace(0, time.size, bins + 1).astype(int)
+    t_out, v_out = [], []
+    for a, b in itertools.pairwise(edges):
+        if b <= a:
+            continue
+        chunk = values[a:b]
+        lo, hi = a + int(np.argmin(chunk)), a + int(np.argmax(chunk))
+        for k in sorted({lo, hi}):
+            t_out.append(time[k])
+            v_out.append(values[k])
+    return np.asarray(t_out), np.asarray(v_out)
+
+
+def _line(ax, time: np.ndarray, values: np.ndarray, **kwargs) -> None:
+    ax.plot(*_decimated(time, values), **kwargs)
+
+
+def _shading_legend(ax) -> None:
+    from matplotlib.patches import Patch
+
+    handles, _ = ax.get_legend_handles_labels()
+    handles.append(Patch(color="0.85", label="load σ ≠ 1 active"))
+    ax.legend(handles=handles, loc="upper right", fontsize=7)
+
+
+def _facts(trace: Trace) -> dict:
+    """The controller and observer of the run (from its resolved scenario)."""
+    import yaml
+
+    tree = yaml.safe_load(trace.scenario_yaml) if trace.scenario_yaml else {}
+    return {"controller": tree.get("controller", {}).get("type", ""),
+            "observer": tree.get("observer", {}).get("type", "hgo")}  # fmt: skip
+
+
 def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
-    """The paper's layout: (a) tracking error [rad], (b) control effort [N·m], (c) σ."""
+    """The paper's layout, one joint per torque panel: (a) tracking error [rad], (b…) each
+    joint's control effort [N·m], then σ."""
     plt = _pyplot()
+    n = trace.joints
     fig, axes = plt.subplots(
-        3,
-        1,
-        sharex=True,
-        figsize=(2 * COLUMN_WIDTH, 6.0),
-        gridspec_kw={"height_ratios": [3, 3, 1.3]},
-    )
-    for j in range(trace.joints):
-        axes[0].plot(trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$")
-        axes[1].plot(trace.time, trace.tau[:, j], lw=0.6, label=rf"$\tau_{j + 1}$")
-    axes[2].step(trace.time, trace.sigma, where="post", color="k", lw=0.9)
+        2 + n, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 3.0 + 1.9 * n),
+        gridspec_kw={"height_ratios": [3] + [2] * n + [1.2]},
+    )  # fmt: skip
+    for j in range(n):
+        _line(axes[0], trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$", **_style(j))
+        _line(axes[1 + j], trace.time, trace.tau[:, j], lw=0.6, **_style(j))
+        axes[1 + j].set_ylabel(rf"$\tau_{j + 1}$ [N·m]")
+    axes[-1].step(trace.time, trace.sigma, where="post", color="k", lw=0.9)
     axes[0].set_ylabel("tracking error [rad]")
-    axes[1].set_ylabel("control effort [N·m]")
-    axes[2].set_ylabel(r"$\sigma$")
-    axes[2].set_yticks(sorted(set(trace.sigma.tolist())) or [1])
-    axes[2].set_xlabel("time [s]")
-    for label, ax in zip("abc", axes, strict=True):
+    axes[-1].set_ylabel(r"$\sigma$")
+    axes[-1].set_yticks(sorted(set(trace.sigma.tolist())) or [1])
+    axes[-1].set_xlabel("time [s]")
+    for k, ax in enumerate(axes):
         _shade_loads(ax, trace)
         ax.grid(alpha=0.3)
-        ax.text(0.005, 0.97, f"({label})", transform=ax.transAxes, va="top", fontsize=9)
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[1].legend(loc="upper right", fontsize=8)
+        ax.text(0.005, 0.97, f"({chr(ord('a') + k)})", transform=ax.transAxes, va="top",
+                fontsize=9)  # fmt: skip
+    _shading_legend(axes[0])
     axes[0].set_title(
         _title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9
     )
@@ -96,29 +147,41 @@ def plot_estimate(trace: Trace, path: Path, name: str = "") -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
     _shade_loads(ax, trace)
-    ax.plot(trace.time, trace.estimate, color="C2", lw=1.0)
+    _line(ax, trace.time, trace.estimate, color="C2", lw=1.0, label="estimate")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("adaptive estimate [-]")
     ax.grid(alpha=0.3)
+    _shading_legend(ax)
     ax.set_title(_title(trace, f"{name}: adaptive estimate"), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
 
 def plot_observer(trace: Trace, path: Path, name: str = "") -> Path:
-    """The observer's velocity error ê2 − ė [rad/s] per joint."""
+    """The observer's velocity error ê2 − ė [rad/s], one panel per joint, on a linear axis
+    whose range leaves out the peaking transient (its extent is written on the panel)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
-    _shade_loads(ax, trace)
+    n = trace.joints
     err = trace.velocity_error
-    for j in range(trace.joints):
-        ax.plot(trace.time, err[:, j], lw=0.7, label=rf"$\hat e_{{2,{j + 1}}} - \dot e_{j + 1}$")
-    ax.set_yscale("symlog", linthresh=1e-2)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("velocity error [rad/s]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    ax.set_title(_title(trace, f"{name}: observer velocity error"), fontsize=9)
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 1.2 + 1.6 * n),
+                             squeeze=False)  # fmt: skip
+    settled = trace.time >= trace.time[0] + 0.02 * (trace.time[-1] - trace.time[0])
+    for j, ax in enumerate(axes[:, 0]):
+        _shade_loads(ax, trace)
+        _line(ax, trace.time, err[:, j], lw=0.7, label=rf"$\hat e_{{2,{j + 1}}} - \dot e_{j + 1}$",
+              **_style(j))  # fmt: skip
+        late = err[settled, j] if settled.any() else err[:, j]
+        bound = float(np.nanmax(np.abs(late))) if late.size else 1.0
+        peak = float(np.nanmax(np.abs(err[:, j])))
+        if bound > 0 and peak > 1.5 * bound:
+            ax.set_ylim(-1.2 * bound, 1.2 * bound)
+            ax.text(0.995, 0.04, f"start-up peaking up to {peak:.3g} rad/s clipped",
+                    transform=ax.transAxes, ha="right", fontsize=7)  # fmt: skip
+        ax.set_ylabel("[rad/s]")
+        ax.grid(alpha=0.3)
+        _shading_legend(ax)
+    axes[-1, 0].set_xlabel("time [s]")
+    axes[0, 0].set_title(_title(trace, f"{name}: observer velocity error"), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -132,28 +195,39 @@ def plot_lyapunov(trace: Trace, path: Path, name: str = "") -> Path:
     value = np.einsum("ti,ij,tj->t", E, P, E)
     fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
     _shade_loads(ax, trace)
-    ax.semilogy(trace.time, np.maximum(value, 1e-300), color="C3", lw=0.9)
+    _line(ax, trace.time, np.maximum(value, 1e-300), color="C3", lw=0.9, label=r"$E^TPE$")
+    ax.set_yscale("log")
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$E^\top P E$ [-]")
     ax.grid(alpha=0.3, which="both")
-    ax.set_title(_title(trace, f"{name}: $E^TPE$"), fontsize=9)
+    _shading_legend(ax)
+    ax.set_title(_title(trace, f"{name}: $E^TPE$ with the controller's P"), fontsize=9)
     fig.tight_layout()
     return _save(fig, path)
 
 
 def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
-    """All figures of one run into ``out_dir``; returns their paths (none for a run that
-    recorded fewer than two samples: there is no curve to draw)."""
+    """The figures that apply to this run, into ``out_dir``; returns their paths.
+
+    ``tracking.png`` always; ``estimate.png`` and ``lyapunov.png`` only for the adaptive laws
+    (the others have no estimate and use no P); ``observer.png`` only with an observer. None for
+    a run that recorded fewer than two samples: there is no curve to draw.
+    """
+    from robtrack.controllers import ADAPTIVE
+
     if trace.time.size < 2:
         return []
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    return [
-        plot_tracking(trace, out_dir / "tracking.png", name),
-        plot_estimate(trace, out_dir / "estimate.png", name),
-        plot_observer(trace, out_dir / "observer.png", name),
-        plot_lyapunov(trace, out_dir / "lyapunov.png", name),
-    ]
+    facts = _facts(trace)
+    paths = [plot_tracking(trace, out_dir / "tracking.png", name)]
+    if facts["controller"] in ADAPTIVE:
+        paths.append(plot_estimate(trace, out_dir / "estimate.png", name))
+    if facts["observer"] != "none":
+        paths.append(plot_observer(trace, out_dir / "observer.png", name))
+    if facts["controller"] in ADAPTIVE:
+        paths.append(plot_lyapunov(trace, out_dir / "lyapunov.png", name))
+    return paths
 
 
 # --- sweeps ----------------------------------------------------------------------------------
