@@ -105,6 +105,8 @@ def test_a_diverging_variant_is_recorded_and_the_others_go_on(tmp_path):
     proc = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1")
     assert proc.returncode == 3, proc.stderr
     assert proc.stdout.strip().splitlines()[-1].endswith("ok 2, diverged 2, failed 0")
+    # not a terminal: plain progress lines, no carriage-return frames
+    assert "\r" not in proc.stderr and "robtrack: done 4/4" in proc.stderr
     rows = read_csv(tmp_path / "out" / "summary.csv")
     assert [r["status"] for r in rows] == ["ok", "ok", "diverged", "diverged"]
     assert [r["divergence_reason"] for r in rows] == ["", "", "error", "error"]
@@ -219,3 +221,19 @@ def test_a_killed_sweep_resumes_where_it_stopped(tmp_path):
     assert without_wall_time(read_csv(out / "summary.csv")) == without_wall_time(
         read_csv(tmp_path / "whole" / "summary.csv")
     )
+
+
+def test_progress_estimates_time_left_from_the_rate_after_the_first_batch(monkeypatch):
+    import math
+    import types
+
+    from robtrack import batch
+
+    now = [100.0]
+    monkeypatch.setattr(batch, "time", types.SimpleNamespace(perf_counter=lambda: now[0]))
+    bar = batch.Progress(10, enabled=False)
+    bar.update([{"status": "ok"}] * 2)  # the first batch, at t = 100 s, carries the start-up
+    assert math.isnan(bar.time_left())  # no rate before a second batch
+    now[0] = 101.0
+    bar.update([{"status": "ok"}] * 2)  # two more runs 1 s later: 2 runs/s
+    assert bar.time_left() == 3.0  # 6 runs left at 2 runs/s

@@ -117,30 +117,46 @@ def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
 
 
 class Progress:
-    """A one-line progress bar on stderr: done, failed, remaining, time left."""
+    """Progress of a sweep on stderr: a one-line bar on a terminal, plain lines (every tenth of
+    the runs) otherwise. The time left is estimated from the rate since the first batch came
+    back, so worker start-up and compilation do not skew it."""
 
     def __init__(self, total: int, enabled: bool = True) -> None:
         self.total, self.done, self.failed = total, 0, 0
-        self.start = time.perf_counter()
         self.enabled = enabled and total > 0
+        self.terminal = sys.stderr.isatty()
+        self.first: tuple[float, int] | None = None
+        self.next_line = 0
+
+    def time_left(self) -> float:
+        """Seconds left at the rate since the first batch, NaN before the second."""
+        if self.first is None or self.done <= self.first[1]:
+            return float("nan")
+        start, done_then = self.first
+        rate = (self.done - done_then) / (time.perf_counter() - start)
+        return (self.total - self.done) / rate
 
     def update(self, rows: Iterable[dict[str, Any]]) -> None:
         for row in rows:
             self.done += 1
             self.failed += row["status"] == "error"
+        if self.first is None:
+            self.first = (time.perf_counter(), self.done)
         if not self.enabled:
             return
-        elapsed = time.perf_counter() - self.start
-        left = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-        width = 30
-        filled = int(width * self.done / self.total)
+        left = self.time_left()
         eta = "?" if math.isnan(left) else f"{left:5.1f} s"
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] done {self.done}/{self.total}, "
-            f"failed {self.failed}, remaining {self.total - self.done}, left {eta}  "
-        )
-        if self.done == self.total:
-            sys.stderr.write("\n")
+        text = (f"done {self.done}/{self.total}, failed {self.failed}, "
+                f"remaining {self.total - self.done}, left {eta}")  # fmt: skip
+        if self.terminal:
+            width = 30
+            filled = int(width * self.done / self.total)
+            sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {text}  ")
+            if self.done == self.total:
+                sys.stderr.write("\n")
+        elif self.done >= self.next_line or self.done == self.total:
+            sys.stderr.write(f"robtrack: {text}\n")
+            self.next_line = self.done + max(1, self.total // 10)
         sys.stderr.flush()
 
 

@@ -212,6 +212,7 @@ def compare(
             help="Diverged runs are an expected outcome: exit 0 with them (failures still exit 1).",
         ),
     ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
 ) -> None:
     """Run a sweep (variants × grid × seeds) in parallel; write summary.csv, stats and figures.
 
@@ -230,7 +231,8 @@ def compare(
             raise InputError("--workers: needs a positive number")
         sweep, runs = load_sweep(sweep_file)
         target = out or Path("results") / slug(sweep.name)
-        typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
+        if not quiet:
+            typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
         outcome = run_sweep(
             sweep,
             runs,
@@ -241,6 +243,7 @@ def compare(
             executor=executor,
             scheduler=scheduler,
             command=["robtrack", *sys.argv[1:]],
+            progress=not quiet,
         )
         statuses = [row["status"] for row in outcome.rows]
         failed, diverged = statuses.count("error"), statuses.count("diverged")
