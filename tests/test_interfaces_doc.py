@@ -90,3 +90,23 @@ def test_a_trace_opens_in_xarray_and_pandas_with_named_dimensions(tmp_path):
 def robtrack_run(out):
     return robtrack("run", CONFIGS / "case1.yaml", "--out", out, "--no-plots",
                     "--set", "simulation.t_final=0.5")  # fmt: skip
+
+
+def test_compressed_traces_read_back_the_same(tmp_path):
+    import h5py
+    import numpy as np
+
+    import robtrack as rt
+
+    sets = ["--set", "simulation.t_final=1"]
+    plain = robtrack(
+        "run", CONFIGS / "case1.yaml", "--out", tmp_path / "plain", "--no-plots", *sets
+    )
+    packed = robtrack("run", CONFIGS / "case1.yaml", "--out", tmp_path / "gzip", "--no-plots",
+                      *sets, "--set", "output.compression=gzip")  # fmt: skip
+    assert plain.returncode == packed.returncode == 0, packed.stderr
+    with h5py.File(tmp_path / "gzip" / "trace.h5") as f:
+        assert f["tau"].compression == "gzip" and f["switch_times"].compression is None
+    a, b = (rt.read_trace(tmp_path / d / "trace.h5") for d in ("plain", "gzip"))
+    np.testing.assert_array_equal(a.tau, b.tau)
+    assert rt.load_trace(tmp_path / "gzip" / "trace.h5")["q"].dims == ("time", "joint")

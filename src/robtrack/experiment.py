@@ -88,7 +88,7 @@ def run_scenario(
         result.trace.provenance = run_provenance(overrides, command)
         summary = {**run_summary(result, scenario), **(extra or {})}
         if trace:
-            write_trace(staging / "trace.h5", result.trace)
+            write_trace(staging / "trace.h5", result.trace, scenario.output.compression)
         write_text(staging / "scenario.yaml", scenario.to_yaml())
         if extra_files is not None:
             extra_files(staging, result)

@@ -126,14 +126,25 @@ def _json_safe(data: Any) -> Any:
     return data
 
 
-def write_trace(path: str | Path, trace: Trace) -> None:
-    """Write ``trace.h5`` (datasets at the root, each with a ``units`` attribute) atomically."""
+def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> None:
+    """Write ``trace.h5`` (datasets at the root, each with a ``units`` attribute) atomically.
+
+    ``compression``: ``none``, ``gzip`` (level 1, with shuffle; readable by any HDF5 reader) or
+    ``lzf`` (h5py's fast filter); the time series only, the small datasets stay plain.
+    """
     import h5py
     import yaml
 
+    options: dict[str, Any] = {}
+    if compression == "gzip":
+        options = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+    elif compression == "lzf":
+        options = {"compression": "lzf", "shuffle": True}
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         for name, units in TRACE_UNITS.items():
-            ds = f.create_dataset(name, data=np.asarray(getattr(trace, name)))
+            data = np.asarray(getattr(trace, name))
+            big = data.size > 1024 and not name.startswith("switch")
+            ds = f.create_dataset(name, data=data, **(options if big else {}))
             ds.attrs["units"] = units
             ds.attrs["long_name"] = TRACE_LONG_NAMES[name]
         if trace.P is not None:
