@@ -259,3 +259,42 @@ def test_only_the_figures_that_apply_are_drawn(tmp_path):
     values = np.sin(time) + (time == 150.0) * 5.0
     t, v = _decimated(time, values)
     assert len(t) <= MAX_POINTS and v.max() == values.max() and v.min() == values.min()
+
+
+def test_unknown_keys_get_the_closest_known_name(tmp_path, case1_tree):
+    proc = robtrack("validate", CONFIGS / "case1.yaml", "--set", "observer.epsilon=0.01")
+    assert proc.returncode == 2 and "(did you mean 'eps'?)" in proc.stderr
+    case1_tree["controler"] = {}
+    path = tmp_path / "typo.yaml"
+    path.write_text(yaml.safe_dump(case1_tree))
+    proc = robtrack("validate", path)
+    assert (
+        proc.returncode == 2
+        and "controler: unknown field (did you mean 'controller'?)" in proc.stderr
+    )
+
+
+def test_scalar_gains_mean_the_same_gain_on_every_joint(tmp_path):
+    from robtrack.lmi import PAPER_P
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import build_controller
+
+    scalar = load_scenario(CONFIGS / "case1.yaml", ["controller.kp=20", "controller.kv=8"])
+    listed = load_scenario(
+        CONFIGS / "case1.yaml", ["controller.kp=[20, 20]", "controller.kv=[8, 8]"]
+    )
+    a, b = build_controller(scalar, PAPER_P), build_controller(listed, PAPER_P)
+    np.testing.assert_array_equal(a.kp, b.kp)
+    np.testing.assert_array_equal(a.kv, np.diag([8.0, 8.0]))
+
+
+def test_compare_applies_set_to_every_run_and_blames_a_bad_one(tmp_path):
+    from robtrack.sweep import load_sweep
+
+    sweep_file = CONFIGS / "sweeps" / "eps_gamma.yaml"
+    _, runs = load_sweep(sweep_file, ["simulation.t_final=0.2", "controller.delta=0.3"])
+    assert {r.scenario.simulation.t_final for r in runs} == {0.2}
+    assert {r.scenario.controller.delta for r in runs} == {0.3}
+    assert {r.scenario.observer.eps for r in runs} == {0.0025, 0.005, 0.01}  # the grid still varies
+    proc = robtrack("compare", sweep_file, "--set", "simulaton.t_final=1")
+    assert proc.returncode == 2 and "did you mean 'simulation'" in proc.stderr

@@ -56,6 +56,8 @@ def _guard(action: Callable[[], int | None]) -> None:
         raise
     except KeyboardInterrupt:
         _fail("interrupted (finished runs are kept; --resume goes on from them)", EXIT_INTERRUPTED)
+    except BrokenPipeError:
+        raise  # the reader of stdout left (`… | head`): click ends the run quietly
     except Exception as exc:  # anything unexpected: one line, status 1
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
@@ -213,6 +215,7 @@ def compare(
         ),
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
+    set_: SetOption = None,
 ) -> None:
     """Run a sweep (variants × grid × seeds) in parallel; write summary.csv, stats and figures.
 
@@ -229,7 +232,7 @@ def compare(
             raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
         if workers is not None and workers < 1:
             raise InputError("--workers: needs a positive number")
-        sweep, runs = load_sweep(sweep_file)
+        sweep, runs = _in_file(sweep_file, lambda: load_sweep(sweep_file, set_ or []))
         target = out or Path("results") / slug(sweep.name)
         if not quiet:
             typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
@@ -305,7 +308,7 @@ def validate(
 
         def check(path: Path) -> str:
             if "base" in read_yaml(path):
-                _, runs = load_sweep(path)
+                _, runs = load_sweep(path, set_ or [])
                 for run in runs:
                     build_system(run.scenario)
                 return f"sweep of {len(runs)} runs"
@@ -356,7 +359,7 @@ def plot(
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point (click ends a run whose stdout reader left, quietly)."""
     try:
         app()
     except SystemExit as exc:

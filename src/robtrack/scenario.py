@@ -208,8 +208,12 @@ class Controller(Strict):
     """Control law and its gains (defaults: the paper's values)."""
 
     type: str = Field("theorem1", description="a controller of robtrack.controllers.CONTROLLERS")
-    kp: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s²]")
-    kv: Vector | Matrix = Field([12.0, 12.0], description="diagonal or matrix [1/s]")
+    kp: float | Vector | Matrix = Field(
+        [12.0, 12.0], description="a scalar (× I), the diagonal or a matrix [1/s²]"
+    )
+    kv: float | Vector | Matrix = Field(
+        [12.0, 12.0], description="a scalar (× I), the diagonal or a matrix [1/s]"
+    )
     M0: Literal["identity"] | Vector | Matrix = "identity"
     gamma: Positive = 0.7
     delta: NonNegative = 0.5
@@ -428,6 +432,8 @@ def _check_weight(where: str, value: Any, n: int) -> None:
 
 
 def _check_square_or_diag(where: str, value: Any, n: int, square_only: bool = False) -> None:
+    if not isinstance(value, list) and not square_only:
+        return  # a scalar: value × I
     if value and isinstance(value[0], list):
         if len(value) != n or any(len(row) != n for row in value):
             raise ValueError(f"{where}: needs an {n}×{n} matrix")
@@ -470,23 +476,43 @@ def _unwrap(annotation: Any) -> list[Any]:
     return [annotation]
 
 
+def _step(annotations: list[Any], part: str) -> tuple[list[Any], list[str]]:
+    """The annotations one path component down, and the field names that were possible."""
+    found: list[Any] = []
+    names: list[str] = []
+    for ann in annotations:
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            names.extend(ann.model_fields)
+            if part in ann.model_fields:
+                found.extend(_unwrap(ann.model_fields[part].annotation))
+            elif ann.model_config.get("extra") == "allow":
+                found.append(Any)
+        elif typing.get_origin(ann) is list and part.lstrip("-").isdigit():
+            found.extend(_unwrap(typing.get_args(ann)[0]))
+    return found, names
+
+
+def suggestion(model: type[BaseModel], parts: Sequence[Any]) -> str:
+    """' (did you mean 'x'?)' for a misspelled last component of a field path, or ''."""
+    import difflib
+
+    annotations: list[Any] = [model]
+    for part in parts[:-1]:
+        annotations, _ = _step(annotations, str(part))
+    _, names = _step(annotations, str(parts[-1]))
+    close = difflib.get_close_matches(str(parts[-1]), names, n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def _check_path(model: type[BaseModel], parts: list[str], key: str) -> None:
     """Raise InputError unless ``parts`` names a field (or list item) of the schema."""
     annotations: list[Any] = [model]
     for depth, part in enumerate(parts):
         where = ".".join(parts[: depth + 1])
-        next_annotations: list[Any] = []
-        for ann in annotations:
-            if isinstance(ann, type) and issubclass(ann, BaseModel):
-                if part in ann.model_fields:
-                    next_annotations.extend(_unwrap(ann.model_fields[part].annotation))
-                elif ann.model_config.get("extra") == "allow":
-                    next_annotations.append(Any)
-            elif typing.get_origin(ann) is list and part.lstrip("-").isdigit():
-                next_annotations.extend(_unwrap(typing.get_args(ann)[0]))
-        if not next_annotations:
-            raise InputError(f"--set {key}: unknown field {where!r}")
-        annotations = next_annotations
+        annotations, _ = _step(annotations, part)
+        if not annotations:
+            hint = suggestion(model, parts[: depth + 1])
+            raise InputError(f"--set {key}: unknown field {where!r}{hint}")
 
 
 def apply_override(tree: dict[str, Any], parts: list[str], value: Any, key: str) -> None:
@@ -515,14 +541,18 @@ def apply_override(tree: dict[str, Any], parts: list[str], value: Any, key: str)
         node[last] = value
 
 
-def format_validation_error(source: str, exc: ValidationError) -> str:
-    """One line: 'FILE: field.path: what is wrong' (plus how many more errors there are)."""
+def format_validation_error(
+    source: str, exc: ValidationError, model: type[BaseModel] | None = None
+) -> str:
+    """One line: 'FILE: field.path: what is wrong' (plus how many more errors there are); an
+    unknown field of ``model`` (default: Scenario) gets the closest known name as a hint."""
     errors = exc.errors()
     first = errors[0]
     loc = ".".join(str(p) for p in first["loc"])
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
-        msg = "unknown field (misspelled?)"
+        hint = suggestion(model or Scenario, list(first["loc"])) if first["loc"] else ""
+        msg = f"unknown field{hint or ' (misspelled?)'}"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
     return f"{source}: {loc + ': ' if loc else ''}{msg}{more}"
 

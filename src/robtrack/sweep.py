@@ -20,6 +20,7 @@ import hashlib
 import itertools
 import json
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +41,7 @@ from robtrack.scenario import (
     Scenario,
     apply_override,
     format_validation_error,
+    parse_override,
     read_yaml,
     scenario_from_dict,
 )
@@ -137,14 +139,21 @@ def scenario_hash(scenario: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def load_sweep(path: str | Path) -> tuple[SweepFile, list[RunSpec]]:
-    """Validate a sweep file and expand it into its runs (all validated before any runs)."""
+def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> tuple[SweepFile, list[RunSpec]]:
+    """Validate a sweep file and expand it into its runs (all validated before any runs).
+
+    ``overrides`` (``--set`` texts) apply to every run, after the sweep's own ``overrides``
+    and before its variants and grid (which still set their own keys).
+    """
     path = Path(path)
     raw = read_yaml(path)
     try:
         sweep = SweepFile.model_validate(raw)
     except ValidationError as exc:
-        raise InputError(format_validation_error(str(path), exc)) from None
+        raise InputError(format_validation_error(str(path), exc, SweepFile)) from None
+    extra = {".".join(parts): value for parts, value in map(parse_override, overrides)}
+    if extra:
+        sweep = sweep.model_copy(update={"overrides": {**sweep.overrides, **extra}})
     return sweep, expand_sweep(sweep, path.parent, str(path))
 
 
