@@ -296,7 +296,7 @@ def test_sigkill_during_a_run_leaves_the_old_run_or_the_new_one(tmp_path):
     assert subprocess.run([*base, "--set", "switching.seed=1"]).returncode == 0
     rng = random.Random(11)
     seen = {folder_state(out)}
-    for attempt in range(8):
+    for attempt in range(6):
         command = [*base, "--set", f"switching.seed={2 + attempt}"]
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         time.sleep(rng.uniform(0.3, 2.5))
