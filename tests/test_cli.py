@@ -298,3 +298,16 @@ def test_compare_applies_set_to_every_run_and_blames_a_bad_one(tmp_path):
     assert {r.scenario.observer.eps for r in runs} == {0.0025, 0.005, 0.01}  # the grid still varies
     proc = robtrack("compare", sweep_file, "--set", "simulaton.t_final=1")
     assert proc.returncode == 2 and "did you mean 'simulation'" in proc.stderr
+
+
+def test_summarize_from_python_uses_the_scenarios_windows_as_run_does(tmp_path):
+    import robtrack as rt
+
+    proc = run_config(tmp_path, "simulation.t_final=2", "output.final_window=0.5")
+    assert proc.returncode == 0, proc.stderr
+    written = json.loads((tmp_path / "summary.json").read_text())
+    scenario = rt.load_scenario(CONFIGS / "case1.yaml", ["simulation.t_final=2",
+                                                          "output.final_window=0.5"])  # fmt: skip
+    mine = rt.summarize(rt.simulate(scenario))
+    assert mine["final_window_s"] == 0.5
+    assert mine["max_abs_error_final"] == written["max_abs_error_final"]

@@ -51,15 +51,22 @@ def _range(x: np.ndarray, n: int) -> list[float]:
 
 
 def summarize(
-    result: SimulationResult, final_window: float = 5.0, transient: float = 2.0
+    result: SimulationResult, final_window: float | None = None, transient: float | None = None
 ) -> dict[str, Any]:
     """The summary of a run.
 
     ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
-    whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s].
-    ``wall_time_s`` is the kernel's own time.
+    whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s]. Both default
+    to the run's scenario (``output.final_window``, ``output.transient``), as ``robtrack run``
+    uses them. ``wall_time_s`` is the kernel's own time.
     """
     trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
+    if final_window is None or transient is None:
+        import yaml
+
+        output = (yaml.safe_load(trace.scenario_yaml) or {}).get("output", {})
+        final_window = output.get("final_window", 5.0) if final_window is None else final_window
+        transient = output.get("transient", 2.0) if transient is None else transient
     final = trace.time >= t_end - final_window - 1e-12
     late = trace.time >= transient
     best_error, best_end = best_window(trace.time, trace.e, final_window)
