@@ -273,6 +273,16 @@ def sweep_scaling() -> list[dict]:
     return rows
 
 
+def step(label: str, measure):
+    """Run one part of the benchmark, saying so first (the whole takes about ten minutes)."""
+    start = time.perf_counter()
+    print(f"bench: {label} ...", file=sys.stderr, flush=True)
+    value = measure()
+    print(f"bench: {label} done in {time.perf_counter() - start:.0f} s", file=sys.stderr,
+          flush=True)  # fmt: skip
+    return value
+
+
 def main() -> None:
     results = {
         "machine": {
@@ -282,12 +292,12 @@ def main() -> None:
             "python": platform.python_version(),
         },
         "robtrack_version": robtrack.__version__,
-        "kernel_case1_20s": kernel_rate(),
+        "kernel_case1_20s": step("kernel, case 1, 20 s", kernel_rate),
         "comparisons_horizon_s": COMPARE_HORIZON,
-        "comparisons": comparisons(),
-        "scaling": scaling(),
-        "end_to_end": end_to_end(),
-        "sweeps": sweep_scaling(),
+        "comparisons": step("against numpy and solve_ivp", comparisons),
+        "scaling": step("scaling with horizon, step and joints", scaling),
+        "end_to_end": step("end to end (CLI, files, figures)", end_to_end),
+        "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
     }
     k = results["kernel_case1_20s"]
     print(

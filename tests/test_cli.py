@@ -251,10 +251,11 @@ def test_only_the_figures_that_apply_are_drawn(tmp_path):
     from robtrack.plots import MAX_POINTS, _decimated
 
     proc = robtrack("run", CONFIGS / "chen1994.yaml", "--out", tmp_path / "chen",
-                    "--set", "simulation.t_final=1")  # fmt: skip
+                    "--set", "simulation.t_final=1", "--set", "output.figure_format=svg")  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     # hinf with true velocity: no estimate, no observer, no P
-    assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == ["tracking.png"]
+    assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == ["tracking.svg"]
+    assert (tmp_path / "chen" / "figures" / "tracking.svg").read_text().lstrip().startswith("<?xml")
     time = np.linspace(0, 300, 300_001)
     values = np.sin(time) + (time == 150.0) * 5.0
     t, v = _decimated(time, values)

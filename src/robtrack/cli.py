@@ -336,14 +336,17 @@ def plot(
         Path | None,
         typer.Option("--out", help="Output folder (default: figures/ beside the trace)."),
     ] = None,
+    fmt: Annotated[str, typer.Option("--format", help="png | pdf | svg")] = "png",
 ) -> None:
     """Figures from a saved trace."""
 
     def body() -> int:
         from robtrack.errors import InputError
         from robtrack.io import read_trace
-        from robtrack.plots import plot_run
+        from robtrack.plots import FORMATS, plot_run
 
+        if fmt not in FORMATS:
+            raise InputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
         if not trace.is_file():
             raise InputError(f"{trace}: file not found")
         try:
@@ -351,7 +354,7 @@ def plot(
         except (OSError, KeyError) as exc:
             raise InputError(f"{trace}: not a robtrack trace ({exc})") from None
         name = trace.parent.name
-        for path in plot_run(data, out or trace.parent / "figures", name):
+        for path in plot_run(data, out or trace.parent / "figures", name, fmt):
             typer.echo(f"wrote {path}")
         return EXIT_OK
 

@@ -94,18 +94,18 @@ def run_scenario(
             extra_files(staging, result)
         figures: list[Path] = []
         if scenario.output.plots if plots is None else plots:
-            figures = _figures(result, staging, scenario.name)
+            figures = _figures(result, staging, scenario.name, scenario.output.figure_format)
             summary["figures"] = [p.name for p in figures]
         write_json(staging / "summary.json", summary)
     return RunOutcome(result, summary, out, [out / "figures" / p.name for p in figures])
 
 
-def _figures(result: SimulationResult, folder: Path, name: str) -> list[Path]:
+def _figures(result: SimulationResult, folder: Path, name: str, fmt: str) -> list[Path]:
     """The run's figures; a figure that fails is reported, never the run's failure."""
     from robtrack.plots import plot_run
 
     try:
-        return plot_run(result.trace, folder / "figures", name)
+        return plot_run(result.trace, folder / "figures", name, fmt)
     except Exception as exc:  # the simulation's status, not the plotting's, is the run's
         print(f"robtrack: warning: figures not drawn ({type(exc).__name__}: {exc})",
               file=sys.stderr)  # fmt: skip

@@ -54,8 +54,13 @@ def _title(trace: Trace, text: str) -> str:
     return "\n".join(lines)
 
 
-def _save(fig, path: Path) -> Path:
-    write_atomically_with(path, lambda tmp: fig.savefig(tmp, format="png", dpi=150))
+#: the figure formats robtrack writes (``output.figure_format``, ``robtrack plot --format``)
+FORMATS = ("png", "pdf", "svg")
+
+
+def _save(fig, path: Path, fmt: str = "png") -> Path:
+    path = path.with_suffix(f".{fmt}")
+    write_atomically_with(path, lambda tmp: fig.savefig(tmp, format=fmt, dpi=150))
     _pyplot().close(fig)
     return path
 
@@ -111,7 +116,7 @@ def _facts(trace: Trace) -> dict:
             "observer": tree.get("observer", {}).get("type", "hgo")}  # fmt: skip
 
 
-def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
+def plot_tracking(trace: Trace, path: Path, name: str = "", fmt: str = "png") -> Path:
     """The paper's layout, one joint per torque panel: (a) tracking error [rad], (b…) each
     joint's control effort [N·m], then σ."""
     plt = _pyplot()
@@ -139,10 +144,10 @@ def plot_tracking(trace: Trace, path: Path, name: str = "") -> Path:
         _title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9
     )
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
-def plot_estimate(trace: Trace, path: Path, name: str = "") -> Path:
+def plot_estimate(trace: Trace, path: Path, name: str = "", fmt: str = "png") -> Path:
     """The adaptive estimate (φ̂ for Theorem 1, Ŷ for Theorem 2)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(2 * COLUMN_WIDTH, 2.6))
@@ -154,10 +159,10 @@ def plot_estimate(trace: Trace, path: Path, name: str = "") -> Path:
     _shading_legend(ax)
     ax.set_title(_title(trace, f"{name}: adaptive estimate"), fontsize=9)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
-def plot_observer(trace: Trace, path: Path, name: str = "") -> Path:
+def plot_observer(trace: Trace, path: Path, name: str = "", fmt: str = "png") -> Path:
     """The observer's velocity error ê2 − ė [rad/s], one panel per joint, on a linear axis
     whose range leaves out the peaking transient (its extent is written on the panel)."""
     plt = _pyplot()
@@ -183,10 +188,10 @@ def plot_observer(trace: Trace, path: Path, name: str = "") -> Path:
     axes[-1, 0].set_xlabel("time [s]")
     axes[0, 0].set_title(_title(trace, f"{name}: observer velocity error"), fontsize=9)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
-def plot_lyapunov(trace: Trace, path: Path, name: str = "") -> Path:
+def plot_lyapunov(trace: Trace, path: Path, name: str = "", fmt: str = "png") -> Path:
     """EᵀPE with E = [e; ė] (true ė) on a log scale: the quantity the proofs bound."""
     plt = _pyplot()
     de = trace.dq - np.gradient(trace.q_d, trace.time, axis=0)
@@ -203,10 +208,10 @@ def plot_lyapunov(trace: Trace, path: Path, name: str = "") -> Path:
     _shading_legend(ax)
     ax.set_title(_title(trace, f"{name}: $E^TPE$ with the controller's P"), fontsize=9)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
-def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
+def plot_run(trace: Trace, out_dir: str | Path, name: str = "", fmt: str = "png") -> list[Path]:
     """The figures that apply to this run, into ``out_dir``; returns their paths.
 
     ``tracking.png`` always; ``estimate.png`` and ``lyapunov.png`` only for the adaptive laws
@@ -220,13 +225,13 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "") -> list[Path]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     facts = _facts(trace)
-    paths = [plot_tracking(trace, out_dir / "tracking.png", name)]
+    paths = [plot_tracking(trace, out_dir / "tracking.png", name, fmt)]
     if facts["controller"] in ADAPTIVE:
-        paths.append(plot_estimate(trace, out_dir / "estimate.png", name))
+        paths.append(plot_estimate(trace, out_dir / "estimate.png", name, fmt))
     if facts["observer"] != "none":
-        paths.append(plot_observer(trace, out_dir / "observer.png", name))
+        paths.append(plot_observer(trace, out_dir / "observer.png", name, fmt))
     if facts["controller"] in ADAPTIVE:
-        paths.append(plot_lyapunov(trace, out_dir / "lyapunov.png", name))
+        paths.append(plot_lyapunov(trace, out_dir / "lyapunov.png", name, fmt))
     return paths
 
 

@@ -313,6 +313,7 @@ class Output(Strict):
         2.0, description="[s] start-up transient left out of the *_after_transient metrics"
     )
     plots: bool = True
+    figure_format: Literal["png", "pdf", "svg"] = Field("png", description="the run's figures")
     # Measured on a 190 s case 1 trace (29 MB): gzip level 1 with shuffle 21 MB, 0.74 s to write
     # (none: 0.04 s); lzf 22 MB, 0.62 s. The recorded states are smooth but not compressible much.
     compression: Literal["none", "gzip", "lzf"] = Field(
