@@ -250,8 +250,8 @@ def test_a_sweep_run_records_the_overrides_that_made_it(tmp_path):
 def test_only_the_figures_that_apply_are_drawn(tmp_path):
     from robtrack.plots import MAX_POINTS, _decimated
 
-    proc = robtrack("run", CONFIGS / "chen1994.yaml", "--out", tmp_path / "chen",
-                    "--set", "simulation.t_final=1", "--set", "output.figure_format=svg")  # fmt: skip
+    sets = ["--set", "simulation.t_final=1", "--set", "output.figure_format=svg"]
+    proc = robtrack("run", CONFIGS / "chen1994.yaml", "--out", tmp_path / "chen", *sets)
     assert proc.returncode == 0, proc.stderr
     # hinf with true velocity: no estimate, no observer, no P
     assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == ["tracking.svg"]
