@@ -332,7 +332,8 @@ class Scenario(Strict):
     disturbance: list[DisturbanceTerm] = []
     switching: Switching = Switching()
     observer: Observer = Observer()
-    controller: Controller = Controller()
+    # a factory, not an instance: building one runs the registry check, which imports the kernel
+    controller: Controller = Field(default_factory=Controller)
     simulation: Simulation = Simulation()
     output: Output = Output()
 
