@@ -237,3 +237,13 @@ def test_progress_estimates_time_left_from_the_rate_after_the_first_batch(monkey
     now[0] = 101.0
     bar.update([{"status": "ok"}] * 2)  # two more runs 1 s later: 2 runs/s
     assert bar.time_left() == 3.0  # 6 runs left at 2 runs/s
+
+
+def test_a_divergence_at_t_zero_keeps_its_time_in_summary_csv(tmp_path):
+    from robtrack.batch import summary_row
+
+    path = write_sweep(tmp_path, overrides=SHORT, seeds=1)
+    _, runs = load_sweep(path)
+    summary = {"status": "diverged", "divergence_reason": "torque", "divergence_time": 0.0}
+    row = summary_row(runs[0], {"status": "diverged", "error": "", "summary": summary})
+    assert row["divergence_time"] == 0.0 and row["divergence_reason"] == "torque"

@@ -116,6 +116,11 @@ def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
     return summary
 
 
+def _finished_row(run: RunSpec, summary: dict[str, Any]) -> dict[str, Any]:
+    """The result of a run found finished on disk, as execute_run returns one."""
+    return {"run_id": run.run_id, "status": summary["status"], "error": "", "summary": summary}
+
+
 class Progress:
     """Progress of a sweep on stderr: a one-line bar on a terminal, plain lines (every tenth of
     the runs) otherwise. The time left is estimated from the rate since the first batch came
@@ -267,8 +272,7 @@ def run_sweep(
         run_dir = out / "runs" / run.run_id
         finished = _finished_summary(run, run_dir) if resume else None
         if finished is not None:
-            results[run.run_id] = {"run_id": run.run_id, "status": finished["status"], "error": "",
-                                   "summary": finished}  # fmt: skip
+            results[run.run_id] = _finished_row(run, finished)
         else:
             pending.append((run.run_id, run.scenario.to_yaml(), str(run_dir), keep_traces,
                             run.overrides, command))  # fmt: skip
@@ -297,8 +301,7 @@ def run_sweep(
             finished = None if run.run_id in results else _finished_summary(
                 run, out / "runs" / run.run_id)  # fmt: skip
             if finished is not None:
-                results[run.run_id] = {"run_id": run.run_id, "status": finished["status"],
-                                       "error": "", "summary": finished}  # fmt: skip
+                results[run.run_id] = _finished_row(run, finished)
         rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
         write_csv(out / "summary.partial.csv", rows)
         raise
@@ -322,7 +325,7 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
     summary = result["summary"] or {}
     row.update({"seed": run.seed, "status": result["status"], "error": result["error"],
                 "divergence_reason": summary.get("divergence_reason") or "",
-                "divergence_time": summary.get("divergence_time") or "",
+                "divergence_time": _blank_if_none(summary.get("divergence_time")),
                 "scenario_hash": run.scenario_hash})  # fmt: skip
     n = run.scenario.robot.joints
     for key in SCALAR_METRICS:
@@ -332,6 +335,11 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
         for j, value in enumerate(values, start=1):
             row[f"{key}_{j}"] = value
     return row
+
+
+def _blank_if_none(value: Any) -> Any:
+    # not ``value or ""``: a run that diverged at its first step diverged at t = 0.0
+    return "" if value is None else value
 
 
 #: columns of summary.csv that are labels, not metrics

@@ -19,6 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from robtrack.errors import InputError
+from robtrack.lmi.solvers import DEFAULT_MAX_EIGENVALUE
 
 Matrix = list[list[float]]
 Vector = list[float]
@@ -198,7 +199,8 @@ class LMISettings(Strict):
     # (margin ≈ 1e-6), about 20× smaller than the paper's and a much weaker controller.
     objective: Literal["min_trace", "max_margin", "min_condition"] = "max_margin"
     max_eigenvalue: Positive = Field(
-        3.0, description="max_margin's cap λ_max(P) ≤ this: it sets the scale (gain) of P"
+        DEFAULT_MAX_EIGENVALUE,
+        description="max_margin's cap λ_max(P) ≤ this: it sets the scale (gain) of P",
     )
     margin: NonNegative = Field(1e-6, description="strictness: the inequality is ≤ −margin·I")
     allow_violation: bool = Field(False, description="run with a P that violates its inequality")
