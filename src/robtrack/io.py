@@ -133,7 +133,6 @@ def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> No
     ``lzf`` (h5py's fast filter); the time series only, the small datasets stay plain.
     """
     import h5py
-    import yaml
 
     options: dict[str, Any] = {}
     if compression == "gzip":
@@ -152,11 +151,10 @@ def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> No
             ds.attrs["units"] = "1"
             ds.attrs["long_name"] = "the P the controller used"
         _dimension_scales(f, trace)
-        facts = yaml.safe_load(trace.scenario_yaml) if trace.scenario_yaml else {}
-        simulation = facts.get("simulation", {})
+        simulation = trace.scenario.get("simulation", {})
         f.attrs["dt"] = float(simulation.get("dt", float("nan")))
         f.attrs["record_dt"] = float(simulation.get("record_dt", float("nan")))
-        f.attrs["seed"] = int(facts.get("switching", {}).get("seed", -1))
+        f.attrs["seed"] = int(trace.scenario.get("switching", {}).get("seed", -1))
         f.attrs["status"] = "diverged" if trace.diverged else "ok"
         f.attrs["scenario"] = trace.scenario_yaml
         f.attrs["robtrack_version"] = trace.robtrack_version

@@ -62,9 +62,7 @@ def summarize(
     """
     trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
     if final_window is None or transient is None:
-        import yaml
-
-        output = (yaml.safe_load(trace.scenario_yaml) or {}).get("output", {})
+        output = trace.scenario.get("output", {})
         final_window = output.get("final_window", 5.0) if final_window is None else final_window
         transient = output.get("transient", 2.0) if transient is None else transient
     final = trace.time >= t_end - final_window - 1e-12

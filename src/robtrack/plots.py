@@ -109,9 +109,7 @@ def _shading_legend(ax) -> None:
 
 def _facts(trace: Trace) -> dict:
     """The controller and observer of the run (from its resolved scenario)."""
-    import yaml
-
-    tree = yaml.safe_load(trace.scenario_yaml) if trace.scenario_yaml else {}
+    tree = trace.scenario
     return {"controller": tree.get("controller", {}).get("type", ""),
             "observer": tree.get("observer", {}).get("type", "hgo")}  # fmt: skip
 

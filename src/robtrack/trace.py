@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -90,6 +91,13 @@ class Trace:
     divergence_detail: str = ""
     #: what produced the run (robtrack.provenance.run_provenance): overrides, command, code, host
     provenance: dict = field(default_factory=dict)
+
+    @functools.cached_property
+    def scenario(self) -> dict[str, Any]:
+        """The resolved scenario this run came from, as a plain mapping (empty if unknown)."""
+        import yaml
+
+        return (yaml.safe_load(self.scenario_yaml) if self.scenario_yaml else None) or {}
 
     @property
     def joints(self) -> int:
