@@ -34,7 +34,7 @@ MAX_SWITCHES = 10_000_000
 class Strict(BaseModel):
     # strict: no bool-as-number or string-as-number coercion (``t_final: true`` is an error);
     # allow_inf_nan=False: NaN and ±∞ are refused everywhere except where a field allows +∞
-    # (the divergence bounds and the torque limit, documented in docs/interfaces.md).
+    # (the divergence bounds, documented in docs/interfaces.md).
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
