@@ -1,4 +1,8 @@
-"""Regenerate robtrack's generated modules from their tables (see robtrack.codegen)."""
+"""Regenerate robtrack's generated modules from their tables (see robtrack.codegen).
+
+Each module is written as soon as its text is known, in dependency order, so that a module
+being regenerated never needs one that is stale or missing.
+"""
 
 from __future__ import annotations
 

@@ -80,7 +80,7 @@ def test_baseline_laws_match_numpy(
     if limit is not None:
         ref = np.clip(ref, -limit, limit)
     np.testing.assert_allclose(tau, ref, rtol=1e-10, atol=1e-10)
-    assert d_est == 0.0
+    assert d_est.size == 0  # no states of their own
 
 
 @settings(max_examples=100, deadline=None)

@@ -20,6 +20,7 @@ from robtrack import dynamics
 from robtrack.lmi import PAPER_P
 from robtrack.models import MODELS, parameter_table
 from robtrack.scenario import scenario_from_dict
+from robtrack.segments import controller_state_size
 from robtrack.simulation import build_controller, build_plant
 
 POINT_LOADS = [{"masses": [2.0, 0.5, 1.5], "alpha": [0.3, 0.1, 0.2] * 3}]
@@ -172,7 +173,80 @@ def test_controller_contract(kind, t, q, e, s, qd, dqd, ddqd, est):
     )
     tau_ref, d_est_ref = CONTROLLER_REFERENCES[kind](sc, t, q, e, s, qd, dqd, ddqd, est)
     np.testing.assert_allclose(tau, tau_ref, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(d_est, d_est_ref, rtol=1e-9, atol=1e-9)
+    size = controller_state_size(ctl.CONTROLLERS[kind], 2, build_plant(sc).n_theta)
+    assert d_est.shape == (size,)
+    np.testing.assert_allclose(d_est, np.broadcast_to(d_est_ref, (size,)), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("kind", sorted(CONTROLLER_REFERENCES))
+def test_a_controller_declares_its_states_and_builds_them(kind):
+    spec = ctl.CONTROLLERS[kind]
+    sc = two_joint_scenario(kind)
+    m = build_plant(sc).n_theta
+    law = spec.implementation()
+    x0 = law.initial_state(sc.controller, 2, m, np.zeros(2), np.zeros(2))
+    assert x0.shape == (controller_state_size(spec, 2, m),)
+    names = [segment.name for segment in spec.states]
+    assert spec.estimate is None or spec.estimate in names
+    assert callable(getattr(law, spec.law)) and callable(law.build_params)
+    # the state names do not collide with the plant's or an observer's
+    from robtrack.observers import OBSERVERS
+    from robtrack.segments import state_segments
+
+    for observer in OBSERVERS:
+        all_names = [segment.name for segment in state_segments(observer, kind)]
+        assert len(set(all_names)) == len(all_names)
+
+
+def high_gain_numpy(params, state, e, de, ddq, ddqd):
+    kappa1, kappa2, eps, limit = params
+    n = len(e)
+    e_hat1, e_hat2 = state[:n], state[n:]
+    innovation = e - e_hat1
+    d_state = np.concatenate([e_hat2 + kappa1 / eps * innovation, kappa2 / eps**2 * innovation])
+    return np.clip(e_hat2, -limit, limit), d_state
+
+
+def true_velocity_numpy(params, state, e, de, ddq, ddqd):
+    return de, np.concatenate([de, ddq - ddqd])
+
+
+#: observer type → (its scenario section, numpy (ŝ, d state/dt) of (params, state, e, ė, q̈, q̈_d))
+OBSERVER_REFERENCES = {
+    "hgo": ({"type": "hgo", "eps": 0.01, "kappa1": 2.5, "saturation": 4.0}, high_gain_numpy),
+    "none": ({"type": "none"}, true_velocity_numpy),
+}
+
+
+def test_every_registered_observer_has_a_reference():
+    from robtrack.observers import OBSERVERS
+
+    assert set(OBSERVERS) == set(OBSERVER_REFERENCES)
+    kinds = [spec.kind for spec in OBSERVERS.values()]
+    assert len(set(kinds)) == len(kinds)
+
+
+@pytest.mark.parametrize("name", sorted(OBSERVER_REFERENCES))
+@settings(max_examples=30, deadline=None)
+@given(state4=st.lists(state, min_size=4, max_size=4).map(np.array), e=vec2, de=vec2, ddq=vec2,
+       ddqd=vec2)  # fmt: skip
+def test_observer_contract(name, state4, e, de, ddq, ddqd):
+    from robtrack.observers import OBSERVERS
+    from robtrack.observers.evaluate import evaluate_observer
+    from robtrack.simulation import build_observer
+
+    section, reference = OBSERVER_REFERENCES[name]
+    tree = yaml_tree(two_joint_scenario("pd"))
+    tree["observer"] = section
+    sc = scenario_from_dict(tree)
+    obs = build_observer(sc)
+    assert obs.kind == OBSERVERS[name].kind
+    s_hat, d_state = evaluate_observer(obs, state4, e, de, ddq, ddqd)
+    s_ref, d_ref = reference(obs.params, state4, e, de, ddq, ddqd)
+    np.testing.assert_allclose(s_hat, s_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(d_state, d_ref, rtol=1e-12, atol=1e-12)
+    x0 = OBSERVERS[name].implementation().initial_state(sc.observer, 2, e, de)
+    assert x0.shape == (controller_state_size(OBSERVERS[name], 2, 3),)
 
 
 #: disturbance kind → (its scenario term, numpy ω(t) on one joint)

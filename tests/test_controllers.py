@@ -106,11 +106,14 @@ def test_compiled_law_matches_numpy(kind, opts, t, q, e, s, qd, dqd, ddqd, est, 
 
 
 def test_observer_saturation_limits_the_velocity_estimate():
-    from robtrack.observer import HIGH_GAIN, TRUE_VELOCITY, ObserverArrays, estimate_velocity
+    from robtrack.observers import HIGH_GAIN, TRUE_VELOCITY, ObserverArrays
+    from robtrack.observers.evaluate import evaluate_observer
 
     obs = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, 10.0]))
-    out = estimate_velocity(obs, np.array([-50.0, 3.0, 12.0]), np.zeros(3))
+    state = np.concatenate([np.zeros(3), [-50.0, 3.0, 12.0]])
+    out, _ = evaluate_observer(obs, state, np.zeros(3), np.zeros(3))
     np.testing.assert_array_equal(out, [-10.0, 3.0, 10.0])
-    reference = ObserverArrays(TRUE_VELOCITY, obs.params)
+    reference = ObserverArrays(TRUE_VELOCITY, np.zeros(0))
     true_de = np.array([1.0, -2.0, 30.0])
-    np.testing.assert_array_equal(estimate_velocity(reference, np.zeros(3), true_de), true_de)
+    out, _ = evaluate_observer(reference, np.zeros(6), np.zeros(3), true_de)
+    np.testing.assert_array_equal(out, true_de)

@@ -2,7 +2,8 @@
 
 The page's code blocks that start with ``# file: PATH`` are written to PATH, those that start
 with ``# append to: PATH`` are appended to it; then the generated modules are regenerated and a
-pendulum (the new model) tracks under Theorem 1 with a cosine disturbance (the new kind).
+pendulum (the new model) tracks under PID (the new controller, with a state and a setting of
+its own) with a cosine disturbance (the new kind).
 """
 
 from __future__ import annotations
@@ -40,14 +41,18 @@ scenario = scenario_from_dict({
     "initial": {"q": [0.3]},
     "trajectory": {"joints": [{"terms": [{"amplitude": 0.5, "frequency": 1.0}]}]},
     "disturbance": [{"kind": "cosine", "amplitude": 0.5, "frequency": 3.0}],
-    "controller": {"type": "theorem1", "kp": [12.0], "kv": [12.0], "P": "solve"},
+    "controller": {"type": "pid", "kp": [12.0], "kv": [12.0], "ki": 5.0},
     "simulation": {"t_final": 4.0},
 })
 result = robtrack.simulate(scenario)
 omega = result.trace.omega[:, 0]
 assert np.allclose(omega, 0.5 * np.cos(3.0 * result.trace.time))
 error = robtrack.summarize(result, 1.0)["max_abs_error_final"][0]
-assert not result.diverged and error < 0.2, (result.diverged, error)  # from 0.3 rad
+assert not result.diverged and error < 0.1, (result.diverged, error)  # from 0.3 rad
+# the PID's own state is in the closed-loop state after the observer's: ∫e dt
+from robtrack.segments import state_slices
+part = state_slices(1, 2, "hgo", "pid")
+assert part["e_integral"] == slice(4, 5) and result.system.x0.size == 5
 print("ok", error)
 """
 
@@ -70,7 +75,7 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
                     ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
     shutil.copytree(ROOT / "scripts", copy / "scripts")
     steps = blocks((ROOT / "docs" / "extending.md").read_text(encoding="utf-8"))
-    assert [a for a, _, _ in steps] == ["file", "append to", "append to"]
+    assert [a for a, _, _ in steps] == ["file", "append to", "append to", "file", "append to"]
     for action, path, code in steps:
         target = copy / path
         if action == "file":
@@ -85,6 +90,8 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
     assert generate.returncode == 0, generate.stderr
     dispatch = (copy / "src" / "robtrack" / "_model_dispatch.py").read_text(encoding="utf-8")
     assert "pendulum.inertia(" in dispatch
+    laws = (copy / "src" / "robtrack" / "_controller_dispatch.py").read_text(encoding="utf-8")
+    assert "pid.pid(" in laws
     run = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env,
                          timeout=600, cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0 and run.stdout.startswith("ok"), run.stderr[-3000:]

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from robtrack import segments
-from robtrack.closed_loop import state_size
-from robtrack.layout import pack, scratch_offsets, scratch_view
+from robtrack.layout import constants_view, pack, scratch_offsets, scratch_view
+from robtrack.segments import state_size
 
 
 def test_every_generated_module_is_current():
@@ -18,7 +18,10 @@ def test_every_generated_module_is_current():
 
     for path, source in generated_modules().items():
         assert path.read_text(encoding="utf-8") == source(), f"{path.name} is stale"
-    assert {p.name for p in generated_modules()} == {"_scratch.py", "_model_dispatch.py"}
+    assert {p.name for p in generated_modules()} == {
+        "_scratch.py", "_state.py", "_model_dispatch.py", "_observer_dispatch.py",
+        "_controller_dispatch.py",
+    }  # fmt: skip
 
 
 @pytest.mark.parametrize(("n", "m"), [(1, 1), (2, 3), (2, 2), (6, 60)])
@@ -34,23 +37,47 @@ def test_compiled_offsets_follow_the_table(n, m):
     assert all(a[1] <= b[0] for a, b in itertools.pairwise(starts))
 
 
-def test_the_state_table_matches_the_kernel_layout():
-    for n in (1, 2, 7):
-        part = segments.state_slices(n)
-        assert state_size(n) == 4 * n + 1 == max(p.stop for p in part.values())
-        # the compiled right-hand side reads x at these offsets
-        assert [part[k].start for k in ("q", "dq", "e_hat", "de_hat", "estimate")] == [
-            0, n, 2 * n, 3 * n, 4 * n,
-        ]  # fmt: skip
-        x = scratch_offsets(n, 3)
-        assert x.DX - x.X == state_size(n)
+@pytest.mark.parametrize("n", [1, 2, 7])
+def test_the_compiled_state_offsets_follow_the_tables(n):
+    from robtrack._state import state_offsets
+    from robtrack.controllers import CONTROLLERS
+    from robtrack.observers import OBSERVERS
+
+    m = 3
+    for observer, obs in OBSERVERS.items():
+        for controller, ctrl in CONTROLLERS.items():
+            part = segments.state_slices(n, m, observer, controller)
+            compiled = state_offsets(n, m, obs.kind, ctrl.kind)
+            size = state_size(n, m, observer, controller)
+            assert compiled.DIM == size == max(p.stop for p in part.values())
+            assert part["q"] == slice(0, n) and part["dq"] == slice(n, 2 * n)
+            assert compiled.OBSERVER == part[obs.states[0].name].start == 2 * n
+            assert compiled.CONTROLLER == 2 * n + segments.controller_state_size(obs, n, m)
+            if ctrl.estimate is None:
+                assert compiled.ESTIMATE_SIZE == 0
+            else:
+                estimate = part[ctrl.estimate]
+                assert (compiled.ESTIMATE, compiled.ESTIMATE_SIZE) == (
+                    estimate.start, estimate.stop - estimate.start,
+                )  # fmt: skip
+            end = scratch_offsets(n, m).END
+            assert (compiled.X, compiled.DX) == (end, end + size)
+
+
+def test_the_shipped_laws_keep_the_historical_state():
+    # x = [q, q̇, ê1, ê2, estimate] for the adaptive laws, without the estimate for the others
+    part = segments.state_slices(2, 3, "hgo", "theorem1")
+    assert [(k, p.start) for k, p in part.items()] == [
+        ("q", 0), ("dq", 2), ("e_hat", 4), ("de_hat", 6), ("estimate", 8),
+    ]  # fmt: skip
+    assert state_size(2, 3, "hgo", "pd") == 8
 
 
 def test_a_scratch_view_names_every_segment_of_a_packed_run():
     from tests.test_contracts import two_joint_scenario
 
     from robtrack.lmi import PAPER_P
-    from robtrack.observer import HIGH_GAIN, ObserverArrays
+    from robtrack.observers import HIGH_GAIN, ObserverArrays
     from robtrack.signals import ROW_SIZE, DisturbanceArrays, TrajectoryArrays
     from robtrack.simulation import build_controller, build_plant
 
@@ -59,9 +86,13 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
     traj = TrajectoryArrays(np.zeros(2), np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1)))
     dist = DisturbanceArrays(np.zeros((1, ROW_SIZE)), np.zeros((1, 2)))
     observer = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
-    _, w = pack(plant, traj, dist, observer, controller)
+    lay, par, w = pack(plant, traj, dist, observer, controller, state_size=8)
     view = scratch_view(w, 2, plant.n_theta)
-    assert set(view) == {s.name for s in segments.SCRATCH}
+    assert set(view) == {s.name for s in segments.SCRATCH} | {"X", "DX"}
+    assert view["X"].shape == view["DX"].shape == (8,)
+    constants = constants_view(lay, par)
+    np.testing.assert_array_equal(constants["THETA_TABLE"], plant.theta.ravel())
+    np.testing.assert_array_equal(constants["P22"], controller.P22.ravel())
     # what pack() leaves: no time or load cached yet
     assert np.isnan(view["SIGNAL_TIME"][0]) and view["LOAD_ROW"][0] == -1.0
     assert view["MASS"].shape == (4,) and view["W"].shape == (2 * (plant.n_theta + 6),)

@@ -35,7 +35,7 @@ def test_the_kernel_cache_index_is_readable():
 
 def test_the_kernel_cache_key_covers_only_compiled_modules():
     names = {p.name for p in compat_modules()}
-    assert {"kernel.py", "closed_loop.py", "controllers.py", "dynamics.py", "planar2.py"} <= names
+    assert {"kernel.py", "closed_loop.py", "paper.py", "dynamics.py", "planar2.py"} <= names
     assert not {"plots.py", "cli.py", "report.py", "batch.py"} & names
     assert kernel_code_hash() != code_hash()
 

@@ -15,11 +15,8 @@ class ScratchOffsets(NamedTuple):
 
     Q: int
     DQ: int
-    E_HAT1: int
-    E_HAT2: int
-    D_E_HAT1: int
-    D_E_HAT2: int
     THETA: int
+    NOMINAL_THETA: int
     ALPHA: int
     QD: int
     DQD: int
@@ -47,8 +44,6 @@ class ScratchOffsets(NamedTuple):
     BOUNDARY_TIME: int
     BOUNDARY: int
     LOAD_ROW: int
-    X: int
-    DX: int
     MODEL_AUX: int
     END: int
 
@@ -64,41 +59,36 @@ def scratch_offsets(n, m):
     o0 = 0
     o1 = o0 + n  # Q
     o2 = o1 + n  # DQ
-    o3 = o2 + n  # E_HAT1
-    o4 = o3 + n  # E_HAT2
-    o5 = o4 + n  # D_E_HAT1
-    o6 = o5 + n  # D_E_HAT2
-    o7 = o6 + m  # THETA
-    o8 = o7 + 3 * n  # ALPHA
-    o9 = o8 + n  # QD
-    o10 = o9 + n  # DQD
-    o11 = o10 + n  # DDQD
-    o12 = o11 + n  # E
-    o13 = o12 + n  # DE
-    o14 = o13 + n  # S_HAT
-    o15 = o14 + n  # DDQ
-    o16 = o15 + n  # FRICTION
-    o17 = o16 + n  # GRAVITY
-    o18 = o17 + n  # RHS
-    o19 = o18 + n * n  # MASS
-    o20 = o19 + n * n  # CORIOLIS
-    o21 = o20 + n  # Z
-    o22 = o21 + n  # V
-    o23 = o22 + n  # DQ_HAT
-    o24 = o23 + n  # ROBUST
-    o25 = o24 + n * p  # W
-    o26 = o25 + n  # Y
-    o27 = o26 + n  # U
-    o28 = o27 + p  # PSI_T_Z
-    o29 = o28 + n  # TAU
-    o30 = o29 + n  # OMEGA
-    o31 = o30 + 1  # SIGNAL_TIME
-    o32 = o31 + 1  # BOUNDARY_TIME
-    o33 = o32 + 1  # BOUNDARY
-    o34 = o33 + 1  # LOAD_ROW
-    o35 = o34 + 4 * n + 1  # X
-    o36 = o35 + 4 * n + 1  # DX
-    o37 = o36 + MODEL_AUX_SIZE  # MODEL_AUX
+    o3 = o2 + m  # THETA
+    o4 = o3 + m  # NOMINAL_THETA
+    o5 = o4 + 3 * n  # ALPHA
+    o6 = o5 + n  # QD
+    o7 = o6 + n  # DQD
+    o8 = o7 + n  # DDQD
+    o9 = o8 + n  # E
+    o10 = o9 + n  # DE
+    o11 = o10 + n  # S_HAT
+    o12 = o11 + n  # DDQ
+    o13 = o12 + n  # FRICTION
+    o14 = o13 + n  # GRAVITY
+    o15 = o14 + n  # RHS
+    o16 = o15 + n * n  # MASS
+    o17 = o16 + n * n  # CORIOLIS
+    o18 = o17 + n  # Z
+    o19 = o18 + n  # V
+    o20 = o19 + n  # DQ_HAT
+    o21 = o20 + n  # ROBUST
+    o22 = o21 + n * p  # W
+    o23 = o22 + n  # Y
+    o24 = o23 + n  # U
+    o25 = o24 + p  # PSI_T_Z
+    o26 = o25 + n  # TAU
+    o27 = o26 + n  # OMEGA
+    o28 = o27 + 1  # SIGNAL_TIME
+    o29 = o28 + 1  # BOUNDARY_TIME
+    o30 = o29 + 1  # BOUNDARY
+    o31 = o30 + 1  # LOAD_ROW
+    o32 = o31 + MODEL_AUX_SIZE  # MODEL_AUX
     return ScratchOffsets(
         o0,
         o1,
@@ -133,9 +123,4 @@ def scratch_offsets(n, m):
         o30,
         o31,
         o32,
-        o33,
-        o34,
-        o35,
-        o36,
-        o37,
     )

@@ -1,7 +1,8 @@
-"""Right-hand side of the whole closed loop: plant + observer + controller + adaptation.
+"""Right-hand side of the whole closed loop: plant + observer + controller.
 
-State layout, for n joints: x = [q (n), q̇ (n), ê1 (n), ê2 (n), estimate (1)], size 4n + 1.
-The plant is the switched model (4), M_σ(q) q̈ + C_σ(q, q̇) q̇ + G_σ(q) + F_σ(q̇) = τ + ω(t).
+The closed-loop state is x = [q (n), q̇ (n), the observer's states, the controller's states]
+(:mod:`robtrack.segments`; each observer and controller declares its own). The plant is the
+switched model (4), M_σ(q) q̈ + C_σ(q, q̇) q̇ + G_σ(q) + F_σ(q̇) = τ + ω(t).
 """
 
 from __future__ import annotations
@@ -11,11 +12,11 @@ from typing import NamedTuple
 import numpy as np
 
 from robtrack import layout as L  # noqa: N812
-from robtrack import segments
+from robtrack._controller_dispatch import control_law
 from robtrack._jit import jit
-from robtrack.controllers import control_law
+from robtrack._observer_dispatch import observer_rhs, velocity_estimate
+from robtrack._state import state_offsets
 from robtrack.dynamics import coriolis, friction, gravity, inertia, solve_spd
-from robtrack.observer import TRUE_VELOCITY, observer_rhs, velocity_estimate
 from robtrack.signals import desired_into, disturbance_into
 
 
@@ -28,43 +29,36 @@ class Plant(NamedTuple):
     alpha: np.ndarray  # (N, 3n)
 
 
-def state_size(n: int) -> int:
-    """Length of the closed-loop state for n joints (robtrack.segments.STATE)."""
-    return segments.state_size(n)
-
-
 @jit
-def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
+def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
-    ``lay`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
-    read from w[lay[X]] and dx/dt written to w[lay[DX]]. Also leaves the applied torque τ [N·m]
-    and the disturbance ω [N·m] at (t, x) in w[lay[TAU]], w[lay[OMEGA]].
+    ``lay``, ``par`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
+    read from the scratch's stage state and dx/dt written after it
+    (:func:`robtrack._state.state_offsets`). Also leaves the applied torque τ [N·m] and the
+    disturbance ω [N·m] at (t, x) in the scratch's TAU and OMEGA.
     Returns False if M(q) is not positive definite (a broken model), True otherwise.
     """
     o = L.scratch_offsets(n, m)
-    q, dq, e_hat1, e_hat2 = o.Q, o.DQ, o.E_HAT1, o.E_HAT2
-    qd, dqd, ddqd, e, de = o.QD, o.DQD, o.DDQD, o.E, o.DE
+    s = state_offsets(n, m, obs_kind, ctrl_kind)
+    q, dq, qd, dqd, ddqd, e, de = o.Q, o.DQ, o.QD, o.DQD, o.DDQD, o.E, o.DE
     theta, alpha = o.THETA, o.ALPHA
-    x, dx = o.X, o.DX
+    x, dx = s.X, s.DX
     for j in range(n):
         w[q + j] = w[x + j]
         w[dq + j] = w[x + n + j]
-        w[e_hat1 + j] = w[x + 2 * n + j]
-        w[e_hat2 + j] = w[x + 3 * n + j]
-    estimate = w[x + 4 * n]
     if w[o.LOAD_ROW] != load_index:
         for k in range(m):
-            w[theta + k] = w[lay[L.THETA_TABLE] + load_index * m + k]
+            w[theta + k] = par[lay[L.THETA_TABLE] + load_index * m + k]
         for k in range(3 * n):
-            w[alpha + k] = w[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
+            w[alpha + k] = par[lay[L.ALPHA_TABLE] + load_index * 3 * n + k]
         w[o.LOAD_ROW] = load_index
 
     if w[o.SIGNAL_TIME] != t:
         desired_into(
             n,
             lay[L.N_TRAJ_TERMS],
-            w,
+            par,
             lay[L.TRAJ_OFFSET],
             lay[L.TRAJ_AMPLITUDE],
             lay[L.TRAJ_FREQUENCY],
@@ -76,14 +70,16 @@ def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
             ddqd,
         )
         disturbance_into(
-            n, lay[L.N_DIST_TERMS], w, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, o.OMEGA
+            n, lay[L.N_DIST_TERMS], par, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, o.OMEGA
         )
         w[o.SIGNAL_TIME] = t
     for j in range(n):
         w[e + j] = w[q + j] - w[qd + j]
         w[de + j] = w[dq + j] - w[dqd + j]
-    velocity_estimate(obs_kind, w, lay[L.OBS_PARAMS], w, e_hat2, de, o.S_HAT, n)
-    d_estimate = control_law(lay, t, w, estimate, n, m, model, ctrl_kind, load_index)
+    obs_params = lay[L.OBS_PARAMS]
+    velocity_estimate(obs_kind, par, obs_params, w, x + s.OBSERVER, n, m)
+    control_law(ctrl_kind, lay, par, w, t, n, m, model, load_index, x + s.CONTROLLER,
+                dx + s.CONTROLLER)  # fmt: skip
 
     mass, cor, gravity_, friction_, rhs, ddq = (
         o.MASS, o.CORIOLIS, o.GRAVITY, o.FRICTION, o.RHS, o.DDQ,
@@ -104,16 +100,5 @@ def closed_loop_rhs(t, load_index, lay, w, n, m, model, obs_kind, ctrl_kind):
     for j in range(n):
         w[dx + j] = w[dq + j]
         w[dx + n + j] = w[ddq + j]
-    if obs_kind == TRUE_VELOCITY:
-        # The reference "observer" copies the true error so its recorded states are exact.
-        for j in range(n):
-            w[dx + 2 * n + j] = w[de + j]
-            w[dx + 3 * n + j] = w[ddq + j] - w[ddqd + j]
-    else:
-        d1, d2 = o.D_E_HAT1, o.D_E_HAT2
-        observer_rhs(w, lay[L.OBS_PARAMS], w, e, e_hat1, e_hat2, d1, d2, n)
-        for j in range(n):
-            w[dx + 2 * n + j] = w[d1 + j]
-            w[dx + 3 * n + j] = w[d2 + j]
-    w[dx + 4 * n] = d_estimate
+    observer_rhs(obs_kind, par, obs_params, w, x + s.OBSERVER, dx + s.OBSERVER, n, m)
     return ok

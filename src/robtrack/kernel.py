@@ -1,14 +1,20 @@
-"""The simulation kernel: one compiled fixed-step classical RK4 loop over the closed loop.
+"""The simulation kernel: one compiled fixed-step explicit Runge–Kutta loop over the closed loop.
 
-The active load is constant over each step; switches happen at grid instants (right-continuous
-σ). Samples are recorded every ``stride`` steps, with the torque and disturbance evaluated at the
-recorded state (the first RK4 stage, so recording costs nothing extra).
+Its parts, in the order of the loop:
 
-Divergence is judged at every step, on the first stage's evaluation (so it costs a few
-comparisons): the run stops at the first instant whose state is non-finite, whose mass matrix is
-not positive definite, or where |q_j|, |e_j|, |τ_j| or the estimate passes its bound. That
-instant is recorded as the trace's last sample (unless the state is non-finite), so the partial
-trace shows the violation, and its reason code (:data:`DIVERGENCE_REASONS`) is returned.
+- the stage loop, driven by a Butcher tableau (:data:`TABLEAU`: classical RK4);
+- events: load switches (the active load is constant over each step; switches happen at grid
+  instants, right-continuous σ), and divergence: the run stops at the first instant whose state
+  is non-finite, whose mass matrix is not positive definite (at any stage), or where |q_j|,
+  |e_j|, |τ_j| or the controller's estimate passes its bound, judged at every step on the first
+  stage's evaluation (so it costs a few comparisons), its reason code
+  (:data:`DIVERGENCE_REASONS`) returned;
+- the recording policy: every ``stride`` steps, plus the instant that ended a diverged run
+  (unless its state is non-finite), so the partial trace shows the violation, with the torque
+  and disturbance evaluated at the recorded state (the first stage, so recording costs nothing).
+
+The parts are written out in one function: as separate ``inline="always"`` functions they
+measured 9 % slower on case 1 (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -21,11 +27,20 @@ from numba import literally
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import jit
 from robtrack._numba_compat import cached_on_disk, literal_entry_point
+from robtrack._state import state_offsets
 from robtrack.closed_loop import closed_loop_rhs
 
-#: classical RK4: stage times c_s and weights b_s
-_RK4_C = (0.0, 0.5, 0.5, 1.0)
-_RK4_B = (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0)
+#: the explicit Runge–Kutta tableau of the stage loop: nodes c, the sub-diagonal of A (stage s's
+#: state is x + dt a_s k_{s−1}; a_0 is unused) and the weights b. Classical RK4 (fourth order,
+#: checked in tests/test_kernel.py). A sub-diagonal A (RK4's, the midpoint rule's, Heun's) needs
+#: one stage state and one running sum; a general A would keep every stage's derivative.
+TABLEAU = (
+    (0.0, 0.5, 0.5, 1.0),
+    (0.0, 0.5, 0.5, 1.0),
+    (1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0),
+)
+_C, _A, _B = TABLEAU
+_STAGES = len(_B)
 
 #: the kernel's divergence codes (0: none), by what stopped the run
 NO_DIVERGENCE, NON_FINITE, MASS_NOT_PD, POSITION, ERROR, TORQUE, ESTIMATE = range(7)
@@ -51,6 +66,7 @@ def integrate(
     switch_steps,
     switch_loads,
     lay,
+    par,
     w,
     bounds,
     n,
@@ -59,20 +75,20 @@ def integrate(
     obs_kind,
     ctrl_kind,
 ):
-    """Run the closed loop from x0 for ``n_steps`` RK4 steps of ``dt`` [s].
+    """Run the closed loop from x0 for ``n_steps`` RK steps of ``dt`` [s].
 
-    ``lay``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
+    ``lay``, ``par``, ``w`` are the packed run (:func:`robtrack.layout.pack`); σ starts at
     ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``. ``bounds`` are
     the divergence bounds on |q_j| [rad], |e_j| [rad], |τ_j| [N·m] and |estimate| (in the order
-    of :data:`BOUND_NAMES`). The number of
-    joints ``n``, of rigid-body parameters ``m``, the ``model`` id and the observer's and
-    controller's kinds are compile-time constants: numba compiles one kernel per combination
-    (cached on disk), every small loop is unrolled and unused branches vanish.
+    of :data:`BOUND_NAMES`). The number of joints ``n``, of rigid-body parameters ``m``, the
+    ``model`` id and the observer's and controller's kinds are compile-time constants: numba
+    compiles one kernel per combination (cached on disk), every small loop is unrolled and
+    unused branches vanish.
 
     Returns
     -------
     times : (R,) recording instants [s]
-    states : (R, 4n + 1) closed-loop states
+    states : (R, dim) closed-loop states
     desired : (R, n) q_d
     torques, disturbances : (R, n) τ and ω [N·m]
     loads : (R,) σ, 1-based
@@ -81,29 +97,29 @@ def integrate(
     reason : int
         0, or the divergence code (:data:`DIVERGENCE_REASONS`) of the instant that ended it
     """
-    o = L.scratch_offsets(n, m)
     literally(n)
     literally(m)
     literally(model)
     literally(obs_kind)
     literally(ctrl_kind)
-    dim = x0.shape[0]
-    tau, omega, qd, e = o.TAU, o.OMEGA, o.QD, o.E
-    position_bound, error_bound = bounds[0], bounds[1]
-    torque_bound, estimate_bound = bounds[2], bounds[3]
+    o = L.scratch_offsets(n, m)
+    s = state_offsets(n, m, obs_kind, ctrl_kind)
+    dim = s.DIM
+    xs, dx = s.X, s.DX  # the stage state and its derivative live in w
     # one more than the regular samples: a divergence between two of them is recorded too
     n_rec = n_steps // stride + 2
     times = np.empty(n_rec)
     states = np.empty((n_rec, dim))
-    desired_rec = np.empty((n_rec, n))
+    desired = np.empty((n_rec, n))
     torques = np.empty((n_rec, n))
     disturbances = np.empty((n_rec, n))
     loads = np.empty(n_rec, dtype=np.int64)
 
     x = x0.copy()
-    increment = np.empty(dim)
-    xs, dx = o.X, o.DX  # the stage state and its derivative live in w
-
+    increment = np.empty(dim)  # Σ_s b_s k_s
+    tau, omega, qd, e = o.TAU, o.OMEGA, o.QD, o.E
+    position_bound, error_bound = bounds[0], bounds[1]
+    torque_bound, estimate_bound = bounds[2], bounds[3]
     load = initial_load
     next_switch = 0
     n_switches = switch_steps.shape[0]
@@ -112,6 +128,7 @@ def integrate(
     reason = NO_DIVERGENCE
     for k in range(n_steps + 1):
         t = k * dt
+        # event: load switches due at this step (σ is right-continuous)
         while next_switch < n_switches and switch_steps[next_switch] <= k:
             load = switch_loads[next_switch]
             next_switch += 1
@@ -119,15 +136,14 @@ def integrate(
         for i in range(dim):
             w[xs + i] = x[i]
             increment[i] = 0.0
-        for stage in range(4):
-            # Stage 4's time is computed as the next step's, so the time-signal cache hits.
-            t_stage = (k + 1) * dt if stage == 3 else t + _RK4_C[stage] * dt
-            mass_ok = closed_loop_rhs(t_stage, row, lay, w, n, m, model, obs_kind, ctrl_kind)
-            if not mass_ok:
-                reason = MASS_NOT_PD
+        for stage in range(_STAGES):
+            # A stage at c = 1 takes the next step's time exactly, so the time-signal cache hits.
+            t_stage = (k + 1) * dt if _C[stage] == 1.0 else t + _C[stage] * dt
+            if not closed_loop_rhs(t_stage, row, lay, par, w, n, m, model, obs_kind, ctrl_kind):
+                reason = MASS_NOT_PD  # event: at any stage
                 break
             if stage == 0:
-                # The first stage is evaluated at the state x(t): judge it, then record τ and ω.
+                # event: divergence, judged on the first stage (evaluated at the state x(t))
                 for i in range(dim):
                     if not math.isfinite(x[i]):
                         reason = NON_FINITE
@@ -139,23 +155,27 @@ def integrate(
                             reason = ERROR
                         elif abs(w[tau + j]) > torque_bound:
                             reason = TORQUE
-                    if reason == NO_DIVERGENCE and abs(x[4 * n]) > estimate_bound:
-                        reason = ESTIMATE
+                    if reason == NO_DIVERGENCE:
+                        for i in range(s.ESTIMATE, s.ESTIMATE + s.ESTIMATE_SIZE):
+                            if abs(x[i]) > estimate_bound:
+                                reason = ESTIMATE
+                # recording policy: every stride steps, and the instant that ended the run
                 if (k % stride == 0 or reason != NO_DIVERGENCE) and reason != NON_FINITE:
                     times[i_rec] = t
                     for i in range(dim):
                         states[i_rec, i] = x[i]
                     for j in range(n):
-                        desired_rec[i_rec, j] = w[qd + j]
+                        desired[i_rec, j] = w[qd + j]
                         torques[i_rec, j] = w[tau + j]
                         disturbances[i_rec, j] = w[omega + j]
                     loads[i_rec] = load
                     i_rec += 1
                 if k == n_steps or reason != NO_DIVERGENCE:
                     break
-            weight = _RK4_B[stage]
-            if stage < 3:
-                advance = _RK4_C[stage + 1] * dt
+            weight = _B[stage]
+            if stage + 1 < _STAGES:
+                # the next stage's state x + dt a_{s+1} k_s (the tableau is sub-diagonal)
+                advance = _A[stage + 1] * dt
                 for i in range(dim):
                     increment[i] += weight * w[dx + i]
                     w[xs + i] = x[i] + advance * w[dx + i]
@@ -170,7 +190,7 @@ def integrate(
     return (
         times[:i_rec],
         states[:i_rec],
-        desired_rec[:i_rec],
+        desired[:i_rec],
         torques[:i_rec],
         disturbances[:i_rec],
         loads[:i_rec],

@@ -176,12 +176,21 @@ class Switching(Strict):
 class Observer(Strict):
     """The high-gain observer (10); ``none`` feeds the true velocity (non-realizable)."""
 
-    type: Literal["hgo", "none"] = "hgo"
+    type: str = Field("hgo", description="an observer of robtrack.observers.OBSERVERS")
     kappa1: Positive = 2.0
     kappa2: Positive = 1.0
     eps: Positive = Field(0.005, description="[s]")
     saturation: Positive | None = Field(None, description="L [rad/s] of ŝ = sat_L(ê2)")
     initial: Literal["measured", "zero"] = Field("measured", description="ê1(0) = e(0) or 0")
+
+    @model_validator(mode="after")
+    def _check_type(self) -> Observer:
+        from robtrack.observers import OBSERVERS
+
+        if self.type not in OBSERVERS:
+            known = ", ".join(OBSERVERS)
+            raise ValueError(f"type: unknown observer {self.type!r}; known: {known}")
+        return self
 
 
 class LMISettings(Strict):
@@ -206,8 +215,9 @@ class LMISettings(Strict):
     allow_violation: bool = Field(False, description="run with a P that violates its inequality")
 
 
-class Controller(Strict):
-    """Control law and its gains (defaults: the paper's values)."""
+class SharedController(Strict):
+    """Control law and its gains (defaults: the paper's values): the keys several laws share;
+    :class:`Controller` adds each registered law's own (robtrack.controllers.Setting)."""
 
     type: str = Field("theorem1", description="a controller of robtrack.controllers.CONTROLLERS")
     kp: float | Vector | Matrix = Field(
@@ -244,7 +254,7 @@ class Controller(Strict):
     )
 
     @model_validator(mode="after")
-    def _check_type_and_hinf(self) -> Controller:
+    def _check_type_and_hinf(self) -> SharedController:
         from robtrack.controllers import CONTROLLERS
 
         if self.type not in CONTROLLERS:
@@ -256,6 +266,36 @@ class Controller(Strict):
                 f"gamma_h**2 = {self.gamma_h**2:g}"
             )
         return self
+
+
+def _setting_field(law: str, key: str, setting: Any) -> tuple[Any, Any]:
+    """A registered law's own key (robtrack.controllers.Setting) as a pydantic field."""
+    annotation: Any = type(setting.default)
+    constraints: dict[str, float] = {}
+    if setting.minimum is not None:
+        constraints["gt" if setting.exclusive else "ge"] = setting.minimum
+    return annotation, Field(setting.default, description=f"{law}: {setting.description}",
+                             **constraints)  # fmt: skip
+
+
+def _controller_model() -> type[SharedController]:
+    """:class:`SharedController` plus every registered law's own keys (each key once)."""
+    from pydantic import create_model
+
+    from robtrack.controllers import CONTROLLERS
+
+    fields: dict[str, tuple[Any, Any]] = {}
+    for law, spec in CONTROLLERS.items():
+        for key, setting in spec.settings.items():
+            if key in SharedController.model_fields or key in fields:
+                raise TypeError(f"controller {law!r}: setting {key!r} is declared twice")
+            fields[key] = _setting_field(law, key, setting)
+    model = create_model("Controller", __base__=SharedController, **fields)  # type: ignore[call-overload]
+    model.__doc__ = SharedController.__doc__
+    return model
+
+
+Controller = _controller_model()
 
 
 class Simulation(Strict):
@@ -381,8 +421,12 @@ class Scenario(Strict):
         sim = self.simulation
         n = self.robot.joints
         samples = sim.t_final / sim.record_dt + 2
-        # time, σ, state (4n + 1), q_d, τ, ω: 7n + 3 float64 per sample
-        megabytes = samples * (7 * n + 3) * 8 / 1e6
+        # time, σ, the state, q_d, τ, ω: float64 per sample; the state's size with m ≤ 10n
+        # rigid-body parameters (10 per link at most)
+        from robtrack.segments import state_size
+
+        state = state_size(n, 10 * n, self.observer.type, self.controller.type)
+        megabytes = samples * (state + 3 * n + 2) * 8 / 1e6
         if megabytes > sim.max_memory_mb:
             raise ValueError(
                 f"simulation: the trace of {samples:.4g} samples would need {megabytes:.4g} MB, "

@@ -2,25 +2,30 @@
 
 Each segment has a name, a size (an expression in n, the number of joints, m, the number of
 rigid-body parameters, and p = m + 3n, the regressor's columns), a role and what it holds, with
-units. Everything else is derived from these two tables:
+units. The closed-loop state is x = [q, q̇, the observer's states, the controller's states]: the
+plant's part is :data:`PLANT_STATE`, the others are declared by the observer's and the
+controller's registry entries. Everything else is derived from these tables:
 
 - the state's size and slices (:func:`state_size`, :func:`state_slices`), used to build x(0) and
   to unpack the recorded states into a trace;
-- the scratch offsets the compiled code reads, generated into :mod:`robtrack._scratch` by
-  ``python scripts/generate.py`` (a test fails while the generated module is stale), so
-  that n and m stay compile-time constants and every offset folds to a number in the hot loop;
+- the compiled state offsets (generated into :mod:`robtrack._state` by
+  ``python scripts/generate.py``) and the scratch offsets (generated into
+  :mod:`robtrack._scratch`); a test fails while a generated module is stale. n, m and the kinds
+  stay compile-time constants, so every offset folds to a number in the hot loop;
 - readable debug views of a packed scratch array (:func:`robtrack.layout.scratch_view`).
 
-Roles: ``stage`` (the RK4 stage's state and its derivative), ``input`` (the stage state copied
+The scratch ``w`` is the :data:`SCRATCH` segments, then the RK stage state ``X`` and its time
+derivative ``DX`` (one state's length each). Roles: ``input`` (the stage state's q, q̇ copied
 apart, and the active load's parameters), ``signal`` (time signals, cached with the time they
 were evaluated at), ``work`` (intermediate results of one evaluation), ``output`` (what the
 kernel records besides the state), ``cache`` (cache keys: a time, a load row) and ``model``
-(scratch a model keeps, e.g. a cosine).
+(scratch a model keeps, e.g. a cosine). The run's constants live in a separate array
+(:mod:`robtrack.layout`).
 """
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 
 class Segment(NamedTuple):
@@ -32,24 +37,20 @@ class Segment(NamedTuple):
     holds: str
 
 
-#: x = [q, q̇, ê1, ê2, estimate]: the closed loop's state, in this order
-STATE: tuple[Segment, ...] = (
+#: the plant's part of the closed-loop state x = [q, q̇, observer states, controller states]; the
+#: observer's and the controller's states are declared by their registry entries
+#: (robtrack.observers.OBSERVERS, robtrack.controllers.CONTROLLERS)
+PLANT_STATE: tuple[Segment, ...] = (
     Segment("q", "n", "state", "joint positions q [rad]"),
     Segment("dq", "n", "state", "joint velocities q̇ [rad/s]"),
-    Segment("e_hat", "n", "state", "observer state ê1, estimating e = q − q_d [rad]"),
-    Segment("de_hat", "n", "state", "observer state ê2, estimating ė [rad/s]"),
-    Segment("estimate", "1", "state", "the adaptive scalar φ̂ (Theorem 1) or Ŷ (Theorem 2)"),
 )
 
 #: the scratch of one right-hand-side evaluation, in this order; one meaning per segment
 SCRATCH: tuple[Segment, ...] = (
     Segment("Q", "n", "input", "q [rad] of the stage state"),
     Segment("DQ", "n", "input", "q̇ [rad/s] of the stage state"),
-    Segment("E_HAT1", "n", "input", "ê1 [rad] of the stage state"),
-    Segment("E_HAT2", "n", "input", "ê2 [rad/s] of the stage state"),
-    Segment("D_E_HAT1", "n", "work", "dê1/dt [rad/s]"),
-    Segment("D_E_HAT2", "n", "work", "dê2/dt [rad/s²]"),
     Segment("THETA", "m", "input", "θ of the active load"),
+    Segment("NOMINAL_THETA", "m", "input", "θ of a nominal-model law's load"),
     Segment("ALPHA", "3 * n", "input", "friction α of the active load"),
     Segment("QD", "n", "signal", "q_d(t) [rad]"),
     Segment("DQD", "n", "signal", "q̇_d(t) [rad/s]"),
@@ -77,29 +78,47 @@ SCRATCH: tuple[Segment, ...] = (
     Segment("BOUNDARY_TIME", "1", "cache", "the time [s] b(t) was evaluated at (NaN: none)"),
     Segment("BOUNDARY", "1", "signal", "the boundary layer b(t)"),
     Segment("LOAD_ROW", "1", "cache", "the load row θ and α were copied from (−1: none)"),
-    Segment("X", "4 * n + 1", "stage", "the RK4 stage state"),
-    Segment("DX", "4 * n + 1", "stage", "its time derivative"),
     Segment("MODEL_AUX", "MODEL_AUX_SIZE", "model", "a model's own scratch (NaN until used)"),
 )
 
 
 def _size(expression: str, n: int, m: int) -> int:
-    from robtrack.dynamics import MODEL_AUX_SIZE
+    names = {"n": n, "m": m, "p": m + 3 * n}
+    if "MODEL_AUX_SIZE" in expression:  # the only size that needs the compiled models
+        from robtrack.dynamics import MODEL_AUX_SIZE
 
-    names = {"n": n, "m": m, "p": m + 3 * n, "MODEL_AUX_SIZE": MODEL_AUX_SIZE}
+        names["MODEL_AUX_SIZE"] = MODEL_AUX_SIZE
     return int(eval(expression, {"__builtins__": {}}, names))  # a size of the tables above
 
 
-def state_size(n: int) -> int:
-    """Length of the closed-loop state for n joints."""
-    return sum(_size(s.size, n, 0) for s in STATE)
+def _specs(observer: str, controller: str) -> tuple[Any, Any]:
+    from robtrack.controllers import CONTROLLERS
+    from robtrack.observers import OBSERVERS
+
+    return OBSERVERS[observer], CONTROLLERS[controller]
 
 
-def state_slices(n: int) -> dict[str, slice]:
+def state_segments(observer: str, controller: str) -> tuple[Segment, ...]:
+    """The closed-loop state's segments for this observer and controller type, in order."""
+    obs, ctrl = _specs(observer, controller)
+    return PLANT_STATE + obs.states + ctrl.states
+
+
+def controller_state_size(spec: Any, n: int, m: int) -> int:
+    """Length of one controller's (or observer's) own states."""
+    return sum(_size(s.size, n, m) for s in spec.states)
+
+
+def state_size(n: int, m: int, observer: str, controller: str) -> int:
+    """Length of the closed-loop state."""
+    return sum(_size(s.size, n, m) for s in state_segments(observer, controller))
+
+
+def state_slices(n: int, m: int, observer: str, controller: str) -> dict[str, slice]:
     """Each state segment's slice of x, by name."""
     slices, offset = {}, 0
-    for segment in STATE:
-        size = _size(segment.size, n, 0)
+    for segment in state_segments(observer, controller):
+        size = _size(segment.size, n, m)
         slices[segment.name] = slice(offset, offset + size)
         offset += size
     return slices
@@ -153,4 +172,80 @@ def scratch_source() -> str:
     lines.append("    return ScratchOffsets(")
     lines += [f"        o{i}," for i in range(len(names) + 1)]
     lines.append("    )")
+    return "\n".join(lines) + "\n"
+
+
+def _sum(segments: tuple[Segment, ...]) -> str:
+    # parentheses only where needed, so that the generated module is already ruff-formatted
+    parts = [s.size if s.size.isidentifier() or s.size.isdigit() else f"({s.size})"
+             for s in segments]  # fmt: skip
+    return " + ".join(parts) or "0"
+
+
+def state_source() -> str:
+    """The text of :mod:`robtrack._state`, generated from the state tables and the registries."""
+    from robtrack.codegen import UNKNOWN_ID
+    from robtrack.controllers import CONTROLLERS
+    from robtrack.observers import OBSERVERS
+
+    lines = [
+        '"""Closed-loop state offsets: GENERATED from robtrack.segments.PLANT_STATE and the',
+        "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS by",
+        "``python scripts/generate.py``. Do not edit; edit the tables and regenerate.",
+        '"""',
+        "",
+        "from __future__ import annotations",
+        "",
+        "from typing import NamedTuple",
+        "",
+        "from robtrack._jit import jit",
+        "from robtrack._scratch import scratch_offsets",
+        "",
+        "",
+        "class StateOffsets(NamedTuple):",
+        '    """Where each part of the closed-loop state x lives."""',
+        "",
+        "    DIM: int  # the state's length",
+        "    OBSERVER: int  # the observer's states start here in x",
+        "    CONTROLLER: int  # the controller's states start here in x",
+        "    ESTIMATE: int  # the state judged by the estimate bound starts here in x",
+        "    ESTIMATE_SIZE: int  # its length (0: the controller has none)",
+        "    X: int  # the stage state's offset in the scratch w",
+        "    DX: int  # its time derivative's offset in w",
+        "",
+        "",
+        "@jit",
+        "def state_offsets(n, m, obs_kind, ctrl_kind):",
+        '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
+        '    compile-time constants in the kernel, so every offset folds to a number)."""',
+        "    p = m + 3 * n  # noqa: F841 - sizes may use it",
+    ]
+    for i, (name, spec) in enumerate(sorted(OBSERVERS.items(), key=lambda i: i[1].kind)):
+        keyword = "if" if i == 0 else "elif"
+        lines += [f"    {keyword} obs_kind == {spec.kind}:  # {name}",
+                  f"        observer_size = {_sum(spec.states)}"]  # fmt: skip
+    lines += ["    else:", f'        raise ValueError("{UNKNOWN_ID.format("observer")}")']
+    for i, (name, spec) in enumerate(sorted(CONTROLLERS.items(), key=lambda i: i[1].kind)):
+        keyword = "if" if i == 0 else "elif"
+        names = [s.name for s in spec.states]
+        if spec.estimate is None:
+            estimate, estimate_size = "0", "0"
+        else:
+            at = names.index(spec.estimate)
+            estimate = _sum(spec.states[:at])
+            estimate_size = spec.states[at].size
+        lines += [f"    {keyword} ctrl_kind == {spec.kind}:  # {name}",
+                  f"        controller_size = {_sum(spec.states)}",
+                  f"        estimate = {estimate}",
+                  f"        estimate_size = {estimate_size}"]  # fmt: skip
+    lines += ["    else:", f'        raise ValueError("{UNKNOWN_ID.format("controller")}")']
+    lines += [
+        f"    observer = {_sum(PLANT_STATE)}",
+        "    controller = observer + observer_size",
+        "    dim = controller + controller_size",
+        "    end = scratch_offsets(n, m).END",
+        "    return StateOffsets(",
+        "        dim, observer, controller, controller + estimate, estimate_size, end, end + dim",
+        "    )",
+    ]
     return "\n".join(lines) + "\n"

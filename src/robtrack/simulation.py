@@ -17,15 +17,15 @@ import numpy as np
 
 from robtrack import __version__
 from robtrack import controllers as ctl
-from robtrack import observer as obsmod
-from robtrack.closed_loop import Plant, state_size
+from robtrack import observers as obsmod
+from robtrack.closed_loop import Plant
 from robtrack.errors import InputError
 from robtrack.layout import pack
 from robtrack.lmi import PResult, as_matrix
 from robtrack.models import get_model, parameter_table
 from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
-from robtrack.segments import state_slices
+from robtrack.segments import state_size, state_slices
 from robtrack.signals import (
     ROW_SIZE,
     DisturbanceArrays,
@@ -170,26 +170,15 @@ def run_notes(scenario: Scenario, p_check: PResult | None) -> list[str]:
 
 
 def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.ControllerArrays:
+    """The controller's arrays: the shared gains, M0 and P's blocks, and the law's own params."""
     c = scenario.controller
     n = scenario.robot.joints
+    spec = ctl.CONTROLLERS[c.type]
     M0 = np.eye(n) if c.M0 == "identity" else as_matrix(c.M0, n)
-    params = np.zeros(ctl.N_PARAMS)
-    params[ctl.GAMMA] = c.gamma
-    params[ctl.DELTA] = c.delta
-    params[ctl.UPSILON] = c.upsilon
-    params[ctl.LINEAR_GAIN] = 1.0 / (2.0 * (c.rho**2 if c.linear_gain == "rho" else c.r))
-    params[ctl.DELTA0] = c.boundary_floor
-    params[ctl.LEAKAGE] = c.leakage
-    params[ctl.ESTIMATE_MAX] = np.inf if c.projection is None else c.projection
-    params[ctl.TORQUE_LIMIT] = np.inf if c.torque_limit is None else c.torque_limit
-    params[ctl.BETA] = c.beta
-    params[ctl.HINF_RATE] = c.hinf_rate
-    params[ctl.NOMINAL_ROW] = -1.0 if c.nominal_load == "switched" else c.nominal_load - 1
     contiguous = np.ascontiguousarray
     return ctl.ControllerArrays(
-        ctl.CONTROLLER_KINDS[c.type],
-        1 if c.regressor == "desired" else 0,
-        params,
+        spec.kind,
+        contiguous(spec.implementation().build_params(c, n), dtype=float),
         contiguous(as_matrix(c.kp, n)),
         contiguous(as_matrix(c.kv, n)),
         contiguous(M0),
@@ -200,10 +189,9 @@ def build_controller(scenario: Scenario, P: np.ndarray) -> ctl.ControllerArrays:
 
 
 def build_observer(scenario: Scenario) -> obsmod.ObserverArrays:
-    o = scenario.observer
-    kind = obsmod.TRUE_VELOCITY if o.type == "none" else obsmod.HIGH_GAIN
-    limit = np.inf if o.saturation is None else o.saturation
-    return obsmod.ObserverArrays(kind, np.array([o.kappa1, o.kappa2, o.eps, limit], dtype=float))
+    spec = obsmod.OBSERVERS[scenario.observer.type]
+    params = spec.implementation().build_params(scenario.observer, scenario.robot.joints)
+    return obsmod.ObserverArrays(spec.kind, np.ascontiguousarray(params, dtype=float))
 
 
 def build_plant(scenario: Scenario) -> Plant:
@@ -226,9 +214,8 @@ def build_system(scenario: Scenario) -> System:
     n = scenario.robot.joints
     plant = build_plant(scenario)
     trajectory = build_trajectory(scenario)
-    p_check = resolve_P(scenario) if scenario.controller.type in ctl.ADAPTIVE else None
+    p_check = resolve_P(scenario) if scenario.controller.type in ctl.NEEDS_P else None
     P = p_check.P if p_check is not None else np.eye(2 * n)
-    x0 = np.zeros(state_size(n))
     q0 = np.asarray(scenario.initial.q, dtype=float)
     dq0 = (
         np.zeros(n) if scenario.initial.dq is None else np.asarray(scenario.initial.dq, dtype=float)
@@ -241,16 +228,17 @@ def build_system(scenario: Scenario) -> System:
             f"initial.q: the initial error max |q_j(0) − q_d,j(0)| = {worst:.4g} rad already "
             f"exceeds simulation.error_bound = {scenario.simulation.error_bound:g} rad"
         )
-    part = state_slices(n)
-    x0[part["q"]] = q0
-    x0[part["dq"]] = dq0
-    if scenario.observer.type == "none":
-        x0[part["e_hat"]] = q0 - qd0
-        x0[part["de_hat"]] = dq0 - dqd0
-    elif scenario.observer.initial == "measured":
-        x0[part["e_hat"]] = q0 - qd0  # e(0) is measured; ê2(0) = 0
-    adaptive = scenario.controller.type in ctl.ADAPTIVE
-    x0[part["estimate"]] = scenario.controller.estimate0 if adaptive else 0.0
+    observer = obsmod.OBSERVERS[scenario.observer.type].implementation()
+    law = ctl.CONTROLLERS[scenario.controller.type].implementation()
+    m = plant.n_theta
+    x0 = np.concatenate([
+        q0, dq0,
+        observer.initial_state(scenario.observer, n, q0 - qd0, dq0 - dqd0),
+        law.initial_state(scenario.controller, n, m, q0, dq0),
+    ]).astype(float)  # fmt: skip
+    expected = state_size(n, m, scenario.observer.type, scenario.controller.type)
+    if x0.size != expected:  # pragma: no cover - a registry entry's bug, caught by the contracts
+        raise ValueError(f"initial state of length {x0.size}, the state table says {expected}")
     return System(
         plant,
         trajectory,
@@ -318,14 +306,17 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
     n = scenario.robot.joints
-    lay, w = pack(
-        system.plant, system.trajectory, system.disturbance, system.observer, system.controller
-    )
+    m = system.plant.n_theta
+    part = state_slices(n, m, scenario.observer.type, scenario.controller.type)
+    lay, par, w = pack(
+        system.plant, system.trajectory, system.disturbance, system.observer, system.controller,
+        system.x0.size,
+    )  # fmt: skip
     sw = system.switching
     variant = kernel_variant(system)
     kernel_args = (
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
-        sw.switch_loads, lay, w, divergence_bounds(scenario),
+        sw.switch_loads, lay, par, w, divergence_bounds(scenario),
     )  # fmt: skip
     kernel = entry_point(kernel_args, variant)  # compiles or loads it outside the timing
     start = _time.perf_counter()
@@ -333,7 +324,9 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt
     diverged = reason_code != 0
-    part = state_slices(n)
+    estimate_state = ctl.CONTROLLERS[scenario.controller.type].estimate
+    estimate = (states[:, part[estimate_state]][:, 0] if estimate_state is not None
+                else np.zeros(times.size))  # fmt: skip
     reached = sw.switch_steps <= steps
     trace = Trace(
         time=times,
@@ -346,7 +339,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         tau=tau,
         omega=omega,
         sigma=sigma,
-        estimate=states[:, part["estimate"]][:, 0],
+        estimate=estimate,
         switch_times=sw.switching_times(sim.dt)[reached],
         switch_loads=sw.switch_loads[reached].copy(),
         scenario_yaml=scenario.to_yaml(),

@@ -1,0 +1,58 @@
+"""Evaluate a compiled law at one instant from Python (for tests and exploration)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robtrack import layout as L  # noqa: N812
+from robtrack._controller_dispatch import control_law
+from robtrack.controllers import CONTROLLERS, ControllerArrays
+
+__all__ = ["control_law", "evaluate_control_law"]
+
+
+def evaluate_control_law(
+    plant,
+    ctrl: ControllerArrays,
+    t: float,
+    q: np.ndarray,
+    e: np.ndarray,
+    s_hat: np.ndarray,
+    qd: np.ndarray,
+    dqd: np.ndarray,
+    ddqd: np.ndarray,
+    state: float | np.ndarray = 0.0,
+    load: int = 1,
+) -> tuple[np.ndarray, np.ndarray]:
+    """τ [N·m] and the time derivative of the law's states at one instant, by the compiled law.
+
+    ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor and
+    the nominal model; ``state`` holds the law's states (a number fills all of them, e.g. the
+    estimate φ̂); ``load`` (1-based) is the active load, for ``nominal_load: switched``.
+    """
+    from robtrack.observers import HIGH_GAIN, ObserverArrays
+    from robtrack.segments import controller_state_size
+    from robtrack.signals import ROW_SIZE, DisturbanceArrays, TrajectoryArrays
+
+    n = len(q)
+    m = plant.n_theta
+    spec = next(s for s in CONTROLLERS.values() if s.kind == ctrl.kind)
+    size = controller_state_size(spec, n, m)
+    traj = TrajectoryArrays(np.zeros(n), np.zeros((n, 1)), np.zeros((n, 1)), np.zeros((n, 1)))
+    dist = DisturbanceArrays(np.zeros((1, ROW_SIZE)), np.zeros((1, n)))
+    obs = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
+    lay, par, w = L.pack(plant, traj, dist, obs, ctrl, state_size=size)
+    o = L.scratch_offsets(n, m)
+    for offset, value in (
+        (o.Q, q),
+        (o.E, e),
+        (o.S_HAT, s_hat),
+        (o.QD, qd),
+        (o.DQD, dqd),
+        (o.DDQD, ddqd),
+    ):
+        w[offset : offset + n] = value
+    x, dx = o.END, o.END + size
+    w[x:dx] = state
+    control_law(ctrl.kind, lay, par, w, float(t), n, m, plant.model_id, load - 1, x, dx)
+    return w[o.TAU : o.TAU + n].copy(), w[dx : dx + size].copy()

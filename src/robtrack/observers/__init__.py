@@ -1,0 +1,71 @@
+"""Velocity observers, one registry entry each.
+
+An observer is a module of this package with two compiled functions,
+
+- ``velocity(par, prm, w, x, n, m)``: the velocity-error estimate ŝ [rad/s] the controller
+  uses, into the scratch's ``S_HAT``, from its states at ``w[x …]`` (and the measured error e in
+  the scratch's ``E``);
+- ``rhs(par, prm, w, x, dx, n, m)``: its states' time derivative into ``w[dx …]``, evaluated
+  after the plant (the scratch holds e, ė, q̈ and q̈_d then);
+
+``build_params(observer, n)`` (its constants from the scenario's ``observer`` section, read at
+``par[prm …]``) and ``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
+The compiled dispatch is generated into :mod:`robtrack._observer_dispatch` by
+``python scripts/generate.py``.
+
+This module compiles nothing, so that validating a scenario does not load numba.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from types import ModuleType
+from typing import NamedTuple
+
+import numpy as np
+
+from robtrack.segments import Segment
+
+
+@dataclass(frozen=True)
+class ObserverSpec:
+    """One observer: its compiled branch, module, states and whether it is realizable."""
+
+    kind: int
+    module: str
+    summary: str
+    states: tuple[Segment, ...]
+    #: False for a reference that needs what the paper does not measure (the true velocity)
+    realizable: bool = True
+
+    def implementation(self) -> ModuleType:
+        """The module with ``velocity``, ``rhs``, ``build_params`` and ``initial_state``."""
+        return importlib.import_module(f"robtrack.observers.{self.module}")
+
+
+#: ê1, ê2: what both shipped observers keep (the true-velocity reference keeps e, ė exactly, so
+#: its recorded states read like an ideal observer's)
+_ERROR_STATES = (
+    Segment("e_hat", "n", "state", "observer state ê1, estimating e = q − q_d [rad]"),
+    Segment("de_hat", "n", "state", "observer state ê2, estimating ė [rad/s]"),
+)
+
+#: observer type (a scenario's ``observer.type``) → its definition; the registry
+OBSERVERS: dict[str, ObserverSpec] = {
+    "none": ObserverSpec(0, "true_velocity", "the true ė (non-realizable reference)",
+                         _ERROR_STATES, realizable=False),
+    "hgo": ObserverSpec(1, "high_gain", "the high-gain observer of Remark 1 (eq. 10)",
+                        _ERROR_STATES),
+}  # fmt: skip
+
+#: the kinds of the two shipped observers (for Python callers)
+TRUE_VELOCITY = OBSERVERS["none"].kind
+HIGH_GAIN = OBSERVERS["hgo"].kind
+
+
+class ObserverArrays(NamedTuple):
+    """Compiled-side observer settings: its kind and its module's ``build_params``."""
+
+    kind: int
+    params: np.ndarray

@@ -1,0 +1,60 @@
+"""The high-gain observer of the paper's Remark 1 (eq. 10), in Khalil's form.
+
+On the measured tracking error e = q − q_d:
+
+    ê1' = ê2 + (κ1/ε) (e − ê1)
+    ê2' = (κ2/ε²) (e − ê1)
+
+so that ê2 estimates ė with an error of order ε once the peaking transient (time of order ε) has
+passed. The estimate handed to the controller may be saturated, ŝ = sat_L(ê2), against peaking.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from robtrack import layout as L  # noqa: N812
+from robtrack._jit import jit
+
+KAPPA1, KAPPA2, EPS, SATURATION = range(4)
+
+
+def build_params(observer: Any, n: int) -> np.ndarray:
+    """[κ1, κ2, ε [s], L [rad/s] (inf: no saturation)]."""
+    limit = np.inf if observer.saturation is None else observer.saturation
+    return np.array([observer.kappa1, observer.kappa2, observer.eps, limit], dtype=float)
+
+
+def initial_state(observer: Any, n: int, e0: np.ndarray, de0: np.ndarray) -> np.ndarray:
+    """ê1(0) = e(0) (measured) or 0, and ê2(0) = 0."""
+    e_hat = e0 if observer.initial == "measured" else np.zeros(n)
+    return np.concatenate([e_hat, np.zeros(n)])
+
+
+@jit
+def velocity(par, prm, w, x, n, m):
+    """ŝ = sat_L(ê2)."""
+    o = L.scratch_offsets(n, m)
+    limit = par[prm + SATURATION]
+    for j in range(n):
+        s = w[x + n + j]
+        if s > limit:
+            s = limit
+        elif s < -limit:
+            s = -limit
+        w[o.S_HAT + j] = s
+
+
+@jit
+def rhs(par, prm, w, x, dx, n, m):
+    """Eq. (10): dê1/dt, dê2/dt."""
+    o = L.scratch_offsets(n, m)
+    eps = par[prm + EPS]
+    g1 = par[prm + KAPPA1] / eps
+    g2 = par[prm + KAPPA2] / (eps * eps)
+    for j in range(n):
+        innovation = w[o.E + j] - w[x + j]
+        w[dx + j] = w[x + n + j] + g1 * innovation
+        w[dx + n + j] = g2 * innovation
