@@ -311,4 +311,6 @@ def test_summarize_from_python_uses_the_scenarios_windows_as_run_does(tmp_path):
                                                           "output.final_window=0.5"])  # fmt: skip
     mine = rt.summarize(rt.simulate(scenario))
     assert mine["final_window_s"] == 0.5
-    assert mine["max_abs_error_final"] == written["max_abs_error_final"]
+    # per-joint metrics are arrays in Python and lists in the file, with the same numbers
+    assert isinstance(mine["max_abs_error_final"], np.ndarray)
+    assert mine["max_abs_error_final"].tolist() == written["max_abs_error_final"]

@@ -52,8 +52,8 @@ def test_grid_times_seeds_expands_and_matches_single_runs(tmp_path):
     for index in (0, 7, 11):
         single = run_summary(simulate(runs[index].scenario), runs[index].scenario)
         row = rows[index]
-        assert row["max_abs_error_final_1"] == repr(single["max_abs_error_final"][0])
-        assert row["peak_torque_2"] == repr(single["peak_torque"][1])
+        assert row["max_abs_error_final_1"] == repr(float(single["max_abs_error_final"][0]))
+        assert row["peak_torque_2"] == repr(float(single["peak_torque"][1]))
         assert row["final_estimate"] == repr(single["final_estimate"])
     stats = read_csv(tmp_path / "out" / "summary_stats.csv")
     assert {r["runs"] for r in stats} == {"3"}

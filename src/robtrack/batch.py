@@ -331,9 +331,9 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
     for key in SCALAR_METRICS:
         row[key] = summary.get(key, "")
     for key in VECTOR_METRICS:
-        values = summary.get(key) or [""] * n
-        for j, value in enumerate(values, start=1):
-            row[f"{key}_{j}"] = value
+        values = summary.get(key)
+        for j, value in enumerate([""] * n if values is None else values, start=1):
+            row[f"{key}_{j}"] = float(value) if value != "" else value
     return row
 
 

@@ -119,6 +119,10 @@ def write_json(path: str | Path, data: Any) -> None:
 def _json_safe(data: Any) -> Any:
     if isinstance(data, dict):
         return {k: _json_safe(v) for k, v in data.items()}
+    if isinstance(data, np.ndarray):
+        data = data.tolist()
+    elif isinstance(data, np.generic):
+        data = data.item()
     if isinstance(data, list | tuple):
         return [_json_safe(v) for v in data]
     if isinstance(data, float) and not np.isfinite(data):

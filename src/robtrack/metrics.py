@@ -10,16 +10,19 @@ if TYPE_CHECKING:
     from robtrack.simulation import SimulationResult
 
 
-def _rms(x: np.ndarray) -> list[float]:
-    if x.shape[0] == 0:
-        return [float("nan")] * x.shape[1]
-    return np.sqrt(np.mean(x**2, axis=0)).tolist()
+# Per-joint metrics are (n,) arrays; they become lists only where JSON or CSV is written.
 
 
-def _max_abs(x: np.ndarray) -> list[float]:
+def _rms(x: np.ndarray) -> np.ndarray:
     if x.shape[0] == 0:
-        return [float("nan")] * x.shape[1]
-    return np.max(np.abs(x), axis=0).tolist()
+        return np.full(x.shape[1], np.nan)
+    return np.sqrt(np.mean(x**2, axis=0))
+
+
+def _max_abs(x: np.ndarray) -> np.ndarray:
+    if x.shape[0] == 0:
+        return np.full(x.shape[1], np.nan)
+    return np.max(np.abs(x), axis=0)
 
 
 def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[float, float]:
@@ -44,16 +47,16 @@ def _slope(time: np.ndarray, values: np.ndarray) -> float:
     return float(np.polyfit(time - time[-1], values, 1)[0])
 
 
-def _range(x: np.ndarray, n: int) -> list[float]:
+def _range(x: np.ndarray, n: int) -> np.ndarray:
     if x.shape[0] == 0:
-        return [float("nan")] * n
-    return (x.max(axis=0) - x.min(axis=0)).tolist()
+        return np.full(n, np.nan)
+    return x.max(axis=0) - x.min(axis=0)
 
 
 def summarize(
     result: SimulationResult, final_window: float | None = None, transient: float | None = None
 ) -> dict[str, Any]:
-    """The summary of a run.
+    """The summary of a run: numbers, and (n,) arrays for the per-joint metrics.
 
     ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
     whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s]. Both default

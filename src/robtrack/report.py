@@ -517,5 +517,7 @@ def build_report(
             lines += [f"See `docs/{name}` in robtrack's source.", ""]
     report = out / "REPORT.md"
     write_text(report, "\n".join(lines))
-    write_text(out / "measurements.json", json.dumps(m, indent=2, default=float) + "\n")
+    # per-joint metrics are arrays in memory (robtrack.metrics), lists in the file
+    as_json = lambda value: value.tolist() if hasattr(value, "tolist") else float(value)  # noqa: E731
+    write_text(out / "measurements.json", json.dumps(m, indent=2, default=as_json) + "\n")
     return report
