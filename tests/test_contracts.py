@@ -2,7 +2,8 @@
 registered, and one registered without an independent numpy reference here fails.
 
 Models: M symmetric positive definite and equal to the reference; Ṁ − 2C skew-symmetric (Ṁ by
-central differences along q̇); W(q, q̇, q̈) φ = M q̈ + C q̇ + G + F; the registry's id has its
+central differences along q̇) and C(q, a) b = C(q, b) a (Christoffel symbols);
+W(q, q̇, q̈) φ = M q̈ + C q̇ + G + F; the registry's id has its
 own branch in the compiled dispatch. Controllers: the compiled law equals the reference.
 """
 
@@ -93,6 +94,10 @@ def test_model_contract(name, data):
              - dynamics.mass_matrix(spec.model_id, q - h * dq, theta)) / (2 * h)  # fmt: skip
     N = M_dot - 2 * C
     np.testing.assert_allclose(N, -N.T, atol=1e-6)
+    # C from the Christoffel symbols: C(q, a) b = C(q, b) a, which Slotine–Li's regressor needs
+    other = np.array(data.draw(st.lists(state, min_size=n, max_size=n)))
+    C_other = dynamics.coriolis_matrix(spec.model_id, q, other, theta)
+    np.testing.assert_allclose(C @ other, C_other @ dq, rtol=1e-10, atol=1e-10)
     W = dynamics.regressor_matrix(spec.model_id, q, dq, ddq, len(theta))
     F = friction_numpy(dq, alpha)
     np.testing.assert_allclose(W @ np.concatenate([theta, alpha]), M @ ddq + C @ dq + G + F,
@@ -142,8 +147,52 @@ def nominal_reference(kind):
     return law
 
 
-#: controller type → numpy law (scenario, t, q, e, ŝ, q_d, q̇_d, q̈_d, estimate) → (τ, estimate')
+def adrc_reference(sc, t, q, e, s, qd, dqd, ddqd, state):
+    c = sc.controller
+    M, _, _ = planar2_mcg(q, dqd + s, TABLE1[c.nominal_load - 1])
+    b0 = 1.0 / np.diag(M)
+    z1 = z2 = z3 = np.full(2, state)
+    tau = (c.omega_c**2 * (qd - z1) + 2 * c.omega_c * (dqd - z2) + ddqd - z3) / b0
+    innovation = q - z1
+    d_state = np.concatenate([z2 + 3 * c.omega_o * innovation,
+                              z3 + 3 * c.omega_o**2 * innovation + b0 * tau,
+                              c.omega_o**3 * innovation])  # fmt: skip
+    return tau, d_state
+
+
+def pd_gravity_dirty_reference(sc, t, q, e, s, qd, dqd, ddqd, state):
+    c = sc.controller
+    M0, kp, kv = np.asarray(c.M0), np.asarray(c.kp), np.diag(c.kv)
+    _, _, G = planar2_mcg(q, dqd, TABLE1[c.nominal_load - 1])
+    rate = c.dirty_pole * (q - np.full(2, state))  # ϑ = a (q − χ)
+    return M0 @ (-kp @ e - kv @ (rate - dqd)) + G, rate
+
+
+def slotine_li_reference(sc, t, q, e, s, qd, dqd, ddqd, state):
+    # planar2's regressor of M q̈_r + C(q, q̇) q̇_r + F(q̇) written out (C from the Christoffel
+    # symbols: C = a sin(q2 − q1) [[0, −q̇2], [q̇1, 0]]), φ = [J1, J2, a, α]
+    c = sc.controller
+    lam, kd, gamma = c.slotine_lambda, c.slotine_kd, c.slotine_gamma
+    dq_hat, dq_r, ddq_r = dqd + s, dqd - lam * e, ddqd - lam * s
+    sliding = s + lam * e
+    cos, sin = np.cos(q[1] - q[0]), np.sin(q[1] - q[0])
+    Y = np.array([[ddq_r[0], 0.0, cos * ddq_r[1] - sin * dq_hat[1] * dq_r[1]],
+                  [0.0, ddq_r[1], cos * ddq_r[0] + sin * dq_hat[0] * dq_r[0]]])  # fmt: skip
+    f = np.zeros((2, 6))
+    for j in range(2):
+        sg = np.sign(dq_hat[j])
+        f[j, 3 * j : 3 * j + 3] = sg * np.array([1.0, -np.sqrt(abs(dq_hat[j])), abs(dq_hat[j])])
+    W = np.hstack([Y, f])
+    theta_hat = np.full(W.shape[1], state)
+    return W @ theta_hat - kd * sliding, -gamma * W.T @ sliding
+
+
+#: controller type → numpy law (scenario, t, q, e, ŝ, q_d, q̇_d, q̈_d, state) → (τ, state'),
+#: with every one of the law's states set to the number ``state``
 CONTROLLER_REFERENCES = {
+    "adrc": adrc_reference,
+    "pd_gravity_dirty": pd_gravity_dirty_reference,
+    "slotine_li": slotine_li_reference,
     "theorem1": adaptive_reference("theorem1"),
     "theorem2": adaptive_reference("theorem2"),
     "pd": adaptive_reference("pd"),
@@ -184,7 +233,7 @@ def test_a_controller_declares_its_states_and_builds_them(kind):
     sc = two_joint_scenario(kind)
     m = build_plant(sc).n_theta
     law = spec.implementation()
-    x0 = law.initial_state(sc.controller, 2, m, np.zeros(2), np.zeros(2))
+    x0 = law.initial_state(sc.controller, 2, m, np.zeros(2), np.zeros(2), build_plant(sc))
     assert x0.shape == (controller_state_size(spec, 2, m),)
     names = [segment.name for segment in spec.states]
     assert spec.estimate is None or spec.estimate in names

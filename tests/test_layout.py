@@ -96,3 +96,11 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
     # what pack() leaves: no time or load cached yet
     assert np.isnan(view["SIGNAL_TIME"][0]) and view["LOAD_ROW"][0] == -1.0
     assert view["MASS"].shape == (4,) and view["W"].shape == (2 * (plant.n_theta + 6),)
+
+
+def test_two_registry_entries_of_one_id_are_refused_when_generating():
+    from robtrack.codegen import CONTROLLER_FUNCTIONS, Branch, dispatch_source
+
+    branches = [Branch(5, "adrc", "adrc", "adrc"), Branch(5, "pid", "pid", "pid")]
+    with pytest.raises(ValueError, match="entries adrc, pid share the id 5"):
+        dispatch_source("CONTROLLERS", "controller", "kind", branches, CONTROLLER_FUNCTIONS, "x")

@@ -10,10 +10,19 @@ error instead of running another entry's code.
 from __future__ import annotations
 
 from robtrack._jit import inline_jit
-from robtrack.controllers import nominal, paper
+from robtrack.controllers import adrc, nominal, paper, pd_gravity, slotine_li
 
 #: the registered ids and names this dispatch was generated for
-COMPILED_IDS = {0: "pd", 1: "theorem1", 2: "theorem2", 3: "hinf", 4: "computed_torque"}
+COMPILED_IDS = {
+    0: "pd",
+    1: "theorem1",
+    2: "theorem2",
+    3: "hinf",
+    4: "computed_torque",
+    5: "adrc",
+    6: "pd_gravity_dirty",
+    7: "slotine_li",
+}
 
 
 @inline_jit
@@ -30,5 +39,11 @@ def control_law(kind, lay, par, w, t, n, m, model, load_index, x, dx):
         nominal.hinf(lay, par, w, t, n, m, model, load_index, x, dx)
     elif kind == 4:  # computed_torque
         nominal.computed_torque(lay, par, w, t, n, m, model, load_index, x, dx)
+    elif kind == 5:  # adrc
+        adrc.adrc(lay, par, w, t, n, m, model, load_index, x, dx)
+    elif kind == 6:  # pd_gravity_dirty
+        pd_gravity.pd_gravity_dirty(lay, par, w, t, n, m, model, load_index, x, dx)
+    elif kind == 7:  # slotine_li
+        slotine_li.slotine_li(lay, par, w, t, n, m, model, load_index, x, dx)
     else:
         raise ValueError("unknown controller id in the compiled dispatch")

@@ -13,7 +13,11 @@ from robtrack._jit import jit
 from robtrack.models import chen1994, planar2, point_masses
 
 #: the registered ids and names this dispatch was generated for
-COMPILED_IDS = {0: "planar2", 1: "point_masses", 2: "chen1994"}
+COMPILED_IDS = {
+    0: "planar2",
+    1: "point_masses",
+    2: "chen1994",
+}
 
 
 @jit

@@ -13,7 +13,10 @@ from robtrack._jit import jit
 from robtrack.observers import high_gain, true_velocity
 
 #: the registered ids and names this dispatch was generated for
-COMPILED_IDS = {0: "none", 1: "hgo"}
+COMPILED_IDS = {
+    0: "none",
+    1: "hgo",
+}
 
 
 @jit

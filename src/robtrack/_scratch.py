@@ -38,6 +38,13 @@ class ScratchOffsets(NamedTuple):
     Y: int
     U: int
     PSI_T_Z: int
+    W_SPARE: int
+    REF_VELOCITY: int
+    REF_ACCELERATION: int
+    SLIDING: int
+    VELOCITY_SUM: int
+    VELOCITY_DIFFERENCE: int
+    ZERO: int
     TAU: int
     OMEGA: int
     SIGNAL_TIME: int
@@ -82,13 +89,20 @@ def scratch_offsets(n, m):
     o23 = o22 + n  # Y
     o24 = o23 + n  # U
     o25 = o24 + p  # PSI_T_Z
-    o26 = o25 + n  # TAU
-    o27 = o26 + n  # OMEGA
-    o28 = o27 + 1  # SIGNAL_TIME
-    o29 = o28 + 1  # BOUNDARY_TIME
-    o30 = o29 + 1  # BOUNDARY
-    o31 = o30 + 1  # LOAD_ROW
-    o32 = o31 + MODEL_AUX_SIZE  # MODEL_AUX
+    o26 = o25 + n * p  # W_SPARE
+    o27 = o26 + n  # REF_VELOCITY
+    o28 = o27 + n  # REF_ACCELERATION
+    o29 = o28 + n  # SLIDING
+    o30 = o29 + n  # VELOCITY_SUM
+    o31 = o30 + n  # VELOCITY_DIFFERENCE
+    o32 = o31 + n  # ZERO
+    o33 = o32 + n  # TAU
+    o34 = o33 + n  # OMEGA
+    o35 = o34 + 1  # SIGNAL_TIME
+    o36 = o35 + 1  # BOUNDARY_TIME
+    o37 = o36 + 1  # BOUNDARY
+    o38 = o37 + 1  # LOAD_ROW
+    o39 = o38 + MODEL_AUX_SIZE  # MODEL_AUX
     return ScratchOffsets(
         o0,
         o1,
@@ -123,4 +137,11 @@ def scratch_offsets(n, m):
         o30,
         o31,
         o32,
+        o33,
+        o34,
+        o35,
+        o36,
+        o37,
+        o38,
+        o39,
     )

@@ -27,7 +27,7 @@ class StateOffsets(NamedTuple):
 def state_offsets(n, m, obs_kind, ctrl_kind):
     """The state offsets for n joints, m rigid-body parameters and the two kinds (all
     compile-time constants in the kernel, so every offset folds to a number)."""
-    p = m + 3 * n  # noqa: F841 - sizes may use it
+    p = m + 3 * n
     if obs_kind == 0:  # none
         observer_size = n + n
     elif obs_kind == 1:  # hgo
@@ -54,6 +54,18 @@ def state_offsets(n, m, obs_kind, ctrl_kind):
         controller_size = 0
         estimate = 0
         estimate_size = 0
+    elif ctrl_kind == 5:  # adrc
+        controller_size = n + n + n
+        estimate = 0
+        estimate_size = 0
+    elif ctrl_kind == 6:  # pd_gravity_dirty
+        controller_size = n
+        estimate = 0
+        estimate_size = 0
+    elif ctrl_kind == 7:  # slotine_li
+        controller_size = p
+        estimate = 0
+        estimate_size = p
     else:
         raise ValueError("unknown controller id in the compiled dispatch")
     observer = n + n

@@ -34,6 +34,9 @@ VECTOR_METRICS = (
     "peak_torque",
     "rms_torque",
     "torque_range",
+    "torque_range_after_transient",
+    "torque_variation_rate",
+    "torque_high_frequency_share",
 )
 SCALAR_METRICS = ("final_estimate", "switches", "diverged", "t_end", "steps", "wall_time_s")
 #: the envelope's sampling interval [s]
@@ -383,6 +386,8 @@ def summary_stats(rows: list[dict[str, Any]], grid_paths: list[str]) -> list[dic
         ok = [r for r in group if r["status"] == "ok"]
         for metric in (k for k in first if k not in skip):
             values = [float(r[metric]) for r in ok if r[metric] not in ("", None)]
+            # NaN marks a metric a run could not measure (a window it did not reach): missing
+            values = [v for v in values if not math.isnan(v)]
             if not values:
                 continue
             out.append({
@@ -400,6 +405,9 @@ TABLE_METRICS = (
     ("max_abs_error_final", "max |e| final [rad]"),
     ("peak_torque", "peak |τ| [N·m]"),
     ("torque_range", "torque range [N·m]"),
+    ("torque_range_after_transient", "torque range after transient [N·m]"),
+    ("torque_variation_rate", "τ variation [N·m/s]"),
+    ("torque_high_frequency_share", "τ power above chatter frequency"),
 )
 
 

@@ -77,6 +77,11 @@ def dispatch_source(
 ) -> str:
     """A module of compiled functions that switch on ``kind_name`` over ``branches``, the
     entries of ``registry`` (``what`` each is, for the error message)."""
+    kinds = [b.kind for b in branches]
+    for kind in sorted(set(kinds)):
+        sharing = [b.label for b in branches if b.kind == kind]
+        if len(sharing) > 1:
+            raise ValueError(f"{registry}: entries {', '.join(sharing)} share the id {kind}")
     modules = sorted({b.module for b in branches})
     lines = [
         f'"""The compiled dispatch over {registry}.',
@@ -94,7 +99,9 @@ def dispatch_source(
         f"from {imports} import {', '.join(modules)}",
         "",
         "#: the registered ids and names this dispatch was generated for",
-        "COMPILED_IDS = {" + ", ".join(f'{b.kind}: "{b.label}"' for b in branches) + "}",
+        "COMPILED_IDS = {",
+        *[f'    {b.kind}: "{b.label}",' for b in branches],
+        "}",
     ]
     for function in functions:
         signature = f"def {function.name}({kind_name}, {function.arguments}):"
@@ -108,6 +115,12 @@ def dispatch_source(
                       f"        {branch.module}.{member}({function.arguments})"]  # fmt: skip
         lines += ["    else:", f'        raise ValueError("{UNKNOWN_ID.format(what)}")']
     return "\n".join(lines) + "\n"
+
+
+def module_header(doc: Sequence[str], imports: Sequence[str]) -> list[str]:
+    """The first lines of a generated module: its docstring lines and its imports."""
+    return ['"""' + doc[0], *doc[1:], '"""', "", "from __future__ import annotations", "",
+            *imports, "", ""]  # fmt: skip
 
 
 def _short(module: str) -> str:

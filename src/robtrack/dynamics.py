@@ -51,8 +51,14 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
 
     f(q̇) = blockdiag_j sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|] fills columns m … m + 3n − 1.
     """
+    regressor(model_id, w, q, dq, ddq, out, n, n_theta + 3 * n, aux)
+    friction_regressor(w, dq, out, n, n_theta)
+
+
+@jit
+def friction_regressor(w, dq, out, n, n_theta):
+    """f(q̇) into columns m … m + 3n − 1 of the n × (m + 3n) row-major W at w[out]."""
     p = n_theta + 3 * n
-    regressor(model_id, w, q, dq, ddq, out, n, p, aux)
     for i in range(n):
         row = out + i * p + n_theta
         for k in range(3 * n):

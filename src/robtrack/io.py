@@ -154,6 +154,10 @@ def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> No
             ds = f.create_dataset("P", data=trace.P)
             ds.attrs["units"] = "1"
             ds.attrs["long_name"] = "the P the controller used"
+        if trace.controller_state is not None:
+            ds = f.create_dataset("controller_state", data=trace.controller_state, **options)
+            ds.attrs["units"] = "per state: controller_state_units"
+            ds.attrs["long_name"] = "the controller's own states"
         _dimension_scales(f, trace)
         simulation = trace.scenario.get("simulation", {})
         f.attrs["dt"] = float(simulation.get("dt", float("nan")))
@@ -196,6 +200,28 @@ def _dimension_scales(f: Any, trace: Trace) -> None:
     if trace.P is not None:
         f["P"].dims[0].attach_scale(f["P_row"])
         f["P"].dims[1].attach_scale(f["P_col"])
+    if trace.controller_state is not None:
+        names, units = _state_labels(trace.controller_state_names)
+        f.create_dataset("controller_state_index", data=np.arange(1, len(names) + 1))
+        f["controller_state_index"].make_scale("controller_state_index")
+        import h5py
+
+        text = h5py.string_dtype("utf-8")  # units such as rad/s² are not ASCII
+        for label, values in (("controller_state_name", names), ("controller_state_units", units)):
+            f.create_dataset(label, data=values, dtype=text)
+            f[label].dims[0].attach_scale(f["controller_state_index"])
+        f["controller_state"].dims[0].attach_scale(f["time"])
+        f["controller_state"].dims[1].attach_scale(f["controller_state_index"])
+
+
+def _state_labels(labels: list[str]) -> tuple[list[str], list[str]]:
+    """("eso_position_1 [rad]", …) → (names, units)."""
+    names, units = [], []
+    for label in labels:
+        name, _, unit = label.partition(" [")
+        names.append(name)
+        units.append(unit.rstrip("]") or "1")
+    return names, units
 
 
 def load_trace(path: str | Path) -> Any:
@@ -236,7 +262,14 @@ def read_trace(path: str | Path) -> Trace:
             divergence_time=float(f.attrs.get("divergence_time", float("nan"))),
             divergence_detail=str(f.attrs.get("divergence_detail", "")),
             provenance=json.loads(f.attrs.get("provenance", "{}")),
-        )
+            controller_state=(np.asarray(f["controller_state"]) if "controller_state" in f
+                              else None),
+            controller_state_names=[
+                f"{name} [{unit}]" for name, unit in zip(
+                    f["controller_state_name"].asstr()[()],
+                    f["controller_state_units"].asstr()[()], strict=True)
+            ] if "controller_state" in f else [],
+        )  # fmt: skip
 
 
 def write_atomically_with(path: str | Path, writer: Callable[[Path], None]) -> None:

@@ -12,6 +12,10 @@ if TYPE_CHECKING:
 
 # Per-joint metrics are (n,) arrays; they become lists only where JSON or CSV is written.
 
+#: [Hz] torque power above this counts as chattering (output.chatter_frequency): well above the
+#: reference trajectories' frequencies (≤ 1 Hz) and a robot joint's usable torque bandwidth
+DEFAULT_CHATTER_FREQUENCY = 20.0
+
 
 def _rms(x: np.ndarray) -> np.ndarray:
     if x.shape[0] == 0:
@@ -53,6 +57,37 @@ def _range(x: np.ndarray, n: int) -> np.ndarray:
     return x.max(axis=0) - x.min(axis=0)
 
 
+def torque_variation_rate(time: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Per joint, the total variation of τ per second, Σ_k |τ_{k+1} − τ_k| / duration [N·m/s],
+    over the given samples (NaN for fewer than two).
+
+    A smooth torque of amplitude A at frequency f scores about 4 A f; a chattering one scores its
+    switching amplitude times its switching rate. It is measured on the recorded samples, so it
+    counts chattering up to the Nyquist frequency 1/(2 record_dt) and compares runs of one
+    ``record_dt``.
+    """
+    if time.size < 2 or time[-1] == time[0]:
+        return np.full(tau.shape[1], np.nan)
+    return np.abs(np.diff(tau, axis=0)).sum(axis=0) / (time[-1] - time[0])
+
+
+def torque_high_frequency_share(time: np.ndarray, tau: np.ndarray, cutoff: float) -> np.ndarray:
+    """Per joint, the share of τ's power (its variance) at frequencies above ``cutoff`` [Hz],
+    from the periodogram of the given uniformly recorded samples (NaN for fewer than 8)."""
+    if time.size < 8:
+        return np.full(tau.shape[1], np.nan)
+    dt = (time[-1] - time[0]) / (time.size - 1)
+    centred = tau - tau.mean(axis=0)
+    power = np.abs(np.fft.rfft(centred, axis=0)) ** 2
+    # one-sided: every bin but DC and (for an even count) Nyquist stands for two
+    power[1 : (time.size + 1) // 2] *= 2.0
+    frequencies = np.fft.rfftfreq(time.size, dt)
+    total = power[1:].sum(axis=0)
+    high = power[frequencies > cutoff].sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(total > 0.0, high / total, 0.0)
+
+
 def summarize(
     result: SimulationResult, final_window: float | None = None, transient: float | None = None
 ) -> dict[str, Any]:
@@ -64,12 +99,19 @@ def summarize(
     uses them. ``wall_time_s`` is the kernel's own time.
     """
     trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
-    if final_window is None or transient is None:
-        output = trace.scenario.get("output", {})
-        final_window = output.get("final_window", 5.0) if final_window is None else final_window
-        transient = output.get("transient", 2.0) if transient is None else transient
+    output = trace.scenario.get("output", {})
+    if final_window is None:
+        final_window = output.get("final_window", 5.0)
+    if transient is None:
+        transient = output.get("transient", 2.0)
+    chatter_frequency = output.get("chatter_frequency", DEFAULT_CHATTER_FREQUENCY)
     final = trace.time >= t_end - final_window - 1e-12
     late = trace.time >= transient
+    # chattering is judged after the transient on the regular samples (a diverged run's last
+    # sample is off the grid)
+    steady = late.copy()
+    if trace.diverged and steady.size:
+        steady[-1] = False
     best_error, best_end = best_window(trace.time, trace.e, final_window)
     summary: dict[str, Any] = {
         "final_window_s": float(final_window),
@@ -81,6 +123,11 @@ def summarize(
         "torque_range": _range(trace.tau, trace.joints),
         "transient_s": float(transient),
         "torque_range_after_transient": _range(trace.tau[late], trace.joints),
+        "chatter_frequency_hz": float(chatter_frequency),
+        "torque_variation_rate": torque_variation_rate(trace.time[steady], trace.tau[steady]),
+        "torque_high_frequency_share": torque_high_frequency_share(
+            trace.time[steady], trace.tau[steady], chatter_frequency
+        ),
         "best_window_error": best_error,
         "best_window_end": best_end,
         "final_estimate": float(trace.estimate[-1]) if trace.estimate.size else float("nan"),

@@ -212,11 +212,12 @@ def plot_lyapunov(trace: Trace, path: Path, name: str = "", fmt: str = "png") ->
 def plot_run(trace: Trace, out_dir: str | Path, name: str = "", fmt: str = "png") -> list[Path]:
     """The figures that apply to this run, into ``out_dir``; returns their paths.
 
-    ``tracking.png`` always; ``estimate.png`` and ``lyapunov.png`` only for the adaptive laws
-    (the others have no estimate and use no P); ``observer.png`` only with an observer. None for
-    a run that recorded fewer than two samples: there is no curve to draw.
+    ``tracking.png`` always; ``estimate.png`` only for the adaptive laws, ``lyapunov.png`` only
+    for the laws that use P; ``observer.png`` only with an observer the law uses (ADRC and the
+    dirty-derivative PD estimate the velocity themselves). None for a run that recorded fewer
+    than two samples: there is no curve to draw.
     """
-    from robtrack.controllers import ADAPTIVE
+    from robtrack.controllers import ADAPTIVE, CONTROLLERS, NEEDS_P
 
     if trace.time.size < 2:
         return []
@@ -226,9 +227,10 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "", fmt: str = "png"
     paths = [plot_tracking(trace, out_dir / "tracking.png", name, fmt)]
     if facts["controller"] in ADAPTIVE:
         paths.append(plot_estimate(trace, out_dir / "estimate.png", name, fmt))
-    if facts["observer"] != "none":
+    spec = CONTROLLERS.get(facts["controller"])
+    if facts["observer"] != "none" and (spec is None or spec.uses_observer):
         paths.append(plot_observer(trace, out_dir / "observer.png", name, fmt))
-    if facts["controller"] in ADAPTIVE:
+    if facts["controller"] in NEEDS_P:
         paths.append(plot_lyapunov(trace, out_dir / "lyapunov.png", name, fmt))
     return paths
 

@@ -51,6 +51,19 @@ EPS_VALUES = (0.0025, 0.005, 0.01, 0.02)
 #: the observer's ε over the long horizon (0.005, the default, is in the long-horizon study)
 LONG_EPS_VALUES = (0.0005, 0.001, 0.0025)
 HINF = {"controller.type": "hinf", "controller.beta": 0.01, "controller.nominal_load": 1}
+#: the baselines study: the paper's laws against the laws a reviewer asks for, as sweep variants
+#: (nominal models from the unloaded arm, defaults of docs/control-law.md)
+PAPER_LAWS = ("theorem1", "theorem2")
+BASELINES = {
+    "theorem1": {"controller.type": "theorem1"},
+    "theorem2": {"controller.type": "theorem2"},
+    "hinf": HINF,
+    **{name: {"controller.type": name, "controller.nominal_load": 1}
+       for name in ("computed_torque", "adrc", "slotine_li", "pd_gravity_dirty")},
+}  # fmt: skip
+#: "free of chattering": the median share of τ's power above output.chatter_frequency is below
+#: this on every joint
+CHATTER_SHARE = 0.01
 
 
 @dataclass(frozen=True)
@@ -63,10 +76,13 @@ class Horizons:
     long_seeds: int  # long-horizon study, per case
     eps_seeds: int  # per ε
     compare_seeds: int  # Theorem 2 against the baseline
+    baseline_seeds: int  # every law of BASELINES, per case
 
 
-FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20)
-QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2)
+FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
+                baseline_seeds=50)  # fmt: skip
+QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
+                 baseline_seeds=2)  # fmt: skip
 
 
 def _figure_seed() -> int:
@@ -102,6 +118,15 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
         "long_case2": study("case2.yaml", long_, h.long_seeds),
         "long_eps": study(
             "case1.yaml", long_, h.long_seeds, grid={"observer.eps": list(LONG_EPS_VALUES)}
+        ),
+        "baselines_case1": study("case1.yaml", short, h.baseline_seeds, variants=BASELINES),
+        "baselines_case2": study("case2.yaml", short, h.baseline_seeds, variants=BASELINES),
+        # Theorem 1 over the long horizon is long_case1's observer variant
+        "long_baselines": study(
+            "case1.yaml",
+            long_,
+            h.long_seeds,
+            variants={k: v for k, v in BASELINES.items() if k not in PAPER_LAWS},
         ),
     }
 
@@ -159,7 +184,11 @@ def _split(runs: list[dict[str, Any]]) -> tuple[list[dict], list[dict]]:
 
 
 def _median_joints(summaries: list[dict[str, Any]], key: str) -> list[float]:
-    return np.median([s[key] for s in summaries], axis=0).tolist()
+    # null in summary.json (NaN in memory) is a metric a run could not measure: left out
+    values = np.array([[np.nan if v is None else v for v in s[key]] for s in summaries], float)
+    if np.isnan(values).all(axis=0).any():
+        return [float("nan")] * values.shape[1]
+    return np.nanmedian(values, axis=0).tolist()
 
 
 def _divergence_text(diverged: list[dict[str, Any]], total: int) -> str:
@@ -220,7 +249,77 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
                          f"{statistics.median(s['final_estimate'] for s in ok):.3g} (median)"))  # fmt: skip
     rows.append(_observer_verdict(m, long_t))
     rows += _comparison_verdicts(m)
+    rows += _baseline_verdicts(m)
     return rows
+
+
+def _variant_medians(m: dict[str, Any], study: str) -> dict[str, dict[str, Any]]:
+    """Per variant: its runs, how many diverged, and the medians over its ok runs."""
+    keys = ("rms_error", "max_abs_error_final", "peak_torque", "torque_range_after_transient",
+            "torque_variation_rate", "torque_high_frequency_share")  # fmt: skip
+    table = {}
+    for variant in dict.fromkeys(r["variant"] for r in m["studies"][study]):
+        ok, diverged = _split(_runs(m, study, variant))
+        medians = {key: np.asarray(_median_joints(ok, key)) for key in keys} if ok else {}
+        table[variant] = {"runs": len(ok) + len(diverged), "diverged": diverged, **medians}
+    return table
+
+
+def _baseline_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """Where the paper's laws stand among the baselines: error, chattering, long horizon."""
+    rows = []
+    claim = "the paper's laws track at least as well as the baselines (RMS e, every joint)"
+    for case in ("case1", "case2"):
+        study = f"baselines_{case}"
+        table = _variant_medians(m, study)
+        t_final = m["t_final"][study][0]
+        horizon = f"{case} over {t_final:g} s, {table['theorem1']['runs']} seeds per law"
+        paper = [table[k] for k in PAPER_LAWS]
+        if any(t["diverged"] for t in paper):
+            rows.append((f"{case}: {claim}", "not shown",
+                         f"{horizon}: a run of the paper's laws diverged"))  # fmt: skip
+            continue
+        best_paper = np.minimum(paper[0]["rms_error"], paper[1]["rms_error"])
+        better = [name for name, t in table.items() if name not in PAPER_LAWS
+                  and not t["diverged"] and (t["rms_error"] < best_paper).all()]  # fmt: skip
+        evidence = (f"{horizon}: median RMS e of the better paper law per joint "
+                    f"{_fmt(best_paper)} rad; " + (
+                        "tracking better on every joint: " + ", ".join(
+                            f"{name} {_fmt(table[name]['rms_error'])}" for name in better)
+                        if better else "no baseline is smaller on every joint"))  # fmt: skip
+        rows.append((f"{case}: {claim}", "not shown" if better else "shown", evidence))
+        shares = [float(np.max(t["torque_high_frequency_share"])) for t in paper]
+        rough = [name for name, t in table.items() if t.get("torque_high_frequency_share")
+                 is not None and np.max(t["torque_high_frequency_share"]) >= CHATTER_SHARE]  # fmt: skip
+        measured = not any(np.isnan(shares))
+        verdict = (
+            ("shown" if max(shares) < CHATTER_SHARE else "not shown") if measured else ("undecided")
+        )  # a run too short for the window after the transient
+        rows.append((f"{case}: the paper's laws' torque is free of chattering", verdict,
+                     f"{horizon}: median share of τ power above "
+                     f"{_chatter_frequency(m, study):g} Hz, largest joint, theorem1 / theorem2 "
+                     f"{shares[0]:.3g} / {shares[1]:.3g} (threshold {CHATTER_SHARE}); at or "
+                     f"above it: {', '.join(rough) or 'none'}"))  # fmt: skip
+    long_table = _variant_medians(m, "long_baselines")
+    _, paper_div = _split(_runs(m, "long_case1", "observer"))
+    survivors = [name for name, t in long_table.items() if not t["diverged"]]
+    long_t = m["t_final"]["long_baselines"][0]
+    runs = len(_runs(m, "long_case1", "observer"))
+    horizon = f"case 1 over {long_t:g} s, {runs} seeds"
+    if paper_div:
+        rows.append(("Theorem 1 stays bounded where the baselines do", "not shown",
+                     f"{horizon}: Theorem 1 {_divergence_text(paper_div, runs)}; no run "
+                     f"diverged for {', '.join(survivors) or 'no baseline'}"))  # fmt: skip
+    else:
+        rows.append(("Theorem 1 stays bounded where the baselines do", "shown",
+                     f"{horizon}: no Theorem 1 run diverged (nor any of "
+                     f"{', '.join(survivors) or 'no baseline'})"))  # fmt: skip
+    return rows
+
+
+def _chatter_frequency(m: dict[str, Any], study: str) -> float:
+    """The chatter frequency [Hz] the study's runs used."""
+    return float(m["studies"][study][0]["summary"].get("chatter_frequency_hz", 20.0))
 
 
 def _observer_verdict(m: dict[str, Any], long_t: float) -> tuple[str, str, str]:
@@ -476,6 +575,41 @@ def _sensitivity(m: dict[str, Any], lines: list[str]) -> None:
               f"{_fmt(kv['max_abs_error_final'])} rad (diverged: {kv['diverged']}).", ""]  # fmt: skip
 
 
+def _baselines_section(m: dict[str, Any], lines: list[str]) -> None:
+    lines += ["## 8. Against the baselines that need no velocity sensor", "",
+              "Every law fed the same measured q; ADRC and the dirty-derivative PD estimate the "
+              "velocity themselves, the others use the high-gain observer. Medians over the runs "
+              "that finished ok, per joint; chattering after the transient (`torque_variation_rate`,"
+              " `torque_high_frequency_share`). See docs/control-law.md for each law.", ""]  # fmt: skip
+    for study in ("baselines_case1", "baselines_case2"):
+        t_final = m["t_final"][study][0]
+        lines += [f"### {study.split('_')[1]}, {t_final:g} s", "",
+                  "| law | runs | diverged | RMS e [rad] | max \\|e\\| final [rad] | peak "
+                  "\\|τ\\| [N·m] | τ range after the transient [N·m] | τ variation [N·m/s] | "
+                  "τ power above the chatter frequency |",
+                  "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        for name, t in _variant_medians(m, study).items():
+            cells = [_fmt(t[k]) if k in t else "–" for k in (
+                "rms_error", "max_abs_error_final", "peak_torque", "torque_range_after_transient",
+                "torque_variation_rate", "torque_high_frequency_share")]  # fmt: skip
+            lines.append(f"| {name} | {t['runs']} | {len(t['diverged'])} | {' | '.join(cells)} |")
+        lines.append("")
+    long_t = m["t_final"]["long_baselines"][0]
+    lines += [f"### The long horizon (case 1, {long_t:g} s)", "",
+              "| law | runs | diverged (median time [s]) | max \\|e\\| over the last window "
+              "[rad] |", "|---|---|---|---|"]  # fmt: skip
+    rows = [("theorem1", _runs(m, "long_case1", "observer"))]
+    rows += [(name, _runs(m, "long_baselines", name)) for name in
+             dict.fromkeys(r["variant"] for r in m["studies"]["long_baselines"])]  # fmt: skip
+    for name, runs in rows:
+        ok, diverged = _split(runs)
+        when = (f" ({statistics.median(s['divergence_time'] for s in diverged):.4g})"
+                if diverged else "")  # fmt: skip
+        err = _fmt(_median_joints(ok, "max_abs_error_final")) if ok else "–"
+        lines.append(f"| {name} | {len(runs)} | {len(diverged)}{when} | {err} |")
+    lines.append("")
+
+
 def build_report(
     out: str | Path = "results/report",
     quick: bool = False,
@@ -507,7 +641,8 @@ def build_report(
     lines += [f"| {c} | **{v}** | {e} |" for c, v, e in verdicts(m)]
     lines.append("")
     _sensitivity(m, lines)
-    lines += ["## 8. Errata and the realizable law", ""]
+    _baselines_section(m, lines)
+    lines += ["## 9. Errata and the realizable law", ""]
     for name in ("errata.md", "control-law.md"):
         path = DOCS / name
         if path.is_file():  # a source checkout: include the text, one heading level down

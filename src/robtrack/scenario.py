@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from robtrack.errors import InputError
 from robtrack.lmi.solvers import DEFAULT_MAX_EIGENVALUE
+from robtrack.metrics import DEFAULT_CHATTER_FREQUENCY
 
 Matrix = list[list[float]]
 Vector = list[float]
@@ -353,6 +354,9 @@ class Output(Strict):
     final_window: Positive = Field(5.0, description="[s] window of the *_final metrics")
     transient: NonNegative = Field(
         2.0, description="[s] start-up transient left out of the *_after_transient metrics"
+    )
+    chatter_frequency: Positive = Field(
+        DEFAULT_CHATTER_FREQUENCY, description="[Hz] torque power above this counts as chattering"
     )
     plots: bool = True
     figure_format: Literal["png", "pdf", "svg"] = Field("png", description="the run's figures")

@@ -25,6 +25,7 @@ kernel records besides the state), ``cache`` (cache keys: a time, a load row) an
 
 from __future__ import annotations
 
+import re
 from typing import Any, NamedTuple
 
 
@@ -72,6 +73,13 @@ SCRATCH: tuple[Segment, ...] = (
     Segment("Y", "n", "work", "M0⁻ᵀ z"),
     Segment("U", "n", "work", "W Ψᵀz"),
     Segment("PSI_T_Z", "p", "work", "Ψᵀ z"),
+    Segment("W_SPARE", "n * p", "work", "a second regressor (Slotine–Li's polarization), n × p"),
+    Segment("REF_VELOCITY", "n", "work", "q̇_r = q̇_d − Λ e [rad/s] (Slotine–Li)"),
+    Segment("REF_ACCELERATION", "n", "work", "q̈_r = q̈_d − Λ ŝ [rad/s²] (Slotine–Li)"),
+    Segment("SLIDING", "n", "work", "s = ŝ + Λ e [rad/s] (Slotine–Li)"),
+    Segment("VELOCITY_SUM", "n", "work", "q̇̂ + q̇_r [rad/s] (Slotine–Li)"),
+    Segment("VELOCITY_DIFFERENCE", "n", "work", "q̇̂ − q̇_r [rad/s] (Slotine–Li)"),
+    Segment("ZERO", "n", "work", "zeros (a velocity or acceleration of 0); never written"),
     Segment("TAU", "n", "output", "the applied torque τ [N·m]"),
     Segment("OMEGA", "n", "signal", "the disturbance torque ω(t) [N·m]"),
     Segment("SIGNAL_TIME", "1", "cache", "the time [s] q_d and ω were evaluated at (NaN: none)"),
@@ -137,19 +145,22 @@ def scratch_slices(n: int, m: int) -> dict[str, slice]:
 def scratch_source() -> str:
     """The text of :mod:`robtrack._scratch`, generated from :data:`SCRATCH`."""
     names = [s.name for s in SCRATCH]
+    from robtrack.codegen import module_header
+
+    header = module_header(
+        [
+            "Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH by",
+            "``python scripts/generate.py``. Do not edit; edit the table and regenerate.",
+        ],
+        [
+            "from typing import NamedTuple",
+            "",
+            "from robtrack._jit import jit",
+            "from robtrack.dynamics import MODEL_AUX_SIZE",
+        ],
+    )
     lines = [
-        '"""Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH by',
-        "``python scripts/generate.py``. Do not edit; edit the table and regenerate.",
-        '"""',
-        "",
-        "from __future__ import annotations",
-        "",
-        "from typing import NamedTuple",
-        "",
-        "from robtrack._jit import jit",
-        "from robtrack.dynamics import MODEL_AUX_SIZE",
-        "",
-        "",
+        *header,
         "class ScratchOffsets(NamedTuple):",
         '    """Offsets of the segments of robtrack.segments.SCRATCH in the packed array."""',
         "",
@@ -184,24 +195,25 @@ def _sum(segments: tuple[Segment, ...]) -> str:
 
 def state_source() -> str:
     """The text of :mod:`robtrack._state`, generated from the state tables and the registries."""
-    from robtrack.codegen import UNKNOWN_ID
+    from robtrack.codegen import UNKNOWN_ID, module_header
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import OBSERVERS
 
+    header = module_header(
+        [
+            "Closed-loop state offsets: GENERATED from robtrack.segments.PLANT_STATE and the",
+            "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS by",
+            "``python scripts/generate.py``. Do not edit; edit the tables and regenerate.",
+        ],
+        [
+            "from typing import NamedTuple",
+            "",
+            "from robtrack._jit import jit",
+            "from robtrack._scratch import scratch_offsets",
+        ],
+    )
     lines = [
-        '"""Closed-loop state offsets: GENERATED from robtrack.segments.PLANT_STATE and the',
-        "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS by",
-        "``python scripts/generate.py``. Do not edit; edit the tables and regenerate.",
-        '"""',
-        "",
-        "from __future__ import annotations",
-        "",
-        "from typing import NamedTuple",
-        "",
-        "from robtrack._jit import jit",
-        "from robtrack._scratch import scratch_offsets",
-        "",
-        "",
+        *header,
         "class StateOffsets(NamedTuple):",
         '    """Where each part of the closed-loop state x lives."""',
         "",
@@ -218,8 +230,12 @@ def state_source() -> str:
         "def state_offsets(n, m, obs_kind, ctrl_kind):",
         '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
         '    compile-time constants in the kernel, so every offset folds to a number)."""',
-        "    p = m + 3 * n  # noqa: F841 - sizes may use it",
     ]
+    sizes = [
+        seg.size for spec in [*OBSERVERS.values(), *CONTROLLERS.values()] for seg in spec.states
+    ]
+    if any(re.search(r"\bp\b", size) for size in sizes):
+        lines.append("    p = m + 3 * n")
     for i, (name, spec) in enumerate(sorted(OBSERVERS.items(), key=lambda i: i[1].kind)):
         keyword = "if" if i == 0 else "elif"
         lines += [f"    {keyword} obs_kind == {spec.kind}:  # {name}",

@@ -234,7 +234,7 @@ def build_system(scenario: Scenario) -> System:
     x0 = np.concatenate([
         q0, dq0,
         observer.initial_state(scenario.observer, n, q0 - qd0, dq0 - dqd0),
-        law.initial_state(scenario.controller, n, m, q0, dq0),
+        law.initial_state(scenario.controller, n, m, q0, dq0, plant),
     ]).astype(float)  # fmt: skip
     expected = state_size(n, m, scenario.observer.type, scenario.controller.type)
     if x0.size != expected:  # pragma: no cover - a registry entry's bug, caught by the contracts
@@ -295,6 +295,26 @@ def describe_divergence(reason: str, trace: Trace, scenario: Scenario, t_end: fl
             f"at t = {t_end:.4f} s")  # fmt: skip
 
 
+def controller_states(
+    spec: ctl.ControllerSpec, states: np.ndarray, part: dict[str, slice], n: int, m: int
+) -> tuple[np.ndarray | None, list[str]]:
+    """The recorded states of the controller's own besides a scalar estimate (None if none),
+    and their labels with units ("eso_position_1 [rad]")."""
+    import re
+
+    columns, labels = [], []
+    for segment in spec.states:
+        values = states[:, part[segment.name]]
+        if segment.name == spec.estimate and values.shape[1] == 1:
+            continue  # the trace's estimate
+        unit = re.search(r"\[([^\]]+)\]", segment.holds)
+        for k in range(values.shape[1]):
+            suffix = f"_{k + 1}" if values.shape[1] > 1 else ""
+            labels.append(f"{segment.name}{suffix} [{unit.group(1) if unit else '1'}]")
+            columns.append(values[:, k])
+    return (np.column_stack(columns) if columns else None), labels
+
+
 def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
     """Run one scenario and return its trace (partial if it diverged).
 
@@ -318,15 +338,28 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
         sw.switch_loads, lay, par, w, divergence_bounds(scenario),
     )  # fmt: skip
+    from robtrack._state import state_offsets
+
+    if state_offsets(*variant[:2], *variant[3:]).DIM != system.x0.size:
+        # the compiled layout must be the registry's, or the kernel writes outside its arrays
+        raise RuntimeError(
+            "the compiled state layout differs from the registries' (an entry changed or two "
+            "share an id): run `python scripts/generate.py`"
+        )
     kernel = entry_point(kernel_args, variant)  # compiles or loads it outside the timing
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, reason_code = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
     t_end = steps * sim.dt
     diverged = reason_code != 0
-    estimate_state = ctl.CONTROLLERS[scenario.controller.type].estimate
-    estimate = (states[:, part[estimate_state]][:, 0] if estimate_state is not None
-                else np.zeros(times.size))  # fmt: skip
+    spec = ctl.CONTROLLERS[scenario.controller.type]
+    estimate = np.zeros(times.size)
+    if spec.estimate is not None:
+        values = states[:, part[spec.estimate]]
+        # a vector estimate (a parameter vector) is recorded by its largest |component|, the
+        # quantity simulation.estimate_bound judges; its components are in controller_state
+        estimate = values[:, 0] if values.shape[1] == 1 else np.abs(values).max(axis=1)
+    own, labels = controller_states(spec, states, part, n, m)
     reached = sw.switch_steps <= steps
     trace = Trace(
         time=times,
@@ -350,6 +383,8 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         notes=run_notes(scenario, system.p_check),
         diverged=diverged,
         provenance=run_provenance(),
+        controller_state=own,
+        controller_state_names=labels,
     )
     if diverged:
         trace.divergence_reason = DIVERGENCE_REASONS[int(reason_code)]

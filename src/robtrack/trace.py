@@ -91,6 +91,10 @@ class Trace:
     divergence_detail: str = ""
     #: what produced the run (robtrack.provenance.run_provenance): overrides, command, code, host
     provenance: dict = field(default_factory=dict)
+    #: the controller's own states (N, k) beyond the scalar estimate (k = 0: none), e.g. ADRC's
+    #: extended state observer, labelled by ``controller_state_names`` ("eso_position_1", …)
+    controller_state: np.ndarray | None = None
+    controller_state_names: list[str] = field(default_factory=list)
 
     @functools.cached_property
     def scenario(self) -> dict[str, Any]:
@@ -116,6 +120,9 @@ class Trace:
                     columns[f"{name}_{j + 1}"] = values[:, j]
             elif dims == ("time",) and name != "time":
                 columns[name] = getattr(self, name)
+        if self.controller_state is not None:
+            for k, label in enumerate(self.controller_state_names):
+                columns[label] = self.controller_state[:, k]
         return pd.DataFrame(columns, index=pd.Index(self.time, name="time"))
 
     @property

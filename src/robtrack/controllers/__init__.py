@@ -8,7 +8,8 @@ Every controller is a module of this package with
   the time derivative of the law's own states (at ``w[x …]``) into ``w[dx …]``;
 - ``build_params(controller, n)``: the law's constants from the scenario's ``controller``
   section, as one float array (the law reads it at ``par[lay[CTRL_PARAMS] …]``);
-- ``initial_state(controller, n, m, q0, dq0)``: its states at t = 0.
+- ``initial_state(controller, n, m, q0, dq0, plant)``: its states at t = 0 (``plant``: the
+  :class:`robtrack.closed_loop.Plant`, with every load's parameters).
 
 and one entry in :data:`CONTROLLERS` saying which law it is, its states, flags and settings.
 The compiled dispatch over the entries is generated into :mod:`robtrack._controller_dispatch`
@@ -74,6 +75,8 @@ class ControllerSpec:
         Built on a nominal model, so ``controller.nominal_load`` applies.
     settings : dict
         The law's own scenario keys beyond the shared ones of :class:`robtrack.scenario.Controller`.
+    uses_observer : bool
+        Whether the law uses the observer's ŝ (False: it estimates the velocity itself).
     """
 
     kind: int
@@ -85,6 +88,7 @@ class ControllerSpec:
     inequality: str | None = None
     nominal_model: bool = False
     settings: dict[str, Setting] = field(default_factory=dict)
+    uses_observer: bool = True
 
     @property
     def adaptive(self) -> bool:
@@ -113,6 +117,36 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                            nominal_model=True),
     "computed_torque": ControllerSpec(4, "nominal", "computed_torque",
                                       "computed torque on a nominal model", nominal_model=True),
+    "adrc": ControllerSpec(
+        5, "adrc", "adrc", "linear ADRC: an extended state observer per joint (Gao 2003)",
+        states=(Segment("eso_position", "n", "state", "ESO z1, estimating q [rad]"),
+                Segment("eso_velocity", "n", "state", "ESO z2, estimating q̇ [rad/s]"),
+                Segment("eso_disturbance", "n", "state",
+                        "ESO z3, estimating the lumped rest f of q̈ = f + b0 τ [rad/s²]")),
+        nominal_model=True,
+        settings={"omega_o": Setting(60.0, "ESO bandwidth ω_o [rad/s]", 0.0, True),
+                  "omega_c": Setting(10.0, "controller bandwidth ω_c [rad/s]", 0.0, True)},
+        uses_observer=False,
+    ),
+    "pd_gravity_dirty": ControllerSpec(
+        6, "pd_gravity", "pd_gravity_dirty", "PD + gravity with a dirty-derivative velocity",
+        states=(Segment("position_filter", "n", "state",
+                        "χ of the dirty derivative ϑ = a (q − χ) [rad]"),),
+        nominal_model=True,
+        settings={"dirty_pole": Setting(50.0, "a of ϑ = a s/(s + a) q [rad/s]",
+                                        0.0, True)},
+        uses_observer=False,
+    ),
+    "slotine_li": ControllerSpec(
+        7, "slotine_li", "slotine_li", "Slotine–Li adaptive, on the observer's velocity",
+        states=(Segment("theta_hat", "p", "state",
+                        "θ̂, the estimate of φ = [θ; α] (rigid-body and friction) [1]"),),
+        estimate="theta_hat", nominal_model=True,
+        settings={"slotine_lambda": Setting(5.0, "Λ of q̇_r = q̇_d − Λ e [1/s]", 0.0, True),
+                  "slotine_kd": Setting(20.0, "K_D of τ = W_r θ̂ − K_D s [N·m·s/rad]", 0.0,
+                                        True),
+                  "slotine_gamma": Setting(1.0, "Γ of θ̂' = −Γ W_rᵀ s", 0.0, True)},
+    ),
 }  # fmt: skip
 
 #: derived views of the registry (computed on access, so an entry added later is in them):

@@ -1,9 +1,25 @@
-"""Compiled pieces several laws share: the error signals z, v, q̇̂ and the torque output."""
+"""Pieces several laws share: the error signals z, v, q̇̂, the torque output, and the
+parameters their builders read the same way."""
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
+
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit, jit
+
+
+def torque_limit(controller: Any) -> float:
+    """``controller.torque_limit`` [N·m] as the laws read it (inf: none)."""
+    return np.inf if controller.torque_limit is None else float(controller.torque_limit)
+
+
+def nominal_row(controller: Any) -> float:
+    """The nominal load's row of the parameter tables, −1 for ``nominal_load: switched`` (the
+    active load's row, an oracle)."""
+    return -1.0 if controller.nominal_load == "switched" else controller.nominal_load - 1.0
 
 
 @jit

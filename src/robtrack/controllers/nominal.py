@@ -24,7 +24,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit, jit
-from robtrack.controllers.common import saturate, tracking_signals
+from robtrack.controllers.common import nominal_row, saturate, torque_limit, tracking_signals
 from robtrack.dynamics import coriolis, gravity, inertia
 
 # Indices into the params array (build_params).
@@ -36,12 +36,12 @@ _HINF, _COMPUTED_TORQUE = 0, 1
 def build_params(controller: Any, n: int) -> np.ndarray:
     """[β, λ, the nominal load's row (−1: the active load's), the torque limit [N·m]]."""
     c = controller
-    row = -1.0 if c.nominal_load == "switched" else c.nominal_load - 1.0
-    limit = np.inf if c.torque_limit is None else c.torque_limit
-    return np.array([c.beta, c.hinf_rate, row, limit], dtype=float)
+    return np.array([c.beta, c.hinf_rate, nominal_row(c), torque_limit(c)], dtype=float)
 
 
-def initial_state(controller: Any, n: int, m: int, q0: np.ndarray, dq0: np.ndarray) -> np.ndarray:
+def initial_state(
+    controller: Any, n: int, m: int, q0: np.ndarray, dq0: np.ndarray, plant: Any
+) -> np.ndarray:
     """The nominal-model laws have no states."""
     return np.zeros(0)
 
@@ -60,22 +60,28 @@ def computed_torque(lay, par, w, t, n, m, model, load_index, x, dx):
     nominal_model_law(lay, par, w, n, m, model, load_index, _COMPUTED_TORQUE)
 
 
+@inline_jit
+def load_nominal_theta(lay, par, w, n, m, load_index, nominal_row):
+    """Copy the nominal load's θ into the scratch's NOMINAL_THETA (the models read θ from the
+    scratch) and return its offset; ``nominal_row`` < 0 means the active load's row."""
+    o = L.scratch_offsets(n, m)
+    row = load_index if nominal_row < 0 else nominal_row
+    for k in range(m):
+        w[o.NOMINAL_THETA + k] = par[lay[L.THETA_TABLE] + row * m + k]
+    return o.NOMINAL_THETA
+
+
 @jit
 def nominal_model_law(lay, par, w, n, m, model, load_index, law):
     """τ [N·m] of ``hinf`` or ``computed_torque`` (``law``) into the scratch τ.
 
-    Expects e, ŝ, q, q_d, q̇_d, q̈_d, v and q̇̂ in the scratch; the nominal load's θ is copied
-    into the scratch's NOMINAL_THETA (the models read θ from the scratch). Uses the plant's M, C
-    and G scratch, which the plant overwrites after the controller.
+    Expects e, ŝ, q, q_d, q̇_d, q̈_d, v and q̇̂ in the scratch. Uses the plant's M, C and G
+    scratch, which the plant overwrites after the controller.
     """
     o = L.scratch_offsets(n, m)
     prm = lay[L.CTRL_PARAMS]
     beta, rate = par[prm + BETA], par[prm + RATE]
-    nominal_row = int(par[prm + NOMINAL_ROW])
-    row = load_index if nominal_row < 0 else nominal_row
-    theta = o.NOMINAL_THETA
-    for k in range(m):
-        w[theta + k] = par[lay[L.THETA_TABLE] + row * m + k]
+    theta = load_nominal_theta(lay, par, w, n, m, load_index, int(par[prm + NOMINAL_ROW]))
     inertia(model, w, o.Q, theta, o.MASS, n, o.MODEL_AUX)
     coriolis(model, w, o.Q, o.DQ_HAT, theta, o.CORIOLIS, n, o.MODEL_AUX)
     gravity(model, w, o.Q, theta, o.GRAVITY, n, o.MODEL_AUX)

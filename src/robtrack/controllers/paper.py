@@ -24,7 +24,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import nominal_input_torque, tracking_signals
+from robtrack.controllers.common import nominal_input_torque, torque_limit, tracking_signals
 from robtrack.dynamics import full_regressor
 
 # Indices into the params array (build_params).
@@ -46,12 +46,14 @@ def build_params(controller: Any, n: int) -> np.ndarray:
     params[DELTA0] = c.boundary_floor
     params[LEAKAGE] = c.leakage
     params[ESTIMATE_MAX] = np.inf if c.projection is None else c.projection
-    params[TORQUE_LIMIT] = np.inf if c.torque_limit is None else c.torque_limit
+    params[TORQUE_LIMIT] = torque_limit(c)
     params[REGRESSOR_ON_DESIRED] = 1.0 if c.regressor == "desired" else 0.0
     return params
 
 
-def initial_state(controller: Any, n: int, m: int, q0: np.ndarray, dq0: np.ndarray) -> np.ndarray:
+def initial_state(
+    controller: Any, n: int, m: int, q0: np.ndarray, dq0: np.ndarray, plant: Any
+) -> np.ndarray:
     """[φ̂(0)] or [Ŷ(0)] for the adaptive laws; nothing for the PD ablation."""
     if controller.type == "pd":
         return np.zeros(0)
