@@ -18,6 +18,7 @@ from tests.test_controllers import reference_law
 
 from robtrack import controllers as ctl
 from robtrack import dynamics
+from robtrack.errors import InputError
 from robtrack.lmi import PAPER_P
 from robtrack.models import MODELS, parameter_table
 from robtrack.scenario import scenario_from_dict
@@ -359,3 +360,40 @@ def test_the_controller_registry_drives_validation_and_the_lmi():
     tree["controller"]["type"] = "lqr"
     with pytest.raises(InputError, match="unknown controller 'lqr'; known: theorem1, theorem2"):
         scenario_from_dict(tree)
+
+
+#: trajectory kind → (its scenario term, numpy (q_d, q̇_d, q̈_d)(t))
+TRAJECTORY_REFERENCES = {
+    "sin": ({"kind": "sin", "amplitude": 0.4, "frequency": 2.0, "phase": 0.3},
+            lambda t: (0.4 * np.sin(2 * t + 0.3), 0.8 * np.cos(2 * t + 0.3),
+                       -1.6 * np.sin(2 * t + 0.3))),
+    "cos": ({"kind": "cos", "amplitude": 0.4, "frequency": 2.0, "phase": 0.3},
+            lambda t: (0.4 * np.cos(2 * t + 0.3), -0.8 * np.sin(2 * t + 0.3),
+                       -1.6 * np.cos(2 * t + 0.3))),
+}  # fmt: skip
+
+
+def test_every_trajectory_kind_has_a_reference():
+    from robtrack.signals import TRAJECTORY_KINDS
+
+    assert set(TRAJECTORY_KINDS) == set(TRAJECTORY_REFERENCES)
+
+
+@pytest.mark.parametrize("kind", sorted(TRAJECTORY_REFERENCES))
+def test_trajectory_contract(kind):
+    from robtrack.signals import evaluate_trajectory
+    from robtrack.simulation import build_trajectory
+
+    term, reference = TRAJECTORY_REFERENCES[kind]
+    tree = yaml_tree(two_joint_scenario("pd"))
+    tree["trajectory"] = {"joints": [{"constant": 0.1}, {"constant": -0.2, "terms": [term]}]}
+    times = np.linspace(0.0, 7.0, 701)
+    qd, dqd, ddqd = evaluate_trajectory(build_trajectory(scenario_from_dict(tree)), times)
+    position, velocity, acceleration = reference(times)
+    np.testing.assert_allclose(qd[:, 1], -0.2 + position, atol=1e-12)
+    np.testing.assert_allclose(dqd[:, 1], velocity, atol=1e-12)
+    np.testing.assert_allclose(ddqd[:, 1], acceleration, atol=1e-12)
+    np.testing.assert_allclose(qd[:, 0], 0.1, atol=1e-15)
+    with pytest.raises(InputError, match="unknown trajectory kind 'tan'; known: sin, cos"):
+        scenario_from_dict({**tree, "trajectory": {"joints": [{}, {"terms": [
+            {**term, "kind": "tan"}]}]}})  # fmt: skip

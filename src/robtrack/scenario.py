@@ -100,10 +100,19 @@ class Initial(Strict):
 
 
 class TrajectoryTerm(Strict):
-    kind: Literal["sin", "cos"] = "sin"
+    kind: str = Field("sin", description="a kind of robtrack.signals.TRAJECTORY_KINDS")
     amplitude: float = Field(description="[rad]")
     frequency: float = Field(description="[rad/s]")
     phase: float = Field(0.0, description="[rad]")
+
+    @model_validator(mode="after")
+    def _check_kind(self) -> TrajectoryTerm:
+        from robtrack.signals import TRAJECTORY_KINDS
+
+        if self.kind not in TRAJECTORY_KINDS:
+            known = ", ".join(TRAJECTORY_KINDS)
+            raise ValueError(f"kind: unknown trajectory kind {self.kind!r}; known: {known}")
+        return self
 
 
 class JointTrajectory(Strict):

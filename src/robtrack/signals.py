@@ -58,6 +58,29 @@ def disturbance_row(term: Any) -> list[float]:
     return [float(kind.branch), *map(float, kind.row(term))]
 
 
+# --- trajectory kinds: the one place a new kind of q_d term is added --------------------------
+
+
+class TrajectoryKind(NamedTuple):
+    """A kind of q_d term, as the compiled evaluator's sine: its (amplitude [rad], frequency
+    [rad/s], phase [rad]) from the scenario's term."""
+
+    row: Callable[[Any], tuple[float, float, float]]
+
+
+#: kind name (a scenario's ``trajectory.joints[j].terms[k].kind``) → its definition
+TRAJECTORY_KINDS: dict[str, TrajectoryKind] = {
+    "sin": TrajectoryKind(lambda t: (t.amplitude, t.frequency, t.phase)),
+    # cos(wt + p) = sin(wt + p + π/2): one evaluation path for both kinds
+    "cos": TrajectoryKind(lambda t: (t.amplitude, t.frequency, t.phase + math.pi / 2)),
+}
+
+
+def trajectory_row(term: Any) -> tuple[float, float, float]:
+    """(amplitude, frequency, phase) of one scenario trajectory term, as the kernel's sine."""
+    return tuple(map(float, TRAJECTORY_KINDS[term.kind].row(term)))  # type: ignore[return-value]
+
+
 class TrajectoryArrays(NamedTuple):
     """q_d,j(t) = offset_j + Σ_k amplitude_jk sin(frequency_jk t + phase_jk) [rad].
 

@@ -7,7 +7,6 @@ does no I/O.
 
 from __future__ import annotations
 
-import math
 import time as _time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -34,6 +33,7 @@ from robtrack.signals import (
     disturbance_row,
     random_switching,
     snap_schedule,
+    trajectory_row,
 )
 from robtrack.trace import Trace
 
@@ -87,10 +87,7 @@ def build_trajectory(scenario: Scenario) -> TrajectoryArrays:
     offset = np.array([j.constant for j in joints], dtype=float)
     for i, joint in enumerate(joints):
         for k, term in enumerate(joint.terms):
-            amplitude[i, k] = term.amplitude
-            frequency[i, k] = term.frequency
-            # cos(wt + p) = sin(wt + p + π/2): one evaluation path for both kinds.
-            phase[i, k] = term.phase + (math.pi / 2 if term.kind == "cos" else 0.0)
+            amplitude[i, k], frequency[i, k], phase[i, k] = trajectory_row(term)
     return TrajectoryArrays(offset, amplitude, frequency, phase)
 
 
