@@ -336,7 +336,9 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
     for key in VECTOR_METRICS:
         values = summary.get(key)
         for j, value in enumerate([""] * n if values is None else values, start=1):
-            row[f"{key}_{j}"] = float(value) if value != "" else value
+            # blank: a metric the run could not measure (NaN in memory, null in summary.json)
+            number = math.nan if value is None or value == "" else float(value)
+            row[f"{key}_{j}"] = "" if math.isnan(number) else number
     return row
 
 
@@ -430,8 +432,12 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
         ok = [r for r in group if r["status"] == "ok"]
         cells = []
         for metric, _ in TABLE_METRICS:
-            medians = [statistics.median(float(r[k]) for r in ok)
+            # a blank or NaN cell is a metric a run could not measure: left out of the median
+            columns = [[float(r[k]) for r in ok if r[k] not in ("", None)]
                        for k in _joint_columns(ok, metric)]  # fmt: skip
+            medians = [statistics.median(v for v in c if not math.isnan(v))
+                       if any(not math.isnan(v) for v in c) else float("nan")
+                       for c in columns]  # fmt: skip
             cells.append(" / ".join(f"{v:.4g}" for v in medians) if medians else "–")
         times = [float(r["divergence_time"]) for r in group if r["status"] == "diverged"
                  and r.get("divergence_time") not in ("", None)]  # fmt: skip

@@ -39,6 +39,13 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
 
+def _check_registered(field: str, what: str, value: str, registry: dict[str, Any]) -> None:
+    """Refuse a name that is not a key of its registry, listing the known ones."""
+    if value not in registry:
+        known = ", ".join(registry)
+        raise ValueError(f"{field}: unknown {what} {value!r}; known: {known}")
+
+
 class Load(BaseModel):
     """One load (subsystem σ): the model's physical parameters and the friction α (eq. 2)."""
 
@@ -109,9 +116,7 @@ class TrajectoryTerm(Strict):
     def _check_kind(self) -> TrajectoryTerm:
         from robtrack.signals import TRAJECTORY_KINDS
 
-        if self.kind not in TRAJECTORY_KINDS:
-            known = ", ".join(TRAJECTORY_KINDS)
-            raise ValueError(f"kind: unknown trajectory kind {self.kind!r}; known: {known}")
+        _check_registered("kind", "trajectory kind", self.kind, TRAJECTORY_KINDS)
         return self
 
 
@@ -146,9 +151,7 @@ class DisturbanceTerm(Strict):
     def _check_kind(self) -> DisturbanceTerm:
         from robtrack.signals import DISTURBANCE_KINDS
 
-        if self.kind not in DISTURBANCE_KINDS:
-            known = ", ".join(DISTURBANCE_KINDS)
-            raise ValueError(f"kind: unknown disturbance kind {self.kind!r}; known: {known}")
+        _check_registered("kind", "disturbance kind", self.kind, DISTURBANCE_KINDS)
         need = DISTURBANCE_KINDS[self.kind].needs
         for name in need:
             if getattr(self, name) is None:
@@ -197,9 +200,7 @@ class Observer(Strict):
     def _check_type(self) -> Observer:
         from robtrack.observers import OBSERVERS
 
-        if self.type not in OBSERVERS:
-            known = ", ".join(OBSERVERS)
-            raise ValueError(f"type: unknown observer {self.type!r}; known: {known}")
+        _check_registered("type", "observer", self.type, OBSERVERS)
         return self
 
 
@@ -267,9 +268,7 @@ class SharedController(Strict):
     def _check_type_and_hinf(self) -> SharedController:
         from robtrack.controllers import CONTROLLERS
 
-        if self.type not in CONTROLLERS:
-            known = ", ".join(CONTROLLERS)
-            raise ValueError(f"type: unknown controller {self.type!r}; known: {known}")
+        _check_registered("type", "controller", self.type, CONTROLLERS)
         if self.type == "hinf" and self.gamma_h is not None and not self.beta < self.gamma_h**2:
             raise ValueError(
                 f"hinf needs beta < gamma_h**2, got beta = {self.beta:g}, "

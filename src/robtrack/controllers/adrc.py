@@ -23,7 +23,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import nominal_row, torque_limit
+from robtrack.controllers.common import nominal_law_params
 from robtrack.controllers.nominal import load_nominal_theta
 from robtrack.dynamics import inertia
 
@@ -31,9 +31,8 @@ OMEGA_O, OMEGA_C, NOMINAL_ROW, TORQUE_LIMIT = range(4)
 
 
 def build_params(controller: Any, n: int) -> np.ndarray:
-    """[ω_o, ω_c [rad/s], the nominal load's row (−1: the active load's), the torque limit]."""
-    c = controller
-    return np.array([c.omega_o, c.omega_c, nominal_row(c), torque_limit(c)], dtype=float)
+    """[ω_o, ω_c [rad/s], the nominal load's row, the torque limit]."""
+    return nominal_law_params(controller, controller.omega_o, controller.omega_c)
 
 
 def initial_state(

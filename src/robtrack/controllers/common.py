@@ -22,6 +22,12 @@ def nominal_row(controller: Any) -> float:
     return -1.0 if controller.nominal_load == "switched" else controller.nominal_load - 1.0
 
 
+def nominal_law_params(controller: Any, *gains: float) -> np.ndarray:
+    """[the law's gains …, the nominal load's row, the torque limit]: the params of a law on a
+    nominal model."""
+    return np.array([*gains, nominal_row(controller), torque_limit(controller)], dtype=float)
+
+
 @jit
 def saturate(value, limit):
     """value clipped to [−limit, limit]."""

@@ -24,7 +24,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit, jit
-from robtrack.controllers.common import nominal_row, saturate, torque_limit, tracking_signals
+from robtrack.controllers.common import nominal_law_params, saturate, tracking_signals
 from robtrack.dynamics import coriolis, gravity, inertia
 
 # Indices into the params array (build_params).
@@ -35,8 +35,7 @@ _HINF, _COMPUTED_TORQUE = 0, 1
 
 def build_params(controller: Any, n: int) -> np.ndarray:
     """[β, λ, the nominal load's row (−1: the active load's), the torque limit [N·m]]."""
-    c = controller
-    return np.array([c.beta, c.hinf_rate, nominal_row(c), torque_limit(c)], dtype=float)
+    return nominal_law_params(controller, controller.beta, controller.hinf_rate)
 
 
 def initial_state(

@@ -18,7 +18,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import nominal_row, torque_limit
+from robtrack.controllers.common import nominal_law_params
 from robtrack.controllers.nominal import load_nominal_theta
 from robtrack.dynamics import gravity
 
@@ -27,8 +27,7 @@ POLE, NOMINAL_ROW, TORQUE_LIMIT = range(3)
 
 def build_params(controller: Any, n: int) -> np.ndarray:
     """[a [rad/s], the nominal load's row (−1: the active load's), the torque limit [N·m]]."""
-    c = controller
-    return np.array([c.dirty_pole, nominal_row(c), torque_limit(c)], dtype=float)
+    return nominal_law_params(controller, controller.dirty_pole)
 
 
 def initial_state(
