@@ -113,3 +113,15 @@ def test_the_paper_laws_chatter_where_the_baselines_do_not():
     assert summaries["hinf"]["torque_high_frequency_share"][1] < 0.01
     assert (summaries["theorem1"]["torque_variation_rate"][1]
             > 3 * summaries["hinf"]["torque_variation_rate"][1])  # fmt: skip
+
+
+def test_a_law_that_ignores_the_observer_is_not_labelled_by_it():
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import non_realizable_labels
+
+    def labels(kind):
+        return non_realizable_labels(load_scenario(
+            CONFIGS / "case1.yaml", [f"controller.type={kind}", "observer.type=none"]))  # fmt: skip
+
+    assert labels("adrc") == labels("pd_gravity_dirty") == []
+    assert labels("slotine_li") and labels("theorem1")  # these use the (true) velocity

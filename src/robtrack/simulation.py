@@ -67,7 +67,8 @@ class SimulationResult:
 def non_realizable_labels(scenario: Scenario) -> list[str]:
     """What in this scenario could not be built without velocity measurement."""
     labels = []
-    if scenario.observer.type == "none":
+    uses_observer = ctl.CONTROLLERS[scenario.controller.type].uses_observer
+    if scenario.observer.type == "none" and uses_observer:
         labels.append("true velocity (observer.type: none): non-realizable reference")
     if (
         scenario.controller.type in ctl.NOMINAL_MODEL
