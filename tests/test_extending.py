@@ -91,7 +91,7 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
     dispatch = (copy / "src" / "robtrack" / "_model_dispatch.py").read_text(encoding="utf-8")
     assert "pendulum.inertia(" in dispatch
     laws = (copy / "src" / "robtrack" / "_controller_dispatch.py").read_text(encoding="utf-8")
-    assert "pid.pid(" in laws
+    assert "pid.pid," in laws
     run = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env,
                          timeout=600, cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0 and run.stdout.startswith("ok"), run.stderr[-3000:]

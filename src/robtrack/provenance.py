@@ -3,8 +3,8 @@
 :func:`code_hash` covers every module of the installed package, so a resumed sweep or a reused
 report run re-executes whenever any code that could change its numbers changed, not only on a
 version bump. :func:`kernel_code_hash` covers only the modules with compiled functions (those
-that import :mod:`robtrack._jit`, and ``_jit`` itself), so editing the plots, the CLI or the
-report does not recompile the kernel.
+that import :mod:`robtrack._jit` or define numba overloads, and ``_jit`` itself), so editing the
+plots, the CLI or the report does not recompile the kernel.
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ def _compiled_modules() -> list[Path]:
     found = []
     for path in sorted(_PACKAGE.rglob("*.py")):
         text = path.read_text(encoding="utf-8")
-        if path.name in ("_jit.py", "_numba_compat.py") or "from robtrack._jit import" in text:
+        compiled = "from robtrack._jit import" in text or "from numba.extending import" in text
+        if path.name in ("_jit.py", "_numba_compat.py") or compiled:
             found.append(path)
     return found
 
