@@ -66,6 +66,14 @@ CONTROLLER_FUNCTIONS = (
 )  # fmt: skip
 
 
+def check_unique_ids(registry: str, labelled: Sequence[tuple[str, int]]) -> None:
+    """Refuse two entries of one registry with the same compiled id."""
+    for kind in sorted({kind for _, kind in labelled}):
+        sharing = [label for label, other in labelled if other == kind]
+        if len(sharing) > 1:
+            raise ValueError(f"{registry}: entries {', '.join(sharing)} share the id {kind}")
+
+
 def dispatch_source(
     registry: str,
     what: str,
@@ -77,11 +85,7 @@ def dispatch_source(
 ) -> str:
     """A module of compiled functions that switch on ``kind_name`` over ``branches``, the
     entries of ``registry`` (``what`` each is, for the error message)."""
-    kinds = [b.kind for b in branches]
-    for kind in sorted(set(kinds)):
-        sharing = [b.label for b in branches if b.kind == kind]
-        if len(sharing) > 1:
-            raise ValueError(f"{registry}: entries {', '.join(sharing)} share the id {kind}")
+    check_unique_ids(registry, [(b.label, b.kind) for b in branches])
     modules = sorted({b.module for b in branches})
     lines = [
         f'"""The compiled dispatch over {registry}.',
@@ -158,12 +162,7 @@ def controller_dispatch_source() -> str:
     from robtrack.controllers import CONTROLLERS
 
     specs = sorted(CONTROLLERS.items(), key=lambda item: item[1].kind)
-    kinds = [spec.kind for _, spec in specs]
-    for kind in sorted(set(kinds)):
-        sharing = [name for name, spec in specs if spec.kind == kind]
-        if len(sharing) > 1:
-            raise ValueError(f"robtrack.controllers.CONTROLLERS: entries {', '.join(sharing)} "
-                             f"share the id {kind}")  # fmt: skip
+    check_unique_ids("robtrack.controllers.CONTROLLERS", [(n, spec.kind) for n, spec in specs])
     modules = sorted({spec.module for _, spec in specs})
     arguments = CONTROLLER_FUNCTIONS[0].arguments
     header = module_header(

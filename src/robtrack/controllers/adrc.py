@@ -23,7 +23,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import nominal_law_params
+from robtrack.controllers.common import nominal_law_params, saturate
 from robtrack.controllers.nominal import load_nominal_theta
 from robtrack.dynamics import inertia
 
@@ -56,11 +56,7 @@ def adrc(lay, par, w, t, n, m, model, load_index, x, dx):
         b0 = 1.0 / w[o.MASS + j * n + j]
         u = omega_c * omega_c * (w[o.QD + j] - z1) + 2.0 * omega_c * (w[o.DQD + j] - z2)
         tau = (u + w[o.DDQD + j] - z3) / b0
-        if tau > limit:
-            tau = limit
-        elif tau < -limit:
-            tau = -limit
-        w[o.TAU + j] = tau
+        w[o.TAU + j] = saturate(tau, limit)
         innovation = w[o.Q + j] - z1
         w[dx + j] = z2 + 3.0 * omega_o * innovation
         w[dx + n + j] = z3 + 3.0 * omega_o * omega_o * innovation + b0 * tau

@@ -18,7 +18,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import nominal_law_params
+from robtrack.controllers.common import nominal_law_params, saturate
 from robtrack.controllers.nominal import load_nominal_theta
 from robtrack.dynamics import gravity
 
@@ -60,8 +60,4 @@ def pd_gravity_dirty(lay, par, w, t, n, m, model, load_index, x, dx):
         tau = w[o.GRAVITY + i]
         for j in range(n):
             tau += par[M0 + i * n + j] * w[o.V + j]
-        if tau > limit:
-            tau = limit
-        elif tau < -limit:
-            tau = -limit
-        w[o.TAU + i] = tau
+        w[o.TAU + i] = saturate(tau, limit)

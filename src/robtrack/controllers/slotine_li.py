@@ -28,7 +28,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
-from robtrack.controllers.common import torque_limit
+from robtrack.controllers.common import saturate, torque_limit
 from robtrack.dynamics import friction_regressor, full_regressor
 
 LAMBDA, KD, GAMMA, TORQUE_LIMIT = range(4)
@@ -79,11 +79,7 @@ def slotine_li(lay, par, w, t, n, m, model, load_index, x, dx):
         acc = -kd * w[o.SLIDING + i]
         for k in range(p):
             acc += w[W + i * p + k] * w[x + k]
-        if acc > limit:
-            acc = limit
-        elif acc < -limit:
-            acc = -limit
-        w[o.TAU + i] = acc
+        w[o.TAU + i] = saturate(acc, limit)
     for k in range(p):
         acc = 0.0
         for i in range(n):
