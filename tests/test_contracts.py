@@ -38,11 +38,32 @@ def planar2_mcg(q, dq, load):
     return M, C, np.zeros(2)
 
 
-#: model name → (loads to test with, numpy (M, C, G) of (q, q̇, load))
+def _serial_chain_case():
+    """The PUMA 560 with and without a flange payload, pinocchio's (M, C, G) as the reference."""
+    from tests.test_serial_chain import FLANGE_LOAD, pinocchio_reference
+
+    from robtrack.chain import load_chain, resolve_description
+
+    chain = load_chain(resolve_description("puma560"))
+    loads = [{"payload": None, "alpha": [0.5, 0.1, 0.2] * 6},
+             {"payload": FLANGE_LOAD, "alpha": [0.7, 0.2, 0.1] * 6}]  # fmt: skip
+    theta, _ = parameter_table("serial_chain", loads, chain)
+    rows = {id(load): row for row, load in enumerate(loads)}
+
+    def reference(q, dq, load):
+        M, C, G, _, _ = pinocchio_reference(chain, theta[rows[id(load)]], q, dq, np.zeros(len(q)))
+        return M, C, G
+
+    return loads, reference, chain
+
+
+#: model name → (loads to test with, independent (M, C, G) of (q, q̇, load), the chain or None);
+#: the serial chain's reference is pinocchio
 MODEL_REFERENCES = {
-    "planar2": (TABLE1, planar2_mcg),
-    "chen1994": (CHEN_LOADS, chen1994_numpy),
-    "point_masses": (POINT_LOADS, point_masses_numpy),
+    "planar2": (TABLE1, planar2_mcg, None),
+    "chen1994": (CHEN_LOADS, chen1994_numpy, None),
+    "point_masses": (POINT_LOADS, point_masses_numpy, None),
+    "serial_chain": _serial_chain_case(),
 }
 
 
@@ -58,7 +79,8 @@ def test_every_registered_model_has_a_reference_and_a_compiled_branch():
     assert len(set(ids)) == len(ids)
     assert dynamics.COMPILED_MODELS == {spec.model_id: name for name, spec in MODELS.items()}
     for spec in MODELS.values():
-        assert spec.module.theta_from_load is spec.theta_from_load, spec.name
+        if not spec.described:
+            assert spec.module.theta_from_load is spec.theta_from_load, spec.name
 
 
 def test_an_id_outside_the_compiled_dispatch_stops_with_an_error():
@@ -73,36 +95,40 @@ state = st.floats(-3.0, 3.0, allow_nan=False)
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_model_contract(name, data):
-    loads, reference = MODEL_REFERENCES[name]
+    loads, reference, chain = MODEL_REFERENCES[name]
     spec = MODELS[name]
     k = data.draw(st.integers(0, len(loads) - 1))
     load = loads[k]
-    n = spec.joints(load)
+    n = chain.n if spec.described else spec.joints(load)
+    md = None if chain is None else chain.model_data()
     q, dq, ddq = (np.array(data.draw(st.lists(state, min_size=n, max_size=n))) for _ in range(3))
-    theta, alpha = parameter_table(name, loads)
+    theta, alpha = parameter_table(name, loads, chain)
     theta, alpha = theta[k], alpha[k]
-    M = dynamics.mass_matrix(spec.model_id, q, theta)
-    C = dynamics.coriolis_matrix(spec.model_id, q, dq, theta)
-    G = dynamics.gravity_vector(spec.model_id, q, theta)
+    M = dynamics.mass_matrix(spec.model_id, q, theta, md)
+    C = dynamics.coriolis_matrix(spec.model_id, q, dq, theta, md)
+    G = dynamics.gravity_vector(spec.model_id, q, theta, md)
     M_ref, C_ref, G_ref = reference(q, dq, load)
-    np.testing.assert_allclose(M, M.T, atol=1e-12)
+    scale = max(1.0, np.abs(M_ref).max(), np.abs(G_ref).max())  # the PUMA's are ~100
+    np.testing.assert_allclose(M, M.T, atol=1e-12 * scale)
     assert np.linalg.eigvalsh(M).min() > 0
-    np.testing.assert_allclose(M, M_ref, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(C, C_ref, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(G, G_ref, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(M, M_ref, rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(C, C_ref, rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(G, G_ref, rtol=1e-12, atol=1e-12 * scale)
+    np.testing.assert_allclose(dynamics.velocity_torque(spec.model_id, q, dq, theta, md),
+                               C @ dq, rtol=1e-12, atol=1e-12 * scale)  # fmt: skip
     h = 1e-6
-    M_dot = (dynamics.mass_matrix(spec.model_id, q + h * dq, theta)
-             - dynamics.mass_matrix(spec.model_id, q - h * dq, theta)) / (2 * h)  # fmt: skip
+    M_dot = (dynamics.mass_matrix(spec.model_id, q + h * dq, theta, md)
+             - dynamics.mass_matrix(spec.model_id, q - h * dq, theta, md)) / (2 * h)  # fmt: skip
     N = M_dot - 2 * C
-    np.testing.assert_allclose(N, -N.T, atol=1e-6)
+    np.testing.assert_allclose(N, -N.T, atol=1e-6 * scale)
     # C from the Christoffel symbols: C(q, a) b = C(q, b) a, which Slotine–Li's regressor needs
     other = np.array(data.draw(st.lists(state, min_size=n, max_size=n)))
-    C_other = dynamics.coriolis_matrix(spec.model_id, q, other, theta)
-    np.testing.assert_allclose(C @ other, C_other @ dq, rtol=1e-10, atol=1e-10)
-    W = dynamics.regressor_matrix(spec.model_id, q, dq, ddq, len(theta))
+    C_other = dynamics.coriolis_matrix(spec.model_id, q, other, theta, md)
+    np.testing.assert_allclose(C @ other, C_other @ dq, rtol=1e-10, atol=1e-10 * scale)
+    W = dynamics.regressor_matrix(spec.model_id, q, dq, ddq, len(theta), md)
     F = friction_numpy(dq, alpha)
     np.testing.assert_allclose(W @ np.concatenate([theta, alpha]), M @ ddq + C @ dq + G + F,
-                               rtol=1e-10, atol=1e-10)  # fmt: skip
+                               rtol=1e-10, atol=1e-10 * scale)  # fmt: skip
 
 
 def two_joint_scenario(kind: str, model: str = "planar2"):

@@ -10,13 +10,15 @@ error instead of running another entry's code.
 from __future__ import annotations
 
 from robtrack._jit import jit
-from robtrack.models import chen1994, planar2, point_masses
+from robtrack.models import chen1994, planar2, point_masses, serial_chain
+from robtrack.models._shared import subtract_product
 
 #: the registered ids and names this dispatch was generated for
 COMPILED_IDS = {
     0: "planar2",
     1: "point_masses",
     2: "chen1994",
+    3: "serial_chain",
 }
 
 
@@ -30,6 +32,8 @@ def inertia(model_id, w, q, theta, out, n, aux):
         point_masses.inertia(w, q, theta, out, n, aux)
     elif model_id == 2:  # chen1994
         chen1994.inertia(w, q, theta, out, n, aux)
+    elif model_id == 3:  # serial_chain
+        serial_chain.inertia(w, q, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -44,6 +48,8 @@ def coriolis(model_id, w, q, dq, theta, out, n, aux):
         point_masses.coriolis(w, q, dq, theta, out, n, aux)
     elif model_id == 2:  # chen1994
         chen1994.coriolis(w, q, dq, theta, out, n, aux)
+    elif model_id == 3:  # serial_chain
+        serial_chain.coriolis(w, q, dq, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -58,6 +64,8 @@ def gravity(model_id, w, q, theta, out, n, aux):
         point_masses.gravity(w, q, theta, out, n, aux)
     elif model_id == 2:  # chen1994
         chen1994.gravity(w, q, theta, out, n, aux)
+    elif model_id == 3:  # serial_chain
+        serial_chain.gravity(w, q, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -72,5 +80,26 @@ def regressor(model_id, w, q, dq, ddq, out, n, row_stride, aux):
         point_masses.regressor(w, q, dq, ddq, out, n, row_stride, aux)
     elif model_id == 2:  # chen1994
         chen1994.regressor(w, q, dq, ddq, out, n, row_stride, aux)
+    elif model_id == 3:  # serial_chain
+        serial_chain.regressor(w, q, dq, ddq, out, n, row_stride, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch")
+
+
+@jit
+def coriolis_subtract(model_id, w, q, dq, theta, cor, rhs, n, aux):
+    """For the registered entry with this id:
+    w[rhs : rhs + n] −= C(q, q̇) q̇ (C may be left at w[cor])."""
+    if model_id == 0:  # planar2
+        planar2.coriolis(w, q, dq, theta, cor, n, aux)
+        subtract_product(w, cor, dq, rhs, n)
+    elif model_id == 1:  # point_masses
+        point_masses.coriolis(w, q, dq, theta, cor, n, aux)
+        subtract_product(w, cor, dq, rhs, n)
+    elif model_id == 2:  # chen1994
+        chen1994.coriolis(w, q, dq, theta, cor, n, aux)
+        subtract_product(w, cor, dq, rhs, n)
+    elif model_id == 3:  # serial_chain
+        serial_chain.coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")

@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from robtrack._jit import jit
-from robtrack.dynamics import MODEL_AUX_SIZE
+from robtrack.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE
 
 
 class ScratchOffsets(NamedTuple):
@@ -102,7 +102,7 @@ def scratch_offsets(n, m):
     o36 = o35 + 1  # BOUNDARY_TIME
     o37 = o36 + 1  # BOUNDARY
     o38 = o37 + 1  # LOAD_ROW
-    o39 = o38 + MODEL_AUX_SIZE  # MODEL_AUX
+    o39 = o38 + MODEL_AUX_PER_JOINT * n + MODEL_AUX_SIZE  # MODEL_AUX
     return ScratchOffsets(
         o0,
         o1,

@@ -16,7 +16,14 @@ from robtrack._controller_dispatch import control_law
 from robtrack._jit import jit
 from robtrack._observer_dispatch import observer_rhs, velocity_estimate
 from robtrack._state import state_offsets
-from robtrack.dynamics import coriolis, friction, gravity, inertia, solve_spd
+from robtrack.dynamics import (
+    MODEL_AUX_SIZE,
+    coriolis_subtract,
+    friction,
+    gravity,
+    inertia,
+    solve_spd,
+)
 from robtrack.signals import desired_into, disturbance_into
 
 
@@ -27,6 +34,8 @@ class Plant(NamedTuple):
     n_theta: int
     theta: np.ndarray  # (N, m)
     alpha: np.ndarray  # (N, 3n)
+    #: the model's scratch at the start of a run (a chain's kinematics; NaN: nothing cached)
+    model_data: np.ndarray = np.full(MODEL_AUX_SIZE, np.nan)
 
 
 @jit
@@ -87,14 +96,11 @@ def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind
     tau, omega = o.TAU, o.OMEGA
     aux = o.MODEL_AUX
     inertia(model, w, q, theta, mass, n, aux)
-    coriolis(model, w, q, dq, theta, cor, n, aux)
     gravity(model, w, q, theta, gravity_, n, aux)
     friction(w, dq, alpha, friction_, n)
     for i in range(n):
-        acc = w[tau + i] + w[omega + i] - w[gravity_ + i] - w[friction_ + i]
-        for j in range(n):
-            acc -= w[cor + i * n + j] * w[dq + j]
-        w[rhs + i] = acc
+        w[rhs + i] = w[tau + i] + w[omega + i] - w[gravity_ + i] - w[friction_ + i]
+    coriolis_subtract(model, w, q, dq, theta, cor, rhs, n, aux)
     ok = solve_spd(w, mass, rhs, ddq, n)
 
     for j in range(n):

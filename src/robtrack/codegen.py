@@ -42,6 +42,8 @@ class Function(NamedTuple):
     arguments: str  # after the kind
     computes: str
     member: str  # the implementing function's name in each module ("*": the branch's own)
+    #: the statements for a module without ``member`` ({module}: its name), or None: required
+    fallback: str | None = None
 
 
 #: the model interface's compiled functions
@@ -53,6 +55,11 @@ MODEL_FUNCTIONS = (
     Function("gravity", "w, q, theta, out, n, aux", "G(q) [N·m] into w[out : out + n]", "gravity"),
     Function("regressor", "w, q, dq, ddq, out, n, row_stride, aux",
              "Y(q, q̇, q̈)'s m columns into rows of row_stride at w[out]", "regressor"),
+    # optional: a model whose C(q, q̇) costs more than C(q, q̇) q̇ (Newton–Euler) defines it
+    Function("coriolis_subtract", "w, q, dq, theta, cor, rhs, n, aux",
+             "w[rhs : rhs + n] −= C(q, q̇) q̇ (C may be left at w[cor])", "coriolis_subtract",
+             "{module}.coriolis(w, q, dq, theta, cor, n, aux)\n"
+             "subtract_product(w, cor, dq, rhs, n)"),
 )  # fmt: skip
 OBSERVER_FUNCTIONS = (
     Function("velocity_estimate", "par, prm, w, x, n, m",
@@ -82,6 +89,8 @@ def dispatch_source(
     functions: Sequence[Function],
     imports: str,
     decorator: str = "jit",
+    has_member: Callable[[Branch, str], bool] = lambda branch, member: True,
+    fallback_imports: Sequence[str] = (),
 ) -> str:
     """A module of compiled functions that switch on ``kind_name`` over ``branches``, the
     entries of ``registry`` (``what`` each is, for the error message)."""
@@ -101,6 +110,7 @@ def dispatch_source(
         "",
         f"from robtrack._jit import {decorator}",
         f"from {imports} import {', '.join(modules)}",
+        *fallback_imports,
         "",
         "#: the registered ids and names this dispatch was generated for",
         "COMPILED_IDS = {",
@@ -115,8 +125,12 @@ def dispatch_source(
         for i, branch in enumerate(branches):
             keyword = "if" if i == 0 else "elif"
             member = branch.function if function.member == "*" else function.member
-            lines += [f"    {keyword} {kind_name} == {branch.kind}:  # {branch.label}",
-                      f"        {branch.module}.{member}({function.arguments})"]  # fmt: skip
+            lines.append(f"    {keyword} {kind_name} == {branch.kind}:  # {branch.label}")
+            if function.fallback is not None and not has_member(branch, member):
+                body = function.fallback.format(module=branch.module).splitlines()
+                lines += [f"        {statement}" for statement in body]
+            else:
+                lines.append(f"        {branch.module}.{member}({function.arguments})")
         lines += ["    else:", f'        raise ValueError("{UNKNOWN_ID.format(what)}")']
     return "\n".join(lines) + "\n"
 
@@ -137,8 +151,12 @@ def model_dispatch_source() -> str:
 
     branches = [Branch(s.model_id, s.name, _short(s.module.__name__), "")
                 for s in sorted(MODELS.values(), key=lambda s: s.model_id)]  # fmt: skip
-    return dispatch_source("robtrack.models.MODELS", "model", "model_id", branches, MODEL_FUNCTIONS,
-                           "robtrack.models")  # fmt: skip
+    modules = {_short(s.module.__name__): s.module for s in MODELS.values()}
+    return dispatch_source(
+        "robtrack.models.MODELS", "model", "model_id", branches, MODEL_FUNCTIONS,
+        "robtrack.models", has_member=lambda b, member: hasattr(modules[b.module], member),
+        fallback_imports=["from robtrack.models._shared import subtract_product"],
+    )  # fmt: skip
 
 
 def observer_dispatch_source() -> str:

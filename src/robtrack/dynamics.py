@@ -18,7 +18,15 @@ import math
 import numpy as np
 
 from robtrack._jit import jit
-from robtrack._model_dispatch import COMPILED_IDS, coriolis, gravity, inertia, regressor
+from robtrack._model_dispatch import (
+    COMPILED_IDS,
+    coriolis,
+    coriolis_subtract,
+    gravity,
+    inertia,
+    regressor,
+)
+from robtrack.models import serial_chain
 
 #: the registered model ids the compiled dispatch knows (robtrack._model_dispatch, generated
 #: from robtrack.models.MODELS): an id that is not here stops with an error instead of falling
@@ -111,50 +119,78 @@ def solve_spd(w, a, b, out, n):
 # --- Python conveniences: new arrays in, new arrays out ---------------------------------------
 
 
-#: scratch a model may keep at ``aux`` (see robtrack.models), NaN until first used
-MODEL_AUX_SIZE = 8
+#: the fixed part of the scratch a model may keep at ``aux`` (see robtrack.models), and the
+#: part per joint (a serial chain keeps its kinematics and Newton–Euler work space there)
+MODEL_AUX_SIZE = max(8, serial_chain.AUX_FIXED)
+MODEL_AUX_PER_JOINT = serial_chain.AUX_PER_JOINT
 
 
-def _flat(*vectors: np.ndarray, extra: int) -> tuple[np.ndarray, list[int], int]:
-    """Vectors and ``extra`` zeros in one array, their offsets, and the model's aux offset."""
+def _flat(
+    *vectors: np.ndarray, extra: int, model_data: np.ndarray | None
+) -> tuple[np.ndarray, list[int], int]:
+    """Vectors and ``extra`` zeros in one array, their offsets, and the model's aux offset
+    (where ``model_data`` goes; NaN when None)."""
     parts = [np.ascontiguousarray(v, dtype=float).ravel() for v in vectors]
     offsets = list(np.cumsum([0] + [p.size for p in parts]))
     aux = offsets[-1] + extra
-    w = np.concatenate([*parts, np.zeros(extra), np.full(MODEL_AUX_SIZE, np.nan)])
+    data = np.full(MODEL_AUX_SIZE, np.nan) if model_data is None else np.asarray(model_data)
+    w = np.concatenate([*parts, np.zeros(extra), data])
     return w, [int(o) for o in offsets], int(aux)
 
 
-def mass_matrix(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """M(q) as a new (n, n) array."""
+def mass_matrix(
+    model_id: int, q: np.ndarray, theta: np.ndarray, model_data: np.ndarray | None = None
+) -> np.ndarray:
+    """M(q) as a new (n, n) array; ``model_data`` is a chain's
+    (:meth:`robtrack.chain.Chain.model_data`), None for the hand-written models."""
     n = len(q)
-    w, (oq, ot, out), aux = _flat(q, theta, extra=n * n)
+    w, (oq, ot, out), aux = _flat(q, theta, extra=n * n, model_data=model_data)
     inertia(model_id, w, oq, ot, out, n, aux)
     return w[out:aux].reshape(n, n).copy()
 
 
-def coriolis_matrix(model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def coriolis_matrix(
+    model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray,
+    model_data: np.ndarray | None = None,
+) -> np.ndarray:  # fmt: skip
     """C(q, q̇) as a new (n, n) array."""
     n = len(q)
-    w, (oq, odq, ot, out), aux = _flat(q, dq, theta, extra=n * n)
+    w, (oq, odq, ot, out), aux = _flat(q, dq, theta, extra=n * n, model_data=model_data)
     coriolis(model_id, w, oq, odq, ot, out, n, aux)
     return w[out:aux].reshape(n, n).copy()
 
 
-def gravity_vector(model_id: int, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
+def velocity_torque(
+    model_id: int, q: np.ndarray, dq: np.ndarray, theta: np.ndarray,
+    model_data: np.ndarray | None = None,
+) -> np.ndarray:  # fmt: skip
+    """C(q, q̇) q̇ as a new (n,) array, as the plant computes it."""
+    n = len(q)
+    w, (oq, odq, ot, cor, rhs), aux = _flat(
+        q, dq, theta, np.zeros(n * n), extra=n, model_data=model_data
+    )
+    coriolis_subtract(model_id, w, oq, odq, ot, cor, rhs, n, aux)
+    return -w[rhs:aux].copy()
+
+
+def gravity_vector(
+    model_id: int, q: np.ndarray, theta: np.ndarray, model_data: np.ndarray | None = None
+) -> np.ndarray:
     """G(q) as a new (n,) array."""
     n = len(q)
-    w, (oq, ot, out), aux = _flat(q, theta, extra=n)
+    w, (oq, ot, out), aux = _flat(q, theta, extra=n, model_data=model_data)
     gravity(model_id, w, oq, ot, out, n, aux)
     return w[out:aux].copy()
 
 
 def regressor_matrix(
-    model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, n_theta: int
-) -> np.ndarray:
+    model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, n_theta: int,
+    model_data: np.ndarray | None = None,
+) -> np.ndarray:  # fmt: skip
     """W(q, q̇, q̈) = [Y, f] as a new (n, m + 3n) array."""
     n = len(q)
     p = n_theta + 3 * n
-    w, (oq, odq, oddq, out), aux = _flat(q, dq, ddq, extra=n * p)
+    w, (oq, odq, oddq, out), aux = _flat(q, dq, ddq, extra=n * p, model_data=model_data)
     full_regressor(model_id, w, oq, odq, oddq, out, n, n_theta, aux)
     return w[out:aux].reshape(n, p).copy()
 
@@ -162,7 +198,7 @@ def regressor_matrix(
 def friction_torque(dq: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """F(q̇) as a new (n,) array."""
     n = len(dq)
-    w, (odq, oa, out), aux = _flat(dq, alpha, extra=n)
+    w, (odq, oa, out), aux = _flat(dq, alpha, extra=n, model_data=None)
     friction(w, odq, oa, out, n)
     return w[out:aux].copy()
 
@@ -170,7 +206,7 @@ def friction_torque(dq: np.ndarray, alpha: np.ndarray) -> np.ndarray:
 def solve_spd_system(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """x with A x = b for SPD A, by the kernel's Cholesky (ValueError if A is not SPD)."""
     n = len(b)
-    w, (oa, ob, out), aux = _flat(A, b, extra=n)
+    w, (oa, ob, out), aux = _flat(A, b, extra=n, model_data=None)
     if not solve_spd(w, oa, ob, out, n):
         raise ValueError("matrix is not positive definite")
     return w[out:aux].copy()

@@ -29,7 +29,6 @@ from collections.abc import Iterable
 import numpy as np
 
 from robtrack._scratch import ScratchOffsets, scratch_offsets
-from robtrack.dynamics import MODEL_AUX_SIZE
 from robtrack.segments import scratch_slices
 
 __all__ = [
@@ -126,5 +125,8 @@ def pack(
     # Nothing is cached yet: NaN equals no time or angle, and no load row is -1.
     work[scratch.SIGNAL_TIME] = work[scratch.BOUNDARY_TIME] = np.nan
     work[scratch.LOAD_ROW] = -1.0
-    work[scratch.MODEL_AUX : scratch.MODEL_AUX + MODEL_AUX_SIZE] = np.nan
+    room = scratch.END - scratch.MODEL_AUX
+    if plant.model_data.size > room:  # pragma: no cover - a model's bug, caught by the contracts
+        raise ValueError(f"model data of {plant.model_data.size} doubles, room for {room}")
+    work[scratch.MODEL_AUX : scratch.MODEL_AUX + plant.model_data.size] = plant.model_data
     return lay, packer.array(), work

@@ -15,6 +15,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -57,10 +58,49 @@ class Load(BaseModel):
     )
 
 
+class Payload(Strict):
+    """A rigid payload a load σ carries (the ``serial_chain`` model): its parameters are added to
+    those of the link it sits on."""
+
+    mass: NonNegative = Field(description="[kg]")
+    com: Vector = Field([0.0, 0.0, 0.0], description="centre of mass [m] in the link's frame")
+    inertia: dict[str, float] = Field(
+        default_factory=dict,
+        description="inertia about the centre of mass [kg·m²]: xx, yy, zz, xy, xz, yz (0 if not "
+        "given)",
+    )
+    link: int | Literal["flange"] = Field(
+        "flange", description="the link (1 … n) or the flange the payload is fixed to"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Payload:
+        if len(self.com) != 3:
+            raise ValueError(f"com: needs 3 values, got {len(self.com)}")
+        unknown = sorted(set(self.inertia) - {"xx", "yy", "zz", "xy", "xz", "yz"})
+        if unknown:
+            raise ValueError(f"inertia.{unknown[0]}: unknown; known: xx, yy, zz, xy, xz, yz")
+        matrix = self.as_chain_payload().inertia_matrix()
+        if np.linalg.eigvalsh(matrix).min() < -1e-12 * max(1.0, float(abs(matrix).max())):
+            raise ValueError("inertia: not positive semi-definite")
+        return self
+
+    def as_chain_payload(self) -> Any:
+        """This payload as a :class:`robtrack.chain.Payload`."""
+        from robtrack.chain import Payload as ChainPayload
+
+        return ChainPayload(self.mass, np.array(self.com, dtype=float), self.inertia, self.link)
+
+
 class Robot(Strict):
     """The robot model and its loads: Table 1 as the list of subsystems σ = 1..N."""
 
     model: str = "planar2"
+    description: str | None = Field(
+        None,
+        description="serial_chain only: a shipped robot (puma560, panda, planar2) or a .urdf or "
+        "DH .yaml file (relative to the scenario file)",
+    )
     loads: list[Load] = Field(min_length=1)
 
     @model_validator(mode="after")
@@ -70,6 +110,12 @@ class Robot(Strict):
         if self.model not in MODELS:
             raise ValueError(f"unknown model {self.model!r}; known: {', '.join(MODELS)}")
         spec = MODELS[self.model]
+        if spec.described:
+            return self._check_described()
+        if self.description is not None:
+            raise ValueError(
+                f"description: only the serial_chain model reads one, not {self.model}"
+            )
         joints = set()
         for i, load in enumerate(self.loads):
             given = set(load.model_extra or {})
@@ -85,20 +131,69 @@ class Robot(Strict):
                     vector=name in spec.vector_fields, zero_ok=name in spec.zero_allowed,
                 )  # fmt: skip
             n = spec.joints(load.model_extra or {})
-            if len(load.alpha) != 3 * n:
-                raise ValueError(
-                    f"loads.{i}.alpha: needs 3n = {3 * n} values, got {len(load.alpha)}"
-                )
+            _check_friction(i, load, n)
             joints.add(n)
         if len(joints) > 1:
             raise ValueError("loads: all loads must have the same number of joints")
         return self
 
+    def _check_described(self) -> Robot:
+        if self.description is None:
+            raise ValueError(f"description: the {self.model} model needs a robot description")
+        chain = self.chain  # loads and checks the file (InputError → ValueError below)
+        for i, load in enumerate(self.loads):
+            extra = dict(load.model_extra or {})
+            unknown = sorted(set(extra) - {"payload"})
+            if unknown:
+                raise ValueError(f"loads.{i}: unknown field {unknown[0]!r} for model {self.model}")
+            payload = extra.get("payload")
+            if payload is not None:
+                try:
+                    parsed = Payload.model_validate(payload)
+                except ValidationError as exc:
+                    first = exc.errors()[0]
+                    loc = ".".join(str(p) for p in first["loc"])
+                    msg = first["msg"].removeprefix("Value error, ")
+                    raise ValueError(
+                        f"loads.{i}.payload{'.' + loc if loc else ''}: {msg}"
+                    ) from None
+                if parsed.link != "flange" and not 1 <= parsed.link <= chain.n:
+                    raise ValueError(
+                        f"loads.{i}.payload.link: {chain.name} has links 1 … {chain.n}, "
+                        f"not {parsed.link}"
+                    )
+            _check_friction(i, load, chain.n)
+        return self
+
+    @property
+    def chain(self) -> Any:
+        """The :class:`robtrack.chain.Chain` of ``description`` (serial_chain only)."""
+        from robtrack.chain import load_chain, resolve_description
+
+        if self.description is None:
+            raise ValueError(f"the {self.model} model has no robot description")
+        try:
+            return load_chain(resolve_description(self.description))
+        except InputError as exc:
+            raise ValueError(f"description: {exc}") from None
+
+    def payloads(self) -> list[Any]:
+        """Each load's payload (a :class:`robtrack.chain.Payload` or None), serial_chain only."""
+        given = [(load.model_extra or {}).get("payload") for load in self.loads]
+        return [None if p is None else Payload.model_validate(p).as_chain_payload() for p in given]
+
     @property
     def joints(self) -> int:
         from robtrack.models import MODELS
 
+        if MODELS[self.model].described:
+            return self.chain.n
         return MODELS[self.model].joints(self.loads[0].model_extra or {})
+
+
+def _check_friction(i: int, load: Load, n: int) -> None:
+    if len(load.alpha) != 3 * n:
+        raise ValueError(f"loads.{i}.alpha: needs 3n = {3 * n} values, got {len(load.alpha)}")
 
 
 class Initial(Strict):
@@ -618,15 +713,18 @@ def format_validation_error(
 
 
 def scenario_from_dict(
-    tree: dict[str, Any], source: str = "<scenario>", overrides: Iterable[str] = ()
-) -> Scenario:
-    """Validate a raw scenario tree (after applying ``--set`` overrides)."""
+    tree: dict[str, Any], source: str = "<scenario>", overrides: Iterable[str] = (),
+    base_dir: Path | None = None,
+) -> Scenario:  # fmt: skip
+    """Validate a raw scenario tree (after applying ``--set`` overrides); a relative
+    ``robot.description`` file is taken from ``base_dir`` (the scenario file's folder)."""
     if not isinstance(tree, dict):
         raise InputError(f"{source}: the top level must be a mapping")
     tree = _deep_copy(tree)
     for text in overrides:
         parts, value = parse_override(text)
         apply_override(tree, parts, value, text.split("=", 1)[0])
+    _resolve_description(tree, base_dir)
     try:
         return Scenario.model_validate(tree)
     except ValidationError as exc:
@@ -717,7 +815,22 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
     """Load, override and validate a scenario file; its name defaults to the file's stem."""
     tree = read_yaml(path)
     tree.setdefault("name", Path(path).stem)
-    return scenario_from_dict(tree, str(path), overrides)
+    return scenario_from_dict(tree, str(path), overrides, Path(path).resolve().parent)
+
+
+def _resolve_description(tree: dict[str, Any], base_dir: Path | None) -> None:
+    """Make a relative ``robot.description`` file path absolute from ``base_dir`` (a shipped
+    robot's name stays as it is), so that the resolved scenario names the file it used."""
+    robot = tree.get("robot")
+    if base_dir is None or not isinstance(robot, dict):
+        return
+    description = robot.get("description")
+    suffixes = (".urdf", ".yaml", ".yml")
+    if not isinstance(description, str) or Path(description).suffix not in suffixes:
+        return
+    path = Path(description).expanduser()
+    if not path.is_absolute():
+        robot["description"] = str((base_dir / path).resolve())
 
 
 def _deep_copy(tree: Any) -> Any:

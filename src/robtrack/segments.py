@@ -86,16 +86,22 @@ SCRATCH: tuple[Segment, ...] = (
     Segment("BOUNDARY_TIME", "1", "cache", "the time [s] b(t) was evaluated at (NaN: none)"),
     Segment("BOUNDARY", "1", "signal", "the boundary layer b(t)"),
     Segment("LOAD_ROW", "1", "cache", "the load row θ and α were copied from (−1: none)"),
-    Segment("MODEL_AUX", "MODEL_AUX_SIZE", "model", "a model's own scratch (NaN until used)"),
+    Segment(
+        "MODEL_AUX",
+        "MODEL_AUX_PER_JOINT * n + MODEL_AUX_SIZE",
+        "model",
+        "a model's own scratch: its cache (NaN until used) and constants (a chain's kinematics)",
+    ),
 )
 
 
 def _size(expression: str, n: int, m: int) -> int:
     names = {"n": n, "m": m, "p": m + 3 * n}
-    if "MODEL_AUX_SIZE" in expression:  # the only size that needs the compiled models
-        from robtrack.dynamics import MODEL_AUX_SIZE
+    if "MODEL_AUX" in expression:  # the only size that needs the compiled models
+        from robtrack.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE
 
         names["MODEL_AUX_SIZE"] = MODEL_AUX_SIZE
+        names["MODEL_AUX_PER_JOINT"] = MODEL_AUX_PER_JOINT
     return int(eval(expression, {"__builtins__": {}}, names))  # a size of the tables above
 
 
@@ -156,7 +162,7 @@ def scratch_source() -> str:
             "from typing import NamedTuple",
             "",
             "from robtrack._jit import jit",
-            "from robtrack.dynamics import MODEL_AUX_SIZE",
+            "from robtrack.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE",
         ],
     )
     lines = [

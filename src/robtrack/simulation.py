@@ -202,8 +202,15 @@ def build_plant(scenario: Scenario) -> Plant:
             f"robot.model: {spec.name!r} (id {spec.model_id}) has no branch in the compiled "
             "dispatch of robtrack.dynamics"
         )
-    loads = [{**(load.model_extra or {}), "alpha": load.alpha} for load in scenario.robot.loads]
-    theta, alpha = parameter_table(scenario.robot.model, loads)
+    robot = scenario.robot
+    if spec.described:
+        chain = robot.chain
+        loads = [{"payload": payload, "alpha": load.alpha}
+                 for payload, load in zip(robot.payloads(), robot.loads, strict=True)]  # fmt: skip
+        theta, alpha = parameter_table(robot.model, loads, chain)
+        return Plant(spec.model_id, theta.shape[1], theta, alpha, chain.model_data())
+    loads = [{**(load.model_extra or {}), "alpha": load.alpha} for load in robot.loads]
+    theta, alpha = parameter_table(robot.model, loads)
     return Plant(spec.model_id, theta.shape[1], theta, alpha)
 
 

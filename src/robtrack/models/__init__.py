@@ -10,8 +10,14 @@ integer offsets (n joints, matrices row-major):
 - ``regressor(w, q, dq, ddq, out, n, row_stride, aux)``: the m columns of Y(q, q̇, q̈), with
   Y θ = M q̈ + C q̇ + G, into rows of length ``row_stride`` starting at ``out``;
 
-and ``AUX_SIZE``, the scratch at ``aux`` (at most :data:`robtrack.layout.MODEL_AUX_SIZE`) the
-functions may keep between calls, e.g. trigonometric terms of q (initially NaN).
+and ``AUX_SIZE``, the scratch at ``aux`` (at most :data:`robtrack.dynamics.MODEL_AUX_SIZE`) the
+functions may keep between calls, e.g. trigonometric terms of q (initially NaN). A model may
+also define ``coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)`` (w[rhs …] −= C q̇) when
+C q̇ is cheaper than C; the generated dispatch falls back to ``coriolis`` and a product.
+
+``serial_chain`` is different: one compiled model for any serial robot, whose kinematics come
+from a description (URDF or DH table, :mod:`robtrack.chain`) and sit in its ``aux``; its loads
+are payloads.
 
 To add a robot: write its module, register it in :data:`MODELS` (one entry, with an id of its
 own), and regenerate the compiled dispatch (``python scripts/generate.py``, which writes
@@ -25,10 +31,11 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
-from robtrack.models import chen1994, planar2, point_masses
+from robtrack.models import chen1994, planar2, point_masses, serial_chain
 
 
 @dataclass(frozen=True)
@@ -53,6 +60,9 @@ class ModelSpec:
         The load fields that are lists (one value per joint); the others are single numbers.
     zero_allowed : frozenset of str
         The load fields that may be 0 (gravity); every other one must be > 0.
+    described : bool
+        True for a model built from ``robot.description`` (a :class:`robtrack.chain.Chain`):
+        θ comes from the chain and the load's optional ``payload``, not from ``theta_from_load``.
     """
 
     name: str
@@ -63,6 +73,7 @@ class ModelSpec:
     module: ModuleType
     vector_fields: frozenset[str] = frozenset()
     zero_allowed: frozenset[str] = frozenset()
+    described: bool = False
 
 
 MODELS: dict[str, ModelSpec] = {
@@ -87,6 +98,15 @@ MODELS: dict[str, ModelSpec] = {
         chen1994,
         zero_allowed=frozenset({"g"}),
     ),
+    "serial_chain": ModelSpec(
+        "serial_chain",
+        3,
+        (),
+        lambda load: np.zeros(0),  # θ comes from the chain (robtrack.chain.Chain.theta)
+        lambda load: 0,  # n comes from the chain
+        serial_chain,
+        described=True,
+    ),
 }
 
 
@@ -99,10 +119,14 @@ def get_model(name: str) -> ModelSpec:
 
 
 def parameter_table(
-    name: str, loads: Sequence[Mapping[str, object]]
+    name: str, loads: Sequence[Mapping[str, object]], chain: Any = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """θ and friction α for every load, as (N, m) and (N, 3n) arrays (load σ is row σ − 1)."""
+    """θ and friction α for every load, as (N, m) and (N, 3n) arrays (load σ is row σ − 1);
+    a described model's θ comes from its ``chain`` and each load's ``payload``."""
     spec = get_model(name)
-    theta = np.array([spec.theta_from_load(load) for load in loads], dtype=float)
+    if spec.described:
+        theta = np.array([chain.theta(load.get("payload")) for load in loads], dtype=float)
+    else:
+        theta = np.array([spec.theta_from_load(load) for load in loads], dtype=float)
     alpha = np.array([np.asarray(load["alpha"], dtype=float) for load in loads], dtype=float)
     return np.ascontiguousarray(theta), np.ascontiguousarray(alpha)

@@ -1,4 +1,4 @@
-"""Compiled helpers shared by the 2-link models."""
+"""Compiled helpers shared by the hand-written models and the generated model dispatch."""
 
 from __future__ import annotations
 
@@ -27,3 +27,14 @@ def symmetric_2x2(w, out, diagonal_1, diagonal_2, off_diagonal):
     w[out + 1] = off_diagonal
     w[out + 2] = off_diagonal
     w[out + 3] = diagonal_2
+
+
+@jit
+def subtract_product(w, matrix, vector, out, n):
+    """w[out : out + n] −= A v for the n × n row-major A at w[matrix] and v at w[vector], term
+    by term (the order the kernel always subtracted C q̇ in, so results stay bit-identical)."""
+    for i in range(n):
+        acc = w[out + i]
+        for j in range(n):
+            acc -= w[matrix + i * n + j] * w[vector + j]
+        w[out + i] = acc

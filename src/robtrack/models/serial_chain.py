@@ -1,0 +1,376 @@
+"""Any serial chain of revolute and prismatic joints: recursive Newton–Euler, compiled.
+
+One compiled model serves every serial robot with the same number of joints n: the robot's
+kinematics live in the model's scratch (``aux``, written once per run from a
+:class:`robtrack.chain.Chain`), its inertial parameters in θ. So a new robot costs no compile,
+and a new n one compile of each kernel variant.
+
+Conventions (pinocchio's and Featherstone's). Joint j's body frame B_j sits in its parent's frame
+B_{j−1} (B_0 the base) at the fixed placement (E_j, r_j) followed by the joint's motion about or
+along the unit ``axis`` (in the joint frame): a point x of B_j is at E_j Rot(axis, q_j) x + r_j
+(revolute) or E_j (x + axis q_j) + r_j (prismatic) in B_{j−1}. Spatial vectors are [angular;
+linear], in body coordinates, linear parts at the body frame's origin. Gravity is the base's
+acceleration −g. The parameters of link j, θ_j = [m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz,
+I_yz, I_zz, I_a] (11 per joint), are its mass [kg], first moment [kg·m] and rotational inertia
+about B_j's origin in B_j [kg·m²] (pinocchio's ``toDynamicParameters`` order), then the armature
+(rotor inertia reflected through the gearing) I_a [kg·m²] that adds I_a q̈_j to joint j's torque.
+
+With these, W(q, q̇, q̈) θ = M(q) q̈ + C(q, q̇) q̇ + G(q) holds exactly; C is the Christoffel
+form, so Ṁ − 2C is skew-symmetric.
+
+Layout of ``aux`` (offsets from ``aux``; see :func:`aux_size`): q the kinematics were computed at
+(NaN: none), then per joint the constants E (9, row-major), r (3), axis (3), kind (1: 0 revolute,
+1 prismatic), then gravity g in the base frame (3) [m/s²], then per joint the cached placement
+of B_j in B_{j−1} (rotation R (9), position p (3)), then per joint the spatial velocity,
+acceleration and force (6 each) and a few 6-vectors of work space.
+"""
+
+from __future__ import annotations
+
+import math
+
+from robtrack._jit import jit
+
+#: θ entries per joint (10 inertial parameters and the armature)
+PARAMETERS_PER_JOINT = 11
+#: constants per joint in ``aux``: E (9), r (3), axis (3), kind (1)
+CONSTANTS_PER_JOINT = 16
+_KINEMATICS = 12  # per joint: R (9), p (3)
+_WORK = 18  # per joint: velocity (6), acceleration (6), force (6)
+_V, _A, _F = 0, 6, 12
+_VECTORS = 4  # n-vectors: a rate, the torques, a second rate, a third rate
+#: aux doubles per joint and fixed (see :func:`aux_size`): gravity, the base's motion, a 6-vector
+AUX_PER_JOINT = 1 + CONSTANTS_PER_JOINT + _KINEMATICS + _WORK + _VECTORS
+AUX_FIXED = 3 + 12 + 6
+
+
+def aux_size(n: int) -> int:
+    """Doubles of ``aux`` the chain uses for n joints."""
+    return AUX_PER_JOINT * n + AUX_FIXED
+
+
+@jit
+def _offsets(aux, n):
+    """(constants, gravity, kinematics, work, base) offsets in w."""
+    constants = aux + n
+    gravity_at = constants + CONSTANTS_PER_JOINT * n
+    kinematics = gravity_at + 3
+    work = kinematics + _KINEMATICS * n
+    base = work + _WORK * n
+    return constants, gravity_at, kinematics, work, base
+
+
+@jit
+def _vectors(aux, n):
+    """Offsets of the n-vectors in aux: a rate, the joint torques, two more rates."""
+    _, _, _, _, base = _offsets(aux, n)
+    rate = base + 12 + 6
+    return rate, rate + n, rate + 2 * n, rate + 3 * n
+
+
+@jit
+def _kinematics(w, q, n, aux):
+    """Each body's placement in its parent at q, recomputed only when q changes (M, the bias
+    torques and the controller's regressor are evaluated at one q per right-hand side)."""
+    constants, _, kinematics, _, _ = _offsets(aux, n)
+    same = True
+    for j in range(n):
+        if w[aux + j] != w[q + j]:
+            same = False
+    if same:
+        return
+    for j in range(n):
+        c = constants + CONSTANTS_PER_JOINT * j
+        k = kinematics + _KINEMATICS * j
+        ax, ay, az = w[c + 12], w[c + 13], w[c + 14]
+        qj = w[q + j]
+        w[aux + j] = qj
+        if w[c + 15] == 0.0:  # revolute: R = E Rot(axis, q) (Rodrigues), p = r
+            sq, cq = math.sin(qj), math.cos(qj)
+            vq = 1.0 - cq
+            r00, r01, r02 = cq + ax * ax * vq, ax * ay * vq - az * sq, ax * az * vq + ay * sq
+            r10, r11, r12 = ay * ax * vq + az * sq, cq + ay * ay * vq, ay * az * vq - ax * sq
+            r20, r21, r22 = az * ax * vq - ay * sq, az * ay * vq + ax * sq, cq + az * az * vq
+            for row in range(3):
+                e0, e1, e2 = w[c + 3 * row], w[c + 3 * row + 1], w[c + 3 * row + 2]
+                w[k + 3 * row] = e0 * r00 + e1 * r10 + e2 * r20
+                w[k + 3 * row + 1] = e0 * r01 + e1 * r11 + e2 * r21
+                w[k + 3 * row + 2] = e0 * r02 + e1 * r12 + e2 * r22
+                w[k + 9 + row] = w[c + 9 + row]
+        else:  # prismatic: R = E, p = r + E axis q
+            for row in range(3):
+                e = c + 3 * row
+                w[k + 3 * row] = w[e]
+                w[k + 3 * row + 1] = w[e + 1]
+                w[k + 3 * row + 2] = w[e + 2]
+                w[k + 9 + row] = w[c + 9 + row] + qj * (w[e] * ax + w[e + 1] * ay + w[e + 2] * az)
+
+
+@jit
+def _to_child(w, k, src, dst):
+    """The motion vector at w[src] (parent coordinates) in the child's coordinates at w[dst]
+    (may alias): ω' = Rᵀ ω, v' = Rᵀ (v + ω × p)."""
+    wx, wy, wz = w[src], w[src + 1], w[src + 2]
+    px, py, pz = w[k + 9], w[k + 10], w[k + 11]
+    vx = w[src + 3] + wy * pz - wz * py
+    vy = w[src + 4] + wz * px - wx * pz
+    vz = w[src + 5] + wx * py - wy * px
+    for col in range(3):
+        r0, r1, r2 = w[k + col], w[k + 3 + col], w[k + 6 + col]
+        w[dst + col] = r0 * wx + r1 * wy + r2 * wz
+        w[dst + 3 + col] = r0 * vx + r1 * vy + r2 * vz
+
+
+@jit
+def _add_to_parent(w, k, f, parent):
+    """The child's force at w[f] added to its parent's at w[parent]: n_p += R n + p × R f,
+    f_p += R f."""
+    px, py, pz = w[k + 9], w[k + 10], w[k + 11]
+    rfx = w[k] * w[f + 3] + w[k + 1] * w[f + 4] + w[k + 2] * w[f + 5]
+    rfy = w[k + 3] * w[f + 3] + w[k + 4] * w[f + 4] + w[k + 5] * w[f + 5]
+    rfz = w[k + 6] * w[f + 3] + w[k + 7] * w[f + 4] + w[k + 8] * w[f + 5]
+    w[parent] += w[k] * w[f] + w[k + 1] * w[f + 1] + w[k + 2] * w[f + 2] + py * rfz - pz * rfy
+    w[parent + 1] += (
+        w[k + 3] * w[f] + w[k + 4] * w[f + 1] + w[k + 5] * w[f + 2] + pz * rfx - px * rfz
+    )
+    w[parent + 2] += (
+        w[k + 6] * w[f] + w[k + 7] * w[f + 1] + w[k + 8] * w[f + 2] + px * rfy - py * rfx
+    )
+    w[parent + 3] += rfx
+    w[parent + 4] += rfy
+    w[parent + 5] += rfz
+
+
+@jit
+def _forward(w, dq, ddq, n, aux, with_velocity, with_gravity, first):
+    """Spatial velocity and acceleration of every body from ``first`` on, for joint rates q̇ at
+    w[dq] (0 without ``with_velocity``) and q̈ at w[ddq]; the bodies before ``first`` are at
+    rest (only with ``first`` > 0, which needs q̇ = 0 and no gravity)."""
+    constants, gravity_at, kinematics, work, base = _offsets(aux, n)
+    for i in range(12):
+        w[base + i] = 0.0
+    if with_gravity:  # the base accelerates at −g: gravity without a force per body
+        for i in range(3):
+            w[base + 9 + i] = -w[gravity_at + i]
+    for j in range(first, n):
+        c = constants + CONSTANTS_PER_JOINT * j
+        k = kinematics + _KINEMATICS * j
+        v = work + _WORK * j
+        a = v + _A
+        parent = base if j == first else v - _WORK
+        _to_child(w, k, parent + _V, v)
+        _to_child(w, k, parent + _A, a)
+        # the joint's motion S = [axis; 0] (revolute) or [0; axis] (prismatic)
+        at = 0 if w[c + 15] == 0.0 else 3
+        rate = w[dq + j] if with_velocity else 0.0
+        acceleration = w[ddq + j]
+        sx, sy, sz = w[c + 12], w[c + 13], w[c + 14]
+        w[v + at] += sx * rate
+        w[v + at + 1] += sy * rate
+        w[v + at + 2] += sz * rate
+        w[a + at] += sx * acceleration
+        w[a + at + 1] += sy * acceleration
+        w[a + at + 2] += sz * acceleration
+        if with_velocity:
+            # a += v × S q̇ = [ω × s_ang; ω × s_lin + v_lin × s_ang] q̇
+            sx, sy, sz = sx * rate, sy * rate, sz * rate
+            wx, wy, wz = w[v], w[v + 1], w[v + 2]
+            w[a + at] += wy * sz - wz * sy
+            w[a + at + 1] += wz * sx - wx * sz
+            w[a + at + 2] += wx * sy - wy * sx
+            if at == 0:
+                vx, vy, vz = w[v + 3], w[v + 4], w[v + 5]
+                w[a + 3] += vy * sz - vz * sy
+                w[a + 4] += vz * sx - vx * sz
+                w[a + 5] += vx * sy - vy * sx
+
+
+@jit
+def _body_forces(w, theta, n, aux, with_velocity, first):
+    """f_j = I_j a_j + v_j ×* I_j v_j of the bodies from ``first`` on (those before get none):
+    n = Ī ω̇ + ω × Īω + h × A and f = m A + ω̇ × h + ω × (ω × h), with A = a + ω × v the
+    classical acceleration of the frame's origin and h = m c."""
+    _, _, _, work, _ = _offsets(aux, n)
+    for j in range(first):
+        for i in range(6):
+            w[work + _WORK * j + _F + i] = 0.0
+    for j in range(first, n):
+        v = work + _WORK * j
+        a, f = v + _A, v + _F
+        t = theta + PARAMETERS_PER_JOINT * j
+        mass, hx, hy, hz = w[t], w[t + 1], w[t + 2], w[t + 3]
+        ixx, ixy, iyy, ixz, iyz, izz = w[t + 4], w[t + 5], w[t + 6], w[t + 7], w[t + 8], w[t + 9]
+        dwx, dwy, dwz = w[a], w[a + 1], w[a + 2]
+        bx, by, bz = w[a + 3], w[a + 4], w[a + 5]
+        nx = ixx * dwx + ixy * dwy + ixz * dwz
+        ny = ixy * dwx + iyy * dwy + iyz * dwz
+        nz = ixz * dwx + iyz * dwy + izz * dwz
+        fx = dwy * hz - dwz * hy
+        fy = dwz * hx - dwx * hz
+        fz = dwx * hy - dwy * hx
+        if with_velocity:
+            wx, wy, wz = w[v], w[v + 1], w[v + 2]
+            bx += wy * w[v + 5] - wz * w[v + 4]
+            by += wz * w[v + 3] - wx * w[v + 5]
+            bz += wx * w[v + 4] - wy * w[v + 3]
+            lx = ixx * wx + ixy * wy + ixz * wz
+            ly = ixy * wx + iyy * wy + iyz * wz
+            lz = ixz * wx + iyz * wy + izz * wz
+            nx += wy * lz - wz * ly
+            ny += wz * lx - wx * lz
+            nz += wx * ly - wy * lx
+            cx, cy, cz = wy * hz - wz * hy, wz * hx - wx * hz, wx * hy - wy * hx  # ω × h
+            fx += wy * cz - wz * cy
+            fy += wz * cx - wx * cz
+            fz += wx * cy - wy * cx
+        w[f] = nx + hy * bz - hz * by
+        w[f + 1] = ny + hz * bx - hx * bz
+        w[f + 2] = nz + hx * by - hy * bx
+        w[f + 3] = fx + mass * bx
+        w[f + 4] = fy + mass * by
+        w[f + 5] = fz + mass * bz
+
+
+@jit
+def _backward(w, ddq, theta, n, aux):
+    """τ_j = S_jᵀ f_j + I_a q̈_j into the torque vector, every body's force carried into its
+    parent's on the way to the base."""
+    constants, _, kinematics, work, _ = _offsets(aux, n)
+    _, torque, _, _ = _vectors(aux, n)
+    for j in range(n - 1, -1, -1):
+        c = constants + CONSTANTS_PER_JOINT * j
+        f = work + _WORK * j + _F
+        at = 0 if w[c + 15] == 0.0 else 3
+        w[torque + j] = (
+            w[c + 12] * w[f + at] + w[c + 13] * w[f + at + 1] + w[c + 14] * w[f + at + 2]
+            + w[theta + PARAMETERS_PER_JOINT * j + 10] * w[ddq + j]
+        )  # fmt: skip
+        if j > 0:
+            _add_to_parent(w, kinematics + _KINEMATICS * j, f, f - _WORK)
+
+
+@jit
+def _inverse_dynamics(w, q, dq, ddq, theta, n, aux, with_velocity, with_gravity, first):
+    """M q̈ + C q̇ + G into the torque vector (:func:`_vectors`) by recursive Newton–Euler
+    (q̇ = 0 without ``with_velocity``, G = 0 without ``with_gravity``)."""
+    _kinematics(w, q, n, aux)
+    _forward(w, dq, ddq, n, aux, with_velocity, with_gravity, first)
+    _body_forces(w, theta, n, aux, with_velocity, first)
+    _backward(w, ddq, theta, n, aux)
+
+
+@jit
+def inertia(w, q, theta, out, n, aux):
+    """M(q) into w[out : out + n²]: column j is the torque for q̈ = e_j at rest without gravity
+    (from body j on: the bodies before it do not move); its lower part is mirrored above."""
+    rate, torque, _, _ = _vectors(aux, n)
+    for j in range(n):
+        for i in range(n):
+            w[rate + i] = 0.0
+        w[rate + j] = 1.0
+        _inverse_dynamics(w, q, rate, rate, theta, n, aux, False, False, j)
+        for i in range(j, n):
+            value = w[torque + i]
+            w[out + i * n + j] = value
+            w[out + j * n + i] = value
+
+
+@jit
+def gravity(w, q, theta, out, n, aux):
+    """G(q) into w[out : out + n]."""
+    rate, torque, _, _ = _vectors(aux, n)
+    for i in range(n):
+        w[rate + i] = 0.0
+    _inverse_dynamics(w, q, rate, rate, theta, n, aux, False, True, 0)
+    for i in range(n):
+        w[out + i] = w[torque + i]
+
+
+@jit
+def coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux):
+    """w[rhs : rhs + n] −= C(q, q̇) q̇, by one Newton–Euler pass (q̈ = 0, no gravity); ``cor``
+    is not used."""
+    rate, torque, _, _ = _vectors(aux, n)
+    for i in range(n):
+        w[rate + i] = 0.0
+    _inverse_dynamics(w, q, dq, rate, theta, n, aux, True, False, 0)
+    for i in range(n):
+        w[rhs + i] -= w[torque + i]
+
+
+@jit
+def coriolis(w, q, dq, theta, out, n, aux):
+    """The Christoffel C(q, q̇) into w[out : out + n²], by polarization of c(v) = C(q, v) v:
+    column j is C(q, q̇) e_j = [c(q̇ + e_j) − c(q̇ − e_j)] / 4 (2n Newton–Euler passes)."""
+    zero, torque, shifted, _ = _vectors(aux, n)
+    for i in range(n):
+        w[zero + i] = 0.0
+    for j in range(n):
+        for sign in (1.0, -1.0):
+            for i in range(n):
+                w[shifted + i] = w[dq + i]
+            w[shifted + j] += sign
+            _inverse_dynamics(w, q, shifted, zero, theta, n, aux, True, False, 0)
+            for i in range(n):
+                if sign > 0.0:
+                    w[out + i * n + j] = 0.25 * w[torque + i]
+                else:
+                    w[out + i * n + j] -= 0.25 * w[torque + i]
+
+
+@jit
+def regressor(w, q, dq, ddq, out, n, row_stride, aux):
+    """Y(q, q̇, q̈) (11 columns per joint) into rows of ``row_stride`` from w[out]: row i,
+    joint j's block is s_iᵀ Φ_j, with s_i joint i's motion axis carried into body j and
+    Φ_j (a_j, v_j) the 6 × 10 map θ_j ↦ f_j (zero for j < i); the armature's column is q̈_i."""
+    constants, _, kinematics, work, base = _offsets(aux, n)
+    _kinematics(w, q, n, aux)
+    _forward(w, dq, ddq, n, aux, True, True, 0)
+    for j in range(n):  # a ← A = a + ω × v, the classical acceleration of the origin
+        v = work + _WORK * j
+        a = v + _A
+        wx, wy, wz = w[v], w[v + 1], w[v + 2]
+        w[a + 3] += wy * w[v + 5] - wz * w[v + 4]
+        w[a + 4] += wz * w[v + 3] - wx * w[v + 5]
+        w[a + 5] += wx * w[v + 4] - wy * w[v + 3]
+    s = base + 12
+    for i in range(n):
+        row = out + i * row_stride
+        for j in range(i):
+            for col in range(PARAMETERS_PER_JOINT):
+                w[row + PARAMETERS_PER_JOINT * j + col] = 0.0
+        c = constants + CONSTANTS_PER_JOINT * i
+        at = 0 if w[c + 15] == 0.0 else 3
+        for col in range(6):
+            w[s + col] = 0.0
+        w[s + at], w[s + at + 1], w[s + at + 2] = w[c + 12], w[c + 13], w[c + 14]
+        for j in range(i, n):
+            if j > i:
+                _to_child(w, kinematics + _KINEMATICS * j, s, s)
+            v = work + _WORK * j
+            a = v + _A
+            _block(w, s, v, a, row + PARAMETERS_PER_JOINT * j)
+            w[row + PARAMETERS_PER_JOINT * j + 10] = w[ddq + i] if j == i else 0.0
+
+
+@jit
+def _block(w, s, v, a, out):
+    """s ᵀ Φ(A, ω, ω̇) (10 numbers) into w[out]: m ↦ s_lin·A; h ↦ A × s_ang + s_lin × ω̇ +
+    (s_lin × ω) × ω; Ī ↦ the bilinear forms of (s_ang, ω̇) and (s_ang × ω, ω)."""
+    sax, say, saz = w[s], w[s + 1], w[s + 2]
+    slx, sly, slz = w[s + 3], w[s + 4], w[s + 5]
+    wx, wy, wz = w[v], w[v + 1], w[v + 2]
+    dwx, dwy, dwz = w[a], w[a + 1], w[a + 2]
+    bx, by, bz = w[a + 3], w[a + 4], w[a + 5]
+    w[out] = slx * bx + sly * by + slz * bz
+    tx, ty, tz = sly * wz - slz * wy, slz * wx - slx * wz, slx * wy - sly * wx  # s_lin × ω
+    w[out + 1] = by * saz - bz * say + sly * dwz - slz * dwy + ty * wz - tz * wy
+    w[out + 2] = bz * sax - bx * saz + slz * dwx - slx * dwz + tz * wx - tx * wz
+    w[out + 3] = bx * say - by * sax + slx * dwy - sly * dwx + tx * wy - ty * wx
+    ux, uy, uz = say * wz - saz * wy, saz * wx - sax * wz, sax * wy - say * wx  # s_ang × ω
+    w[out + 4] = sax * dwx + ux * wx
+    w[out + 5] = sax * dwy + say * dwx + ux * wy + uy * wx
+    w[out + 6] = say * dwy + uy * wy
+    w[out + 7] = sax * dwz + saz * dwx + ux * wz + uz * wx
+    w[out + 8] = say * dwz + saz * dwy + uy * wz + uz * wy
+    w[out + 9] = saz * dwz + uz * wz
