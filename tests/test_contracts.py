@@ -129,6 +129,11 @@ def test_model_contract(name, data):
     F = friction_numpy(dq, alpha)
     np.testing.assert_allclose(W @ np.concatenate([theta, alpha]), M @ ddq + C @ dq + G + F,
                                rtol=1e-10, atol=1e-10 * scale)  # fmt: skip
+    # the adaptive laws' products, which a model may compute without forming W
+    y = np.array(data.draw(st.lists(state, min_size=n, max_size=n)))
+    g, u = dynamics.regressor_products(spec.model_id, q, dq, ddq, y, len(theta), md)
+    np.testing.assert_allclose(g, W.T @ y, rtol=1e-10, atol=1e-10 * scale)
+    np.testing.assert_allclose(u, W @ (W.T @ y), rtol=1e-10, atol=1e-10 * scale**2)
 
 
 def two_joint_scenario(kind: str, model: str = "planar2"):

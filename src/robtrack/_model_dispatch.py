@@ -11,7 +11,11 @@ from __future__ import annotations
 
 from robtrack._jit import jit
 from robtrack.models import chen1994, planar2, point_masses, serial_chain
-from robtrack.models._shared import subtract_product
+from robtrack.models._shared import (
+    friction_regressor,
+    project_through,
+    subtract_product,
+)
 
 #: the registered ids and names this dispatch was generated for
 COMPILED_IDS = {
@@ -101,5 +105,27 @@ def coriolis_subtract(model_id, w, q, dq, theta, cor, rhs, n, aux):
         subtract_product(w, cor, dq, rhs, n)
     elif model_id == 3:  # serial_chain
         serial_chain.coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)
+    else:
+        raise ValueError("unknown model id in the compiled dispatch")
+
+
+@jit
+def regressor_projection(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux):
+    """For the registered entry with this id:
+    g = W(q, q̇, q̈)ᵀ y (m + 3n) and u = W g (n), W = [Y, f]."""
+    if model_id == 0:  # planar2
+        planar2.regressor(w, q, dq, ddq, W, n, m + 3 * n, aux)
+        friction_regressor(w, dq, W, n, m)
+        project_through(w, W, y, g, u, n, m)
+    elif model_id == 1:  # point_masses
+        point_masses.regressor(w, q, dq, ddq, W, n, m + 3 * n, aux)
+        friction_regressor(w, dq, W, n, m)
+        project_through(w, W, y, g, u, n, m)
+    elif model_id == 2:  # chen1994
+        chen1994.regressor(w, q, dq, ddq, W, n, m + 3 * n, aux)
+        friction_regressor(w, dq, W, n, m)
+        project_through(w, W, y, g, u, n, m)
+    elif model_id == 3:  # serial_chain
+        serial_chain.regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")

@@ -60,6 +60,13 @@ MODEL_FUNCTIONS = (
              "w[rhs : rhs + n] −= C(q, q̇) q̇ (C may be left at w[cor])", "coriolis_subtract",
              "{module}.coriolis(w, q, dq, theta, cor, n, aux)\n"
              "subtract_product(w, cor, dq, rhs, n)"),
+    # optional: a model that can apply its regressor without forming it (Newton–Euler) defines
+    # it; the fallback forms W at w[W] and multiplies
+    Function("regressor_projection", "w, q, dq, ddq, y, g, u, W, n, m, aux",
+             "g = W(q, q̇, q̈)ᵀ y (m + 3n) and u = W g (n), W = [Y, f]", "regressor_projection",
+             "{module}.regressor(w, q, dq, ddq, W, n, m + 3 * n, aux)\n"
+             "friction_regressor(w, dq, W, n, m)\n"
+             "project_through(w, W, y, g, u, n, m)"),
 )  # fmt: skip
 OBSERVER_FUNCTIONS = (
     Function("velocity_estimate", "par, prm, w, x, n, m",
@@ -155,7 +162,10 @@ def model_dispatch_source() -> str:
     return dispatch_source(
         "robtrack.models.MODELS", "model", "model_id", branches, MODEL_FUNCTIONS,
         "robtrack.models", has_member=lambda b, member: hasattr(modules[b.module], member),
-        fallback_imports=["from robtrack.models._shared import subtract_product"],
+        fallback_imports=[
+            "from robtrack.models._shared import (\n    friction_regressor,\n"
+            "    project_through,\n    subtract_product,\n)"
+        ],
     )  # fmt: skip
 
 

@@ -25,8 +25,10 @@ from robtrack._model_dispatch import (
     gravity,
     inertia,
     regressor,
+    regressor_projection,
 )
 from robtrack.models import serial_chain
+from robtrack.models._shared import friction_regressor, sign
 
 #: the registered model ids the compiled dispatch knows (robtrack._model_dispatch, generated
 #: from robtrack.models.MODELS): an id that is not here stops with an error instead of falling
@@ -35,20 +37,11 @@ COMPILED_MODELS = COMPILED_IDS
 
 
 @jit
-def _sign(x):
-    if x > 0.0:
-        return 1.0
-    if x < 0.0:
-        return -1.0
-    return 0.0
-
-
-@jit
 def friction(w, dq, alpha, out, n):
     """Friction torque F(q̇) [N·m] of eq. (2); α = [α0_1, α1_1, α2_1, α0_2, …]."""
     for j in range(n):
         a = abs(w[dq + j])
-        w[out + j] = _sign(w[dq + j]) * (
+        w[out + j] = sign(w[dq + j]) * (
             w[alpha + 3 * j] - w[alpha + 3 * j + 1] * math.sqrt(a) + w[alpha + 3 * j + 2] * a
         )
 
@@ -61,21 +54,6 @@ def full_regressor(model_id, w, q, dq, ddq, out, n, n_theta, aux):
     """
     regressor(model_id, w, q, dq, ddq, out, n, n_theta + 3 * n, aux)
     friction_regressor(w, dq, out, n, n_theta)
-
-
-@jit
-def friction_regressor(w, dq, out, n, n_theta):
-    """f(q̇) into columns m … m + 3n − 1 of the n × (m + 3n) row-major W at w[out]."""
-    p = n_theta + 3 * n
-    for i in range(n):
-        row = out + i * p + n_theta
-        for k in range(3 * n):
-            w[row + k] = 0.0
-        a = abs(w[dq + i])
-        s = _sign(w[dq + i])
-        w[row + 3 * i] = s
-        w[row + 3 * i + 1] = -s * math.sqrt(a)
-        w[row + 3 * i + 2] = s * a
 
 
 @jit
@@ -201,6 +179,20 @@ def friction_torque(dq: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     w, (odq, oa, out), aux = _flat(dq, alpha, extra=n, model_data=None)
     friction(w, odq, oa, out, n)
     return w[out:aux].copy()
+
+
+def regressor_products(
+    model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, y: np.ndarray, n_theta: int,
+    model_data: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """(Wᵀ y, W Wᵀ y) for W = W(q, q̇, q̈), as the adaptive laws compute them (new arrays)."""
+    n = len(q)
+    p = n_theta + 3 * n
+    w, (oq, odq, oddq, oy, og, ou, oW, _), aux = _flat(
+        q, dq, ddq, y, np.zeros(p), np.zeros(n), np.zeros(n * p), extra=0, model_data=model_data
+    )
+    regressor_projection(model_id, w, oq, odq, oddq, oy, og, ou, oW, n, n_theta, aux)
+    return w[og : og + p].copy(), w[ou : ou + n].copy()
 
 
 def solve_spd_system(A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -25,7 +25,7 @@ import numpy as np
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import inline_jit
 from robtrack.controllers.common import nominal_input_torque, torque_limit, tracking_signals
-from robtrack.dynamics import full_regressor
+from robtrack.dynamics import regressor_projection
 
 # Indices into the params array (build_params).
 (GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT,
@@ -90,29 +90,21 @@ def adaptive_law(lay, par, w, t, n, m, model, x, dx, theorem):
     tracking_signals(lay, par, w, n, m)
     p = m + 3 * n
     W, y, u, g = o.W, o.Y, o.U, o.PSI_T_Z
-    if par[prm + REGRESSOR_ON_DESIRED] == 1.0:
-        full_regressor(model, w, o.QD, o.DQD, o.DDQD, W, n, m, o.MODEL_AUX)
-    else:
-        full_regressor(model, w, o.Q, o.DQ_HAT, o.V, W, n, m, o.MODEL_AUX)
     # Ψ = M0⁻¹ W is never formed: Ψᵀz = Wᵀ (M0⁻ᵀ z) and Ψ Ψᵀz = M0⁻¹ (W Ψᵀz), which
-    # costs 2n² + 2np multiplications instead of n²p + 2np.
+    # costs 2n² + 2np multiplications instead of n²p + 2np (and a serial chain applies W
+    # without forming it, robtrack.models.serial_chain.regressor_projection).
     for j in range(n):
         acc = 0.0
         for i in range(n):
             acc += par[M0_inv + i * n + j] * w[z + i]
         w[y + j] = acc
+    if par[prm + REGRESSOR_ON_DESIRED] == 1.0:
+        regressor_projection(model, w, o.QD, o.DQD, o.DDQD, y, g, u, W, n, m, o.MODEL_AUX)
+    else:
+        regressor_projection(model, w, o.Q, o.DQ_HAT, o.V, y, g, u, W, n, m, o.MODEL_AUX)
     norm2 = 0.0
     for k in range(p):
-        acc = 0.0
-        for j in range(n):
-            acc += w[W + j * p + k] * w[y + j]
-        w[g + k] = acc
-        norm2 += acc * acc
-    for j in range(n):
-        acc = 0.0
-        for k in range(p):
-            acc += w[W + j * p + k] * w[g + k]
-        w[u + j] = acc
+        norm2 += w[g + k] * w[g + k]
     if theorem == _THEOREM2:
         # Ψ_a = [Ψ, I]: Ψ_aᵀ z = [Ψᵀ z; z] and Ψ_a Ψ_aᵀ z = Ψ Ψᵀ z + z.
         for i in range(n):

@@ -38,3 +38,45 @@ def subtract_product(w, matrix, vector, out, n):
         for j in range(n):
             acc -= w[matrix + i * n + j] * w[vector + j]
         w[out + i] = acc
+
+
+@jit
+def sign(x):
+    """sgn(x) with sgn(0) = 0 (the friction law's)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@jit
+def friction_regressor(w, dq, out, n, n_theta):
+    """f(q̇) into columns m … m + 3n − 1 of the n × (m + 3n) row-major W at w[out]."""
+    p = n_theta + 3 * n
+    for i in range(n):
+        row = out + i * p + n_theta
+        for k in range(3 * n):
+            w[row + k] = 0.0
+        a = abs(w[dq + i])
+        s = sign(w[dq + i])
+        w[row + 3 * i] = s
+        w[row + 3 * i + 1] = -s * math.sqrt(a)
+        w[row + 3 * i + 2] = s * a
+
+
+@jit
+def project_through(w, W, y, g, u, n, m):
+    """g = Wᵀ y (p = m + 3n entries) and u = W g for the n × p row-major W at w[W], summed in
+    the order the adaptive laws always used (so results stay bit-identical)."""
+    p = m + 3 * n
+    for k in range(p):
+        acc = 0.0
+        for j in range(n):
+            acc += w[W + j * p + k] * w[y + j]
+        w[g + k] = acc
+    for j in range(n):
+        acc = 0.0
+        for k in range(p):
+            acc += w[W + j * p + k] * w[g + k]
+        w[u + j] = acc

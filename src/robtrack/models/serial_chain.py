@@ -260,30 +260,159 @@ def _inverse_dynamics(w, q, dq, ddq, theta, n, aux, with_velocity, with_gravity,
 
 
 @jit
+def _force_to_parent(w, k, src, dst):
+    """The force at w[src] (child coordinates) as its parent sees it, into w[dst] (may alias):
+    n_p = R n + p × R f, f_p = R f."""
+    px, py, pz = w[k + 9], w[k + 10], w[k + 11]
+    nx, ny, nz = w[src], w[src + 1], w[src + 2]
+    fx, fy, fz = w[src + 3], w[src + 4], w[src + 5]
+    rfx = w[k] * fx + w[k + 1] * fy + w[k + 2] * fz
+    rfy = w[k + 3] * fx + w[k + 4] * fy + w[k + 5] * fz
+    rfz = w[k + 6] * fx + w[k + 7] * fy + w[k + 8] * fz
+    w[dst] = w[k] * nx + w[k + 1] * ny + w[k + 2] * nz + py * rfz - pz * rfy
+    w[dst + 1] = w[k + 3] * nx + w[k + 4] * ny + w[k + 5] * nz + pz * rfx - px * rfz
+    w[dst + 2] = w[k + 6] * nx + w[k + 7] * ny + w[k + 8] * nz + px * rfy - py * rfx
+    w[dst + 3] = rfx
+    w[dst + 4] = rfy
+    w[dst + 5] = rfz
+
+
+@jit
+def _add_composite(w, k, child, parent):
+    """Adds the composite inertia at w[child] (10 parameters in the child's frame) to the one at
+    w[parent], moved into the parent's frame: m, h' = R h + m p, Ī' = R Ī Rᵀ + m (|p|² 1 − p pᵀ)
+    + 2 (p·g) 1 − p gᵀ − g pᵀ with g = R h."""
+    mass = w[child]
+    hx, hy, hz = w[child + 1], w[child + 2], w[child + 3]
+    px, py, pz = w[k + 9], w[k + 10], w[k + 11]
+    gx = w[k] * hx + w[k + 1] * hy + w[k + 2] * hz
+    gy = w[k + 3] * hx + w[k + 4] * hy + w[k + 5] * hz
+    gz = w[k + 6] * hx + w[k + 7] * hy + w[k + 8] * hz
+    # R Ī Rᵀ: first A = R Ī (Ī symmetric from its 6 entries), then A Rᵀ
+    ixx, ixy, iyy, ixz, iyz, izz = (w[child + 4], w[child + 5], w[child + 6], w[child + 7],
+                                    w[child + 8], w[child + 9])  # fmt: skip
+    a00 = w[k] * ixx + w[k + 1] * ixy + w[k + 2] * ixz
+    a01 = w[k] * ixy + w[k + 1] * iyy + w[k + 2] * iyz
+    a02 = w[k] * ixz + w[k + 1] * iyz + w[k + 2] * izz
+    a10 = w[k + 3] * ixx + w[k + 4] * ixy + w[k + 5] * ixz
+    a11 = w[k + 3] * ixy + w[k + 4] * iyy + w[k + 5] * iyz
+    a12 = w[k + 3] * ixz + w[k + 4] * iyz + w[k + 5] * izz
+    a20 = w[k + 6] * ixx + w[k + 7] * ixy + w[k + 8] * ixz
+    a21 = w[k + 6] * ixy + w[k + 7] * iyy + w[k + 8] * iyz
+    a22 = w[k + 6] * ixz + w[k + 7] * iyz + w[k + 8] * izz
+    pp = px * px + py * py + pz * pz
+    pg2 = 2.0 * (px * gx + py * gy + pz * gz)
+    diagonal = mass * pp + pg2
+    w[parent] += mass
+    w[parent + 1] += gx + mass * px
+    w[parent + 2] += gy + mass * py
+    w[parent + 3] += gz + mass * pz
+    w[parent + 4] += (
+        a00 * w[k] + a01 * w[k + 1] + a02 * w[k + 2] + diagonal - mass * px * px - 2.0 * px * gx
+    )
+    w[parent + 5] += (
+        a00 * w[k + 3] + a01 * w[k + 4] + a02 * w[k + 5] - mass * px * py - px * gy - gx * py
+    )
+    w[parent + 6] += (
+        a10 * w[k + 3] + a11 * w[k + 4] + a12 * w[k + 5] + diagonal - mass * py * py - 2.0 * py * gy
+    )
+    w[parent + 7] += (
+        a00 * w[k + 6] + a01 * w[k + 7] + a02 * w[k + 8] - mass * px * pz - px * gz - gx * pz
+    )
+    w[parent + 8] += (
+        a10 * w[k + 6] + a11 * w[k + 7] + a12 * w[k + 8] - mass * py * pz - py * gz - gy * pz
+    )
+    w[parent + 9] += (
+        a20 * w[k + 6] + a21 * w[k + 7] + a22 * w[k + 8] + diagonal - mass * pz * pz - 2.0 * pz * gz
+    )
+
+
+@jit
 def inertia(w, q, theta, out, n, aux):
-    """M(q) into w[out : out + n²]: column j is the torque for q̈ = e_j at rest without gravity
-    (from body j on: the bodies before it do not move); its lower part is mirrored above."""
-    rate, torque, _, _ = _vectors(aux, n)
+    """M(q) into w[out : out + n²] by the composite-rigid-body algorithm: body j's composite
+    inertia I^c_j (it and every body after it, as one rigid body) gives M_jj = S_jᵀ I^c_j S_j,
+    and the force I^c_j S_j carried towards the base gives M_ij = S_iᵀ X* (I^c_j S_j), i < j."""
+    constants, _, kinematics, work, base = _offsets(aux, n)
+    _kinematics(w, q, n, aux)
+    force = base + 12
+    for j in range(n - 1, -1, -1):
+        composite = work + _WORK * j
+        t = theta + PARAMETERS_PER_JOINT * j
+        for i in range(10):
+            w[composite + i] = w[t + i]
+        if j < n - 1:
+            _add_composite(w, kinematics + _KINEMATICS * (j + 1), composite + _WORK, composite)
     for j in range(n):
-        for i in range(n):
-            w[rate + i] = 0.0
-        w[rate + j] = 1.0
-        _inverse_dynamics(w, q, rate, rate, theta, n, aux, False, False, j)
-        for i in range(j, n):
-            value = w[torque + i]
+        c = constants + CONSTANTS_PER_JOINT * j
+        composite = work + _WORK * j
+        sx, sy, sz = w[c + 12], w[c + 13], w[c + 14]
+        mass, hx, hy, hz = w[composite], w[composite + 1], w[composite + 2], w[composite + 3]
+        ixx, ixy, iyy = w[composite + 4], w[composite + 5], w[composite + 6]
+        ixz, iyz, izz = w[composite + 7], w[composite + 8], w[composite + 9]
+        if w[c + 15] == 0.0:  # revolute, S = [s; 0]: n = Ī s, f = −h × s
+            w[force] = ixx * sx + ixy * sy + ixz * sz
+            w[force + 1] = ixy * sx + iyy * sy + iyz * sz
+            w[force + 2] = ixz * sx + iyz * sy + izz * sz
+            w[force + 3] = sy * hz - sz * hy
+            w[force + 4] = sz * hx - sx * hz
+            w[force + 5] = sx * hy - sy * hx
+        else:  # prismatic, S = [0; s]: n = h × s, f = m s
+            w[force] = hy * sz - hz * sy
+            w[force + 1] = hz * sx - hx * sz
+            w[force + 2] = hx * sy - hy * sx
+            w[force + 3] = mass * sx
+            w[force + 4] = mass * sy
+            w[force + 5] = mass * sz
+        for i in range(j, -1, -1):
+            if i < j:
+                _force_to_parent(w, kinematics + _KINEMATICS * (i + 1), force, force)
+            ci = constants + CONSTANTS_PER_JOINT * i
+            at = force if w[ci + 15] == 0.0 else force + 3
+            value = w[ci + 12] * w[at] + w[ci + 13] * w[at + 1] + w[ci + 14] * w[at + 2]
+            if i == j:
+                value += w[theta + PARAMETERS_PER_JOINT * j + 10]
             w[out + i * n + j] = value
             w[out + j * n + i] = value
 
 
 @jit
 def gravity(w, q, theta, out, n, aux):
-    """G(q) into w[out : out + n]."""
-    rate, torque, _, _ = _vectors(aux, n)
-    for i in range(n):
-        w[rate + i] = 0.0
-    _inverse_dynamics(w, q, rate, rate, theta, n, aux, False, True, 0)
-    for i in range(n):
-        w[out + i] = w[torque + i]
+    """G(q) into w[out : out + n], from the composite first moments: the bodies from j on weigh
+    as one of mass m^c_j with first moment h^c_j (in B_j), so joint j carries
+    S_jᵀ [h^c_j × (−g_j); −m^c_j g_j], g_j gravity in B_j."""
+    constants, gravity_at, kinematics, work, _ = _offsets(aux, n)
+    _kinematics(w, q, n, aux)
+    # gravity in every body frame, from the base outwards: g_j = R_jᵀ g_{j−1}
+    gx, gy, gz = w[gravity_at], w[gravity_at + 1], w[gravity_at + 2]
+    for j in range(n):
+        k = kinematics + _KINEMATICS * j
+        g = work + _WORK * j + _A
+        gx, gy, gz = (w[k] * gx + w[k + 3] * gy + w[k + 6] * gz,
+                      w[k + 1] * gx + w[k + 4] * gy + w[k + 7] * gz,
+                      w[k + 2] * gx + w[k + 5] * gy + w[k + 8] * gz)  # fmt: skip
+        w[g], w[g + 1], w[g + 2] = gx, gy, gz
+    mass, hx, hy, hz = 0.0, 0.0, 0.0, 0.0
+    for j in range(n - 1, -1, -1):
+        if j < n - 1:  # the composite of j + 1 on, moved into B_j: h ← R h + m p
+            k = kinematics + _KINEMATICS * (j + 1)
+            moved_x = w[k] * hx + w[k + 1] * hy + w[k + 2] * hz + mass * w[k + 9]
+            moved_y = w[k + 3] * hx + w[k + 4] * hy + w[k + 5] * hz + mass * w[k + 10]
+            hz = w[k + 6] * hx + w[k + 7] * hy + w[k + 8] * hz + mass * w[k + 11]
+            hx, hy = moved_x, moved_y
+        t = theta + PARAMETERS_PER_JOINT * j
+        mass += w[t]
+        hx += w[t + 1]
+        hy += w[t + 2]
+        hz += w[t + 3]
+        g = work + _WORK * j + _A
+        gx, gy, gz = w[g], w[g + 1], w[g + 2]
+        c = constants + CONSTANTS_PER_JOINT * j
+        sx, sy, sz = w[c + 12], w[c + 13], w[c + 14]
+        if w[c + 15] == 0.0:  # s · (h × (−g)) = s · (g × h)
+            w[out + j] = (sx * (gy * hz - gz * hy) + sy * (gz * hx - gx * hz)
+                          + sz * (gx * hy - gy * hx))  # fmt: skip
+        else:  # s · (−m g)
+            w[out + j] = -mass * (sx * gx + sy * gy + sz * gz)
 
 
 @jit
@@ -374,3 +503,56 @@ def _block(w, s, v, a, out):
     w[out + 7] = sax * dwz + saz * dwx + ux * wz + uz * wx
     w[out + 8] = say * dwz + saz * dwy + uy * wz + uz * wy
     w[out + 9] = saz * dwz + uz * wz
+
+
+@jit
+def regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
+    """g = W(q, q̇, q̈)ᵀ y and u = W g without forming W (``W`` is not used), W = [Y, f].
+
+    Yᵀ y's block j is Φ_jᵀ λ_j with λ_j = Σ_{i≤j} y_i s_i (joint i's motion carried into body j),
+    built outwards as λ_j = X_j λ_{j−1} + y_j S_j; Y g is Newton–Euler with g's rigid-body part
+    as the parameters (one forward pass serves both). Friction: g_α = f(q̇)ᵀ y, u += f(q̇) g_α.
+    """
+    constants, _, kinematics, work, base = _offsets(aux, n)
+    _kinematics(w, q, n, aux)
+    _forward(w, dq, ddq, n, aux, True, True, 0)
+    lam = base + 12
+    for j in range(n):
+        c = constants + CONSTANTS_PER_JOINT * j
+        v = work + _WORK * j
+        a, f = v + _A, v + _F
+        if j == 0:
+            for i in range(6):
+                w[lam + i] = 0.0
+        else:
+            _to_child(w, kinematics + _KINEMATICS * j, lam, lam)
+        at = 0 if w[c + 15] == 0.0 else 3
+        w[lam + at] += w[y + j] * w[c + 12]
+        w[lam + at + 1] += w[y + j] * w[c + 13]
+        w[lam + at + 2] += w[y + j] * w[c + 14]
+        # _block reads ω̇ and the classical acceleration A = a + ω × v: staged in the force
+        # slot, which the Newton–Euler pass below overwrites
+        wx, wy, wz = w[v], w[v + 1], w[v + 2]
+        w[f], w[f + 1], w[f + 2] = w[a], w[a + 1], w[a + 2]
+        w[f + 3] = w[a + 3] + wy * w[v + 5] - wz * w[v + 4]
+        w[f + 4] = w[a + 4] + wz * w[v + 3] - wx * w[v + 5]
+        w[f + 5] = w[a + 5] + wx * w[v + 4] - wy * w[v + 3]
+        out = g + PARAMETERS_PER_JOINT * j
+        _block(w, lam, v, f, out)
+        w[out + 10] = w[y + j] * w[ddq + j]
+    for j in range(n):
+        rate = w[dq + j]
+        s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
+        speed = abs(rate)
+        w[g + m + 3 * j] = w[y + j] * s
+        w[g + m + 3 * j + 1] = -w[y + j] * s * math.sqrt(speed)
+        w[g + m + 3 * j + 2] = w[y + j] * s * speed
+    _body_forces(w, g, n, aux, True, 0)
+    _backward(w, ddq, g, n, aux)
+    _, torque, _, _ = _vectors(aux, n)
+    for j in range(n):
+        rate = w[dq + j]
+        s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
+        speed = abs(rate)
+        k = g + m + 3 * j
+        w[u + j] = w[torque + j] + s * (w[k] - math.sqrt(speed) * w[k + 1] + speed * w[k + 2])
