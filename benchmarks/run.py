@@ -27,6 +27,8 @@ from reference_loop import CaseOne, rk4
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "configs" / "case1.yaml"
 COMPARE_HORIZON = 1.0  # [s] horizon of the side-by-side comparisons (the Python loops are slow)
+#: [s] horizon of the PUMA loop with pinocchio from Python (about 700 RK4 steps per second)
+CHAIN_COMPARE_HORIZON = 0.5
 SOLVER_TIME_LIMIT = 120.0  # [s] a solve_ivp configuration still running then is reported as such
 
 
@@ -247,6 +249,45 @@ def end_to_end() -> dict:
     }
 
 
+def serial_chains() -> dict:
+    """The 6-joint PUMA and 7-joint Panda closed loops (Theorem 1, observer): robtrack's kernel,
+    the same loop with pinocchio from Python (benchmarks/chain_loop.py) side by side, and the
+    first compile of the n-joint kernel variants with an empty cache."""
+    from chain_loop import PinocchioLoop
+
+    out: dict = {}
+    for name in ("puma560", "panda"):
+        config = ROOT / "configs" / f"{name}.yaml"
+        sc = robtrack.load_scenario(config)
+        robtrack.simulate(sc)
+        walls = [robtrack.simulate(sc).wall_time_s for _ in range(3)]
+        wall = statistics.median(walls)
+        out[name] = {"steps": sc.simulation.n_steps, "wall_s": wall,
+                     "steps_per_s": sc.simulation.n_steps / wall}  # fmt: skip
+    horizon = CHAIN_COMPARE_HORIZON
+    sc = robtrack.load_scenario(ROOT / "configs" / "puma560.yaml",
+                                [f"simulation.t_final={horizon}"])  # fmt: skip
+    system = robtrack.build_system(sc)
+    result = robtrack.simulate(sc, system)
+    loop = PinocchioLoop(sc, system)
+    start = time.perf_counter()
+    errors, steps = loop.rk4(horizon, sc.simulation.dt, sc.simulation.record_dt)
+    pin_wall = time.perf_counter() - start
+    out["pinocchio_python_loop"] = {
+        "horizon_s": horizon, "steps": steps, "wall_s": pin_wall, "steps_per_s": steps / pin_wall,
+        "robtrack_speedup": out["puma560"]["steps_per_s"] / (steps / pin_wall),
+        "max_dev_rad": float(np.abs(errors - result.trace.e).max()),
+    }  # fmt: skip
+    with tempfile.TemporaryDirectory() as cache, tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "robtrack", "run", str(ROOT / "configs" /
+                        "puma560.yaml"), "--no-plots", "--out", tmp, "--set",
+                        "simulation.t_final=0.01"], check=True, capture_output=True,
+                       env={**os.environ, "ROBTRACK_CACHE_DIR": cache})  # fmt: skip
+        out["first_run_compiling_s"] = time.perf_counter() - start
+    return out
+
+
 def cli_time_python(code: str) -> float:
     def once():
         subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
@@ -296,6 +337,7 @@ def main() -> None:
         "comparisons_horizon_s": COMPARE_HORIZON,
         "comparisons": step("against numpy and solve_ivp", comparisons),
         "scaling": step("scaling with horizon, step and joints", scaling),
+        "serial_chains": step("serial chains (PUMA 560, Panda) and pinocchio", serial_chains),
         "end_to_end": step("end to end (CLI, files, figures)", end_to_end),
         "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
     }
@@ -329,6 +371,17 @@ def main() -> None:
     print(
         "         "
         + "; ".join(f"n = {r['n']}: {r['steps_per_s'] / 1e6:.2f} M steps/s" for r in s["joints"])
+    )
+    c = results["serial_chains"]
+    pin_loop = c["pinocchio_python_loop"]
+    print(
+        "\nSerial chains (Theorem 1, observer): PUMA 560 "
+        f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s, "
+        f"Panda {c['panda']['steps_per_s'] / 1e3:.0f} k steps/s; the PUMA loop with "
+        f"pinocchio from Python {pin_loop['steps_per_s']:.0f} steps/s "
+        f"(robtrack {pin_loop['robtrack_speedup']:.0f}x, max |e - e_pin| = "
+        f"{pin_loop['max_dev_rad']:.1e} rad over {pin_loop['horizon_s']:g} s); first PUMA run "
+        f"with an empty cache (compiling) {c['first_run_compiling_s']:.1f} s"
     )
     e = results["end_to_end"]
     print(
