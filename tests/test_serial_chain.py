@@ -337,3 +337,47 @@ def test_a_relative_description_is_read_beside_the_scenario(tmp_path):
     sc = load_scenario(tmp_path / "scenario.yaml")
     assert sc.robot.description == str(tmp_path / "arm.yaml")
     assert sc.robot.joints == 3
+
+
+def test_the_closed_loop_equals_one_written_with_pinocchio():
+    """The PUMA's Theorem 1 loop (observer, payload switches) against benchmarks/chain_loop.py,
+    which shares the scenario's numbers but none of robtrack's dynamics or law code."""
+    import sys
+
+    from tests.conftest import ROOT
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from chain_loop import PinocchioLoop
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import build_system, simulate
+
+    horizon = 0.06
+    sc = load_scenario(ROOT / "configs" / "puma560.yaml",
+                       [f"simulation.t_final={horizon}", "switching.mean_dwell=0.02"])  # fmt: skip
+    system = build_system(sc)
+    result = simulate(sc, system)
+    assert len(system.switching.switch_steps) >= 2
+    errors, _ = PinocchioLoop(sc, system).rk4(horizon, sc.simulation.dt, sc.simulation.record_dt)
+    np.testing.assert_allclose(result.trace.e, errors, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["puma560", "panda"])
+def test_the_shipped_chain_configs_validate_and_solve_p(name):
+    from tests.conftest import CONFIGS
+
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import build_system
+
+    sc = load_scenario(CONFIGS / f"{name}.yaml")
+    chain = sc.robot.chain
+    q0 = np.asarray(sc.initial.q)
+    assert np.all((chain.lower < q0) & (q0 < chain.upper))
+    system = build_system(sc)
+    assert system.P.shape == (2 * chain.n, 2 * chain.n)
+    assert system.p_check.feasible and system.p_check.margin > 0.3
+    # the trajectory stays inside the joint limits
+    times = np.linspace(0.0, 20.0, 2001)
+    tr = system.trajectory
+    qd = tr.offset + (tr.amplitude[None] * np.sin(tr.frequency[None] * times[:, None, None]
+                                                   + tr.phase[None])).sum(axis=2)  # fmt: skip
+    assert np.all((chain.lower < qd) & (qd < chain.upper))

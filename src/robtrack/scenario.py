@@ -528,11 +528,13 @@ class Scenario(Strict):
         sim = self.simulation
         n = self.robot.joints
         samples = sim.t_final / sim.record_dt + 2
-        # time, σ, the state, q_d, τ, ω: float64 per sample; the state's size with m ≤ 10n
-        # rigid-body parameters (10 per link at most)
+        # time, σ, the state, q_d, τ, ω: float64 per sample; the state's size with m ≤ 11n
+        # rigid-body parameters (a serial chain's 10 per link and its armature)
+        from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
         from robtrack.segments import state_size
 
-        state = state_size(n, 10 * n, self.observer.type, self.controller.type)
+        m = PARAMETERS_PER_JOINT * n
+        state = state_size(n, m, self.observer.type, self.controller.type)
         megabytes = samples * (state + 3 * n + 2) * 8 / 1e6
         if megabytes > sim.max_memory_mb:
             raise ValueError(

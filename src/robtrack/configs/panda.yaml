@@ -64,6 +64,9 @@ controller:
   delta: 0.5
   upsilon: 0.1
   boundary_floor: 0.05
+  # φ̂ stops at 0.2: without it φ̂ keeps rising (0.11 at 20 s, 2.2 at 100 s) and the run
+  # diverges at 146.9 s (Theorem 1 and 2 alike); with it both finish 300 s (docs/robots.md)
+  projection: 0.2
   rho: 0.7
   r: 0.5
   P: solve

@@ -50,6 +50,10 @@ controller:
   delta: 0.5
   upsilon: 0.1
   boundary_floor: 0.05
+  # φ̂ stops at 0.2: without it φ̂ keeps rising (0.07 at 20 s, 0.42 at 235 s) and the run
+  # diverges at 235.7 s (Theorem 1 and 2 alike: the wrist's torque passes 10⁴ N·m); with it
+  # both finish 300 s (docs/robots.md)
+  projection: 0.2
   rho: 0.7
   r: 0.5
   P: solve
