@@ -381,3 +381,23 @@ def test_the_shipped_chain_configs_validate_and_solve_p(name):
     qd = tr.offset + (tr.amplitude[None] * np.sin(tr.frequency[None] * times[:, None, None]
                                                    + tr.phase[None])).sum(axis=2)  # fmt: skip
     assert np.all((chain.lower < qd) & (qd < chain.upper))
+
+
+def test_a_bad_urdf_in_a_scenario_is_one_line_on_stderr_and_exit_2(tmp_path):
+    """urdfdom's own C++ messages on stderr are silenced; robtrack's one line names the file."""
+    import subprocess
+    import sys
+
+    from tests.conftest import CONFIGS
+
+    (tmp_path / "bad.urdf").write_text("<robot name='x'><link")
+    text = (CONFIGS / "puma560.yaml").read_text().replace("description: puma560",
+                                                           "description: bad.urdf")  # fmt: skip
+    (tmp_path / "s.yaml").write_text(text)
+    command = [sys.executable, "-m", "robtrack", "run", str(tmp_path / "s.yaml"), "--out",
+               str(tmp_path / "out")]  # fmt: skip
+    proc = subprocess.run(command, capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1, proc.stderr
+    assert f"{tmp_path / 'bad.urdf'}: not a URDF" in proc.stderr
+    assert not (tmp_path / "out").exists()

@@ -9,7 +9,7 @@ error instead of running another entry's code.
 
 from __future__ import annotations
 
-from robtrack._jit import jit
+from robtrack._jit import inline_jit, jit
 from robtrack.models import chen1994, planar2, point_masses, serial_chain
 from robtrack.models._shared import (
     friction_regressor,
@@ -109,7 +109,7 @@ def coriolis_subtract(model_id, w, q, dq, theta, cor, rhs, n, aux):
         raise ValueError("unknown model id in the compiled dispatch")
 
 
-@jit
+@inline_jit
 def regressor_projection(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux):
     """For the registered entry with this id:
     g = W(q, q̇, q̈)ᵀ y (m + 3n) and u = W g (n), W = [Y, f]."""

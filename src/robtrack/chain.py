@@ -24,7 +24,10 @@ from __future__ import annotations
 
 import hashlib
 import math
-from collections.abc import Mapping, Sequence
+import os
+import sys
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -447,6 +450,21 @@ def chain_from_pinocchio(model: Any, source: str) -> Chain:
                  np.array(model.gravity.linear), source, frames)  # fmt: skip
 
 
+@contextmanager
+def _native_stderr_silenced() -> Iterator[None]:
+    """Silence file descriptor 2 for a while: urdfdom prints its parse errors there from C++,
+    around robtrack's own one-line error."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def chain_from_urdf(path: str | Path) -> Chain:
     """A :class:`Chain` from a URDF file, parsed by pinocchio."""
     pin = import_pinocchio()
@@ -456,7 +474,8 @@ def chain_from_urdf(path: str | Path) -> Chain:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read ({exc})") from None
     try:
-        model = pin.buildModelFromXML(text)
+        with _native_stderr_silenced():
+            model = pin.buildModelFromXML(text)
     except Exception as exc:  # pinocchio raises ValueError or RuntimeError with a long text
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(f"{path}: not a URDF pinocchio can read ({first})") from None
@@ -512,10 +531,10 @@ def resolve_description(description: str, base_dir: Path | None = None) -> Path:
     if not path.is_absolute() and base_dir is not None:
         path = base_dir / path
     if path.suffix not in (".yaml", ".yml", ".urdf"):
-        raise InputError(f"robot.description: {description!r} is neither a shipped robot "
+        raise InputError(f"{description!r} is neither a shipped robot "
                          f"({', '.join(shipped_robots())}) nor a .urdf/.yaml file")  # fmt: skip
     if not path.is_file():
-        raise InputError(f"robot.description: {path}: file not found")
+        raise InputError(f"{path}: file not found")
     return path
 
 

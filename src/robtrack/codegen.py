@@ -44,6 +44,8 @@ class Function(NamedTuple):
     member: str  # the implementing function's name in each module ("*": the branch's own)
     #: the statements for a module without ``member`` ({module}: its name), or None: required
     fallback: str | None = None
+    #: inlined into its caller by numba (so n and m stay compile-time constants in its loops)
+    inline: bool = False
 
 
 #: the model interface's compiled functions
@@ -66,7 +68,7 @@ MODEL_FUNCTIONS = (
              "g = W(q, q̇, q̈)ᵀ y (m + 3n) and u = W g (n), W = [Y, f]", "regressor_projection",
              "{module}.regressor(w, q, dq, ddq, W, n, m + 3 * n, aux)\n"
              "friction_regressor(w, dq, W, n, m)\n"
-             "project_through(w, W, y, g, u, n, m)"),
+             "project_through(w, W, y, g, u, n, m)", inline=True),
 )  # fmt: skip
 OBSERVER_FUNCTIONS = (
     Function("velocity_estimate", "par, prm, w, x, n, m",
@@ -115,7 +117,10 @@ def dispatch_source(
         "",
         "from __future__ import annotations",
         "",
-        f"from robtrack._jit import {decorator}",
+        "from robtrack._jit import "
+        + ", ".join(
+            sorted({decorator} | ({"inline_jit"} if any(f.inline for f in functions) else set()))
+        ),
         f"from {imports} import {', '.join(modules)}",
         *fallback_imports,
         "",
@@ -126,7 +131,7 @@ def dispatch_source(
     ]
     for function in functions:
         signature = f"def {function.name}({kind_name}, {function.arguments}):"
-        lines += ["", "", f"@{decorator}", signature,
+        lines += ["", "", f"@{'inline_jit' if function.inline else decorator}", signature,
                   '    """For the registered entry with this id:',
                   f'    {function.computes}."""']  # fmt: skip
         for i, branch in enumerate(branches):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from robtrack._jit import jit
+from robtrack._jit import inline_jit, jit
 
 
 @jit
@@ -65,7 +65,7 @@ def friction_regressor(w, dq, out, n, n_theta):
         w[row + 3 * i + 2] = s * a
 
 
-@jit
+@inline_jit
 def project_through(w, W, y, g, u, n, m):
     """g = Wᵀ y (p = m + 3n entries) and u = W g for the n × p row-major W at w[W], summed in
     the order the adaptive laws always used (so results stay bit-identical)."""
