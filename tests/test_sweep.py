@@ -247,3 +247,23 @@ def test_a_divergence_at_t_zero_keeps_its_time_in_summary_csv(tmp_path):
     summary = {"status": "diverged", "divergence_reason": "torque", "divergence_time": 0.0}
     row = summary_row(runs[0], {"status": "diverged", "error": "", "summary": summary})
     assert row["divergence_time"] == 0.0 and row["divergence_reason"] == "torque"
+
+
+def test_sweep_figures_take_the_runs_figure_format(tmp_path):
+    path = write_sweep(tmp_path, overrides=SHORT, seeds=2)
+    out = tmp_path / "out"
+    proc = robtrack("compare", path, "--out", out, "--workers", "1", "--set",
+                    "output.figure_format=svg")  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    figures = {p.suffix for p in (out / "figures").iterdir()}
+    assert figures == {".svg"}, figures
+
+
+def test_dir_shows_the_public_api():
+    import robtrack
+
+    listed = dir(robtrack)
+    assert set(robtrack.__all__) <= set(listed)
+    assert "importlib" not in listed and "Any" not in listed
+    for name in robtrack.__all__:
+        assert getattr(robtrack, name) is not None

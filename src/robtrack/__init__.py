@@ -7,6 +7,15 @@ The public API is imported lazily so that ``robtrack --help`` stays fast:
 >>> scenario = robtrack.load_scenario("configs/case1.yaml", ["simulation.t_final=2"])
 >>> result = robtrack.simulate(scenario)             # doctest: +SKIP
 >>> robtrack.summarize(result)["max_abs_error_final"]  # doctest: +SKIP
+>>> result.trace.to_pandas().head()                  # doctest: +SKIP
+>>> arm = robtrack.load_scenario("configs/puma560.yaml")   # any serial arm: docs/robots.md
+>>> arm.robot.chain.n
+6
+
+``dir(robtrack)`` lists the API: :func:`load_scenario`, :func:`scenario_from_dict`,
+:func:`simulate`, :func:`build_system`, :func:`summarize`, :func:`run_scenario`,
+:func:`read_trace`, :func:`load_trace`, :func:`write_trace`, :class:`Scenario`,
+:class:`SimulationResult`, :class:`Trace`, :class:`InputError`.
 """
 
 from __future__ import annotations
@@ -33,6 +42,11 @@ _EXPORTS = {
 }
 
 __all__ = ["__version__", *_EXPORTS]
+
+
+def __dir__() -> list[str]:
+    # the lazily imported API is part of the module, so dir() and tab completion show it
+    return sorted({name for name in globals() if name.startswith("__")} | set(__all__))
 
 
 def __getattr__(name: str) -> Any:

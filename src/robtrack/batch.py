@@ -317,7 +317,9 @@ def run_sweep(
         if figures:
             from robtrack.plots import plot_sweep
 
-            figure_paths = plot_sweep(rows, runs, out, list(sweep.grid))
+            # the format the runs' scenarios ask for (output.figure_format, e.g. by --set)
+            fmt = runs[0].scenario.output.figure_format if runs else "png"
+            figure_paths = plot_sweep(rows, runs, out, list(sweep.grid), fmt)
     return SweepOutcome(rows, len(pending), reused, interrupted, out, figure_paths)
 
 

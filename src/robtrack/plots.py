@@ -239,12 +239,14 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "", fmt: str = "png"
 
 
 def plot_sweep(
-    rows: list[dict], runs: list, out_dir: str | Path, grid_paths: list[str] | None = None
-) -> list[Path]:
+    rows: list[dict], runs: list, out_dir: str | Path, grid_paths: list[str] | None = None,
+    fmt: str = "png",
+) -> list[Path]:  # fmt: skip
     """A sweep's figures, one unit per (variant, grid cell): the envelope of ‖e(t)‖ across the
     unit's runs that finished ok, box plots of the final error and peak torque per unit, and
     (when traces were kept and there are at most four units) the paper's Figures 5–6 layout
-    comparing each unit's first ok run per link. Diverged runs are left out and counted."""
+    comparing each unit's first ok run per link. Diverged runs are left out and counted.
+    ``fmt`` is one of :data:`FORMATS`."""
     from robtrack.batch import group_label, group_rows, status_counts
     from robtrack.sweep import slug
 
@@ -265,8 +267,8 @@ def plot_sweep(
                 first_ok.setdefault(label, row["run_id"])
         if curves:
             name = "envelope_" + "__".join(slug(part) for part in key) + ".png"
-            paths.append(plot_envelope(curves, out / name, label, counts))
-    paths.append(plot_boxplots(rows, grid_paths, out / "boxplots.png"))
+            paths.append(plot_envelope(curves, out / name, label, counts, fmt))
+    paths.append(plot_boxplots(rows, grid_paths, out / "boxplots.png", fmt))
     if 2 <= len(first_ok) <= 4:
         from robtrack.io import read_trace
 
@@ -276,7 +278,7 @@ def plot_sweep(
             if trace_path.is_file():
                 traces[label] = read_trace(trace_path)
         if len(traces) >= 2:
-            paths.extend(plot_comparison(traces, out))
+            paths.extend(plot_comparison(traces, out, fmt))
     return paths
 
 
@@ -287,8 +289,9 @@ def _left_out(counts: dict[str, int]) -> str:
 
 
 def plot_envelope(
-    curves: list[np.ndarray], path: Path, name: str, counts: dict[str, int] | None = None
-) -> Path:
+    curves: list[np.ndarray], path: Path, name: str, counts: dict[str, int] | None = None,
+    fmt: str = "png",
+) -> Path:  # fmt: skip
     """Median and 5–95 % band of ‖e(t)‖ [rad] across runs (curves of (time, ‖e‖) columns)."""
     plt = _pyplot()
     length = min(c.shape[0] for c in curves)
@@ -306,7 +309,7 @@ def plot_envelope(
     title = f"{name}: tracking error across {len(curves)} ok runs{_left_out(counts or {})}"
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
 def _metric(row: dict, key: str) -> float:
@@ -314,7 +317,7 @@ def _metric(row: dict, key: str) -> float:
     return max(values) if values else float("nan")
 
 
-def plot_boxplots(rows: list[dict], grid_paths: list[str], path: Path) -> Path:
+def plot_boxplots(rows: list[dict], grid_paths: list[str], path: Path, fmt: str = "png") -> Path:
     """Final error and peak torque (each the max over joints) per (variant, grid cell), over
     the runs that finished ok; the tick labels count the runs left out."""
     from robtrack.batch import group_label, group_rows, status_counts
@@ -338,10 +341,10 @@ def plot_boxplots(rows: list[dict], grid_paths: list[str], path: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.tick_params(axis="x", labelrotation=0 if len(groups) <= 4 else 60, labelsize=6)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, fmt)
 
 
-def plot_comparison(traces: dict[str, Trace], out: Path) -> list[Path]:
+def plot_comparison(traces: dict[str, Trace], out: Path, fmt: str = "png") -> list[Path]:
     """The paper's Figures 5–6 layout: per link, (a) tracking error and (b) control effort of
     each controller on shared axes."""
     plt = _pyplot()
@@ -366,5 +369,5 @@ def plot_comparison(traces: dict[str, Trace], out: Path) -> list[Path]:
             title += "\n(hinf: Chen, Lee & Feng 1994, standing in for the paper's unprinted ref 25)"
         axes[0].set_title(title, fontsize=9)
         fig.tight_layout()
-        paths.append(_save(fig, out / f"comparison_link{j + 1}.png"))
+        paths.append(_save(fig, out / f"comparison_link{j + 1}.png", fmt))
     return paths
