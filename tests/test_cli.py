@@ -311,6 +311,9 @@ def test_summarize_from_python_uses_the_scenarios_windows_as_run_does(tmp_path):
                                                           "output.final_window=0.5"])  # fmt: skip
     mine = rt.summarize(rt.simulate(scenario))
     assert mine["final_window_s"] == 0.5
+    # a window longer than the run is reported as the run's length, also on the console
+    short = run_config(tmp_path / "short", "simulation.t_final=2")
+    assert "max|e| over the last 2 s" in short.stdout, short.stdout
     # per-joint metrics are arrays in Python and lists in the file, with the same numbers
     assert isinstance(mine["max_abs_error_final"], np.ndarray)
     assert mine["max_abs_error_final"].tolist() == written["max_abs_error_final"]

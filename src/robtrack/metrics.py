@@ -113,8 +113,11 @@ def summarize(
     if trace.diverged and steady.size:
         steady[-1] = False
     best_error, best_end = best_window(trace.time, trace.e, final_window)
+    # the window the *_final metrics really cover: a run shorter than the window (or one that
+    # diverged early) covers only its own length
+    covered = min(float(final_window), float(t_end - trace.time[0])) if trace.time.size else 0.0
     summary: dict[str, Any] = {
-        "final_window_s": float(final_window),
+        "final_window_s": covered,
         "max_abs_error_final": _max_abs(trace.e[final]),
         "rms_error": _rms(trace.e),
         "rms_error_final": _rms(trace.e[final]),
