@@ -317,3 +317,16 @@ def test_summarize_from_python_uses_the_scenarios_windows_as_run_does(tmp_path):
     # per-joint metrics are arrays in Python and lists in the file, with the same numbers
     assert isinstance(mine["max_abs_error_final"], np.ndarray)
     assert mine["max_abs_error_final"].tolist() == written["max_abs_error_final"]
+
+
+def test_validate_shows_progress_over_a_sweeps_runs_unless_quiet(tmp_path):
+    import yaml
+
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(yaml.safe_dump({"name": "v", "base": str(CONFIGS / "case1.yaml"),
+                                     "seeds": 3}))  # fmt: skip
+    loud = robtrack("validate", sweep)
+    assert loud.returncode == 0, loud.stderr
+    assert "robtrack: done 3/3" in loud.stderr and "ok (sweep of 3 runs)" in loud.stdout
+    quiet = robtrack("validate", "-q", sweep)
+    assert quiet.returncode == 0 and quiet.stderr == ""

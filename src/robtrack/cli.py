@@ -274,6 +274,7 @@ def report(
     workers: Annotated[
         int | None, typer.Option("--workers", help="Worker processes (default: all cores).")
     ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
 ) -> None:
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
@@ -284,9 +285,9 @@ def report(
     def body() -> int:
         from robtrack.report import build_report
 
-        path = build_report(
-            out, quick=quick, overrides=set_ or [], workers=workers, progress=sys.stderr.isatty()
-        )
+        # progress on stderr: a bar on a terminal, plain lines in a log (-q: none)
+        path = build_report(out, quick=quick, overrides=set_ or [], workers=workers,
+                            progress=not quiet)  # fmt: skip
         typer.echo(f"wrote {path}")
         return EXIT_OK
 
@@ -297,10 +298,12 @@ def report(
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
     set_: SetOption = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
 ) -> None:
-    """Check scenarios without running them."""
+    """Check scenarios without running them (a sweep: every run's scenario and P)."""
 
     def body() -> int:
+        from robtrack.batch import Progress
         from robtrack.errors import InputError
         from robtrack.scenario import load_scenario, read_yaml
         from robtrack.simulation import build_system
@@ -309,8 +312,10 @@ def validate(
         def check(path: Path) -> str:
             if "base" in read_yaml(path):
                 _, runs = load_sweep(path, set_ or [])
+                bar = Progress(len(runs), enabled=not quiet and len(runs) > 1)
                 for run in runs:
                     build_system(run.scenario)
+                    bar.update([{"status": "ok"}])
                 return f"sweep of {len(runs)} runs"
             build_system(load_scenario(path, set_ or []))
             return "scenario"

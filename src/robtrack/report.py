@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import re
 import statistics
+import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -148,7 +149,8 @@ def run_studies(
         runs = expand_sweep(sweep, CONFIGS, f"report study {name}")
         keep = name.startswith("figures")
         if progress:
-            print(f"robtrack report: study {name} ({len(runs)} runs)", flush=True)
+            print(f"robtrack report: study {name} ({len(runs)} runs)", file=sys.stderr,
+                  flush=True)  # fmt: skip
         outcome = run_sweep(sweep, runs, out / "studies" / name, workers=workers, resume=True,
                             keep_traces=keep, progress=progress, figures=False)  # fmt: skip
         failed = [row for row in outcome.rows if row["status"] == "error"]
