@@ -330,3 +330,29 @@ def test_validate_shows_progress_over_a_sweeps_runs_unless_quiet(tmp_path):
     assert "robtrack: done 3/3" in loud.stderr and "ok (sweep of 3 runs)" in loud.stdout
     quiet = robtrack("validate", "-q", sweep)
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_usage_errors_and_the_wrong_kind_of_file_are_one_line(tmp_path):
+    for args, expected in [
+        (("run",), "Missing argument"),
+        (("run", CONFIGS / "case1.yaml", "--bogus"), "No such option: --bogus"),
+        (("run", CONFIGS / "sweeps" / "case1_seeds.yaml"), "a sweep file, not a scenario"),
+        (("compare", CONFIGS / "case1.yaml"), "a scenario file, not a sweep"),
+        (("run", CONFIGS / "case1.yaml", "--set", "controller.kp=abc"),
+         "--set controller.kp=abc: Input should be a valid number"),
+    ]:  # fmt: skip
+        proc = robtrack(*args)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert proc.stderr.count("\n") == 1 and expected in proc.stderr, proc.stderr
+    assert "<bool>" not in robtrack("run", "--help").stdout
+
+
+def test_a_reader_that_leaves_early_ends_the_run_quietly(tmp_path):
+    import shlex
+
+    command = (f"{shlex.quote(sys.executable)} -m robtrack run {CONFIGS / 'case1.yaml'} --out "
+               f"{tmp_path / 'out'} --no-plots --set simulation.t_final=0.1 | head -c 0; "
+               "echo ${PIPESTATUS[0]}")  # fmt: skip
+    proc = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
+    assert proc.stdout.strip() == "0" and proc.stderr == "", proc.stderr
+    assert (tmp_path / "out" / "summary.json").is_file()

@@ -217,7 +217,8 @@ def test_an_alias_bomb_is_refused_in_little_time_and_memory(tmp_path):
 
 def test_an_infinite_horizon_is_refused_not_looped_on():
     code, output = invoke("validate", CONFIGS / "case1.yaml", "--set", "simulation.t_final=.inf")
-    assert code == 2 and "simulation.t_final: Input should be a finite number" in output
+    # the error is the --set's, and says so
+    assert code == 2 and "--set simulation.t_final=.inf: Input should be a finite number" in output
 
 
 def write_sweep(tmp_path, **content) -> Path:

@@ -22,6 +22,8 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    # plain help: rich's renders every flag as `--no-plots <bool>` with this click version
+    rich_markup_mode=None,
     help="Robust adaptive output-feedback tracking of manipulators with switching loads.",
 )
 
@@ -57,7 +59,13 @@ def _guard(action: Callable[[], int | None]) -> None:
     except KeyboardInterrupt:
         _fail("interrupted (finished runs are kept; --resume goes on from them)", EXIT_INTERRUPTED)
     except BrokenPipeError:
-        raise  # the reader of stdout left (`… | head`): click ends the run quietly
+        # the reader of stdout left (`robtrack run … | head -1`): the work is done and written,
+        # so end quietly and successfully; stdout goes nowhere from here (no second error at exit)
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        raise typer.Exit(EXIT_OK) from None
     except Exception as exc:  # anything unexpected: one line, status 1
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
@@ -367,9 +375,22 @@ def plot(
 
 
 def main() -> None:
-    """Console-script entry point (click ends a run whose stdout reader left, quietly)."""
+    """Console-script entry point: a usage error is one line (exit 2), a run whose stdout
+    reader left ends quietly."""
+    try:  # recent typer vendors its own click
+        from typer._click import exceptions as click_exceptions
+    except ImportError:  # pragma: no cover - older typer on the real click
+        from click import exceptions as click_exceptions
+
     try:
-        app()
+        code = app(standalone_mode=False)
+    except click_exceptions.NoArgsIsHelpError as exc:
+        typer.echo(exc.ctx.get_help() if exc.ctx else "robtrack --help")
+        sys.exit(EXIT_INVALID)
+    except click_exceptions.UsageError as exc:
+        command = exc.ctx.command_path if exc.ctx else "robtrack"
+        typer.echo(f"robtrack: error: {exc.format_message()} (see '{command} --help')", err=True)
+        sys.exit(EXIT_INVALID)
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-        sys.exit(code)
+    sys.exit(code if isinstance(code, int) else EXIT_OK)

@@ -698,6 +698,13 @@ def apply_override(tree: dict[str, Any], parts: list[str], value: Any, key: str)
         node[last] = value
 
 
+def _union_member(part: Any) -> bool:
+    """A location part that names a member of a union type (``float``, ``list[float]``, …)
+    rather than a field: left out of messages."""
+    return isinstance(part, str) and (part in {"float", "int", "str", "bool"} or "[" in part
+                                      or part.startswith("function-"))  # fmt: skip
+
+
 def format_validation_error(
     source: str, exc: ValidationError, model: type[BaseModel] | None = None
 ) -> str:
@@ -705,7 +712,7 @@ def format_validation_error(
     unknown field of ``model`` (default: Scenario) gets the closest known name as a hint."""
     errors = exc.errors()
     first = errors[0]
-    loc = ".".join(str(p) for p in first["loc"])
+    loc = ".".join(str(p) for p in first["loc"] if not _union_member(p))
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         hint = suggestion(model or Scenario, list(first["loc"])) if first["loc"] else ""
@@ -730,7 +737,16 @@ def scenario_from_dict(
     try:
         return Scenario.model_validate(tree)
     except ValidationError as exc:
-        raise InputError(format_validation_error(source, exc)) from None
+        message = format_validation_error(source, exc)
+        # an error at a path some --set wrote is that --set's, not the file's
+        loc = [str(p) for p in exc.errors()[0]["loc"] if not _union_member(p)]
+        for text in overrides:
+            key = text.split("=", 1)[0].strip()
+            if (loc and ".".join(loc).startswith(key)) or key.startswith(".".join(loc) + "."):
+                detail = message.split(": ", 2)[-1] if message.count(": ") >= 2 else message
+                message = f"{source}: --set {text}: {detail}"
+                break
+        raise InputError(message) from None
 
 
 #: the largest scenario or sweep file robtrack reads [bytes]
@@ -816,6 +832,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
 def load_scenario(path: str | Path, overrides: Iterable[str] = ()) -> Scenario:
     """Load, override and validate a scenario file; its name defaults to the file's stem."""
     tree = read_yaml(path)
+    if "base" in tree and "robot" not in tree:
+        raise InputError(f"{path}: a sweep file, not a scenario (it has 'base' and no 'robot'): "
+                         "run it with robtrack compare")  # fmt: skip
     tree.setdefault("name", Path(path).stem)
     return scenario_from_dict(tree, str(path), overrides, Path(path).resolve().parent)
 

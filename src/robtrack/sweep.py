@@ -147,6 +147,9 @@ def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> tuple[SweepFi
     """
     path = Path(path)
     raw = read_yaml(path)
+    if "base" not in raw and "robot" in raw:
+        raise InputError(f"{path}: a scenario file, not a sweep (it has 'robot' and no 'base'): "
+                         "run it with robtrack run")  # fmt: skip
     try:
         sweep = SweepFile.model_validate(raw)
     except ValidationError as exc:
