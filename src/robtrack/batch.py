@@ -71,15 +71,13 @@ def execute_run(
     command: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """One run; never raises: failures come back as status 'error' with the message."""
-    import yaml
-
     from robtrack.errors import InputError
     from robtrack.experiment import run_scenario
-    from robtrack.scenario import scenario_from_dict
+    from robtrack.scenario import load_own_yaml, scenario_from_dict
     from robtrack.sweep import scenario_hash
 
     try:
-        scenario = scenario_from_dict(yaml.safe_load(scenario_yaml), run_id)
+        scenario = scenario_from_dict(load_own_yaml(scenario_yaml), run_id)
         extra = {"run_id": run_id, "scenario_hash": scenario_hash(scenario)}
         stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
 

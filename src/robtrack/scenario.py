@@ -555,7 +555,7 @@ class Scenario(Strict):
 
     def to_yaml(self) -> str:
         """The resolved scenario as YAML text (defaults filled in, overrides applied)."""
-        return yaml.safe_dump(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+        return dump_yaml(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
 
 
 def _check_physical(where: str, value: Any, vector: bool, zero_ok: bool) -> None:
@@ -780,6 +780,24 @@ _NoAliasLoader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
     list("-+0123456789"),
 )
+
+
+#: libyaml's loader and dumper where PyYAML has them (8× faster than the pure-Python ones, the
+#: same text): for the YAML robtrack writes and reads back itself (resolved scenarios, a sweep's
+#: runs), which was most of a short sweep run's overhead. A user's file is read by
+#: :func:`parse_yaml` (no aliases, bounded nesting, YAML 1.2 numbers).
+_OWN_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_OWN_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def load_own_yaml(text: str) -> Any:
+    """YAML text that robtrack wrote itself (a resolved scenario) → Python values."""
+    return yaml.load(text, Loader=_OWN_LOADER)
+
+
+def dump_yaml(data: Any, **options: Any) -> str:
+    """Python values → YAML text, as ``yaml.safe_dump`` writes it."""
+    return yaml.dump(data, Dumper=_OWN_DUMPER, **options)
 
 
 def parse_yaml(text: str) -> Any:

@@ -40,7 +40,9 @@ from robtrack.errors import InputError
 from robtrack.scenario import (
     Scenario,
     apply_override,
+    dump_yaml,
     format_validation_error,
+    load_own_yaml,
     parse_override,
     read_yaml,
     scenario_from_dict,
@@ -179,7 +181,7 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
             for seed in seeds:
                 parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
-                tree: dict[str, Any] = yaml.safe_load(yaml.safe_dump(base))
+                tree: dict[str, Any] = load_own_yaml(dump_yaml(base))
                 run_where = f"{where} ({run_id})"
                 applied = [
                     *sweep.overrides.items(),

@@ -99,9 +99,9 @@ class Trace:
     @functools.cached_property
     def scenario(self) -> dict[str, Any]:
         """The resolved scenario this run came from, as a plain mapping (empty if unknown)."""
-        import yaml
+        from robtrack.scenario import load_own_yaml
 
-        return (yaml.safe_load(self.scenario_yaml) if self.scenario_yaml else None) or {}
+        return (load_own_yaml(self.scenario_yaml) if self.scenario_yaml else None) or {}
 
     @property
     def joints(self) -> int:
