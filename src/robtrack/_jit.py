@@ -14,9 +14,11 @@ tree (or an upgrade) recompiles, and an edit of the plots, CLI or report does no
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numba as nb
+from numba.core.errors import NumbaIRAssumptionWarning
 
 from robtrack.provenance import kernel_code_hash
 
@@ -26,6 +28,11 @@ def cache_dir() -> Path:
     base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
     return base / f"numba-{kernel_code_hash()}"
 
+
+# numba's "pedantic" IR check warns about loop variables of functions inlined into an inlined
+# overload (the model dispatch's fallback projection); the compiled code is right (its traces
+# are bit-identical to the code before) and the warning is noise on a user's console
+warnings.filterwarnings("ignore", category=NumbaIRAssumptionWarning)
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     nb.config.CACHE_DIR = str(cache_dir())
