@@ -1,10 +1,11 @@
 """The PUMA 560 closed loop (Theorem 1 with the high-gain observer) with pinocchio from Python.
 
 The way a user would write it without robtrack: pinocchio's crba, nonLinearEffects and
-computeJointTorqueRegressor for the plant and the law's regressor, numpy for the rest, a plain
-fixed-step RK4 loop. It shares robtrack's scenario numbers (gains, P, loads, switching signal)
-but none of its dynamics code, so it is also a check of robtrack's whole closed loop on a serial
-chain (the benchmark reports the largest difference of the tracking errors).
+computeJointTorqueRegressor for the plant and the law's regressor, numpy for the rest, and the
+plain fixed-step RK4 loop of benchmarks/reference_loop.py. It shares robtrack's scenario numbers
+(gains, P, loads, switching signal) but none of its dynamics code, so it is also a check of
+robtrack's whole closed loop on a serial chain (the benchmark reports the largest difference of
+the tracking errors).
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ class PinocchioLoop:
         self.switch_times = np.asarray(system.switching.switching_times(dt), dtype=float)
         switching = system.switching
         self.loads = np.concatenate([[switching.initial_load], switching.switch_loads])
-        self.x0 = system.x0.copy()
+        self.initial = system.x0.copy()
 
     def load_at(self, t: float) -> int:
         return int(self.loads[np.searchsorted(self.switch_times, t, side="right")])
@@ -103,20 +104,5 @@ class PinocchioLoop:
         de2 = self.kappa2 / self.eps**2 * innovation
         return np.concatenate([dq, ddq, de1, de2, [self.gamma * norm]])
 
-    def rk4(self, t_final: float, dt: float, record_dt: float):
-        """Fixed-step RK4 with the load frozen over each step, as robtrack's kernel does."""
-        n_steps = round(t_final / dt)
-        stride = round(record_dt / dt)
-        x = self.x0.copy()
-        errors = [x[: self.n] - self.desired(0.0)[0]]
-        for k in range(n_steps):
-            t = k * dt
-            load = self.load_at(t)
-            k1 = self.rhs(t, x, load)
-            k2 = self.rhs(t + dt / 2, x + dt / 2 * k1, load)
-            k3 = self.rhs(t + dt / 2, x + dt / 2 * k2, load)
-            k4 = self.rhs(t + dt, x + dt * k3, load)
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            if (k + 1) % stride == 0:
-                errors.append(x[: self.n] - self.desired((k + 1) * dt)[0])
-        return np.array(errors), n_steps
+    def x0(self) -> np.ndarray:
+        return self.initial.copy()

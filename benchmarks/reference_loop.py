@@ -105,12 +105,15 @@ class CaseOne:
         return np.array([0.5, 0.2, 0.0, 0.0, 0.5, 0.2, 0.0, 0.0, 0.7])
 
 
-def rk4(system: CaseOne, t_final: float, dt: float, record_dt: float = 1e-3):
-    """Fixed-step RK4 with the load frozen over each step, as robtrack's kernel does."""
+def rk4(system, t_final: float, dt: float, record_dt: float = 1e-3):
+    """Fixed-step RK4 with the load frozen over each step, as robtrack's kernel does, for any
+    loop with ``x0()``, ``rhs(t, x, load)``, ``load_at(t)``, ``desired(t)`` and ``n`` joints
+    (2 if it does not say)."""
+    n = getattr(system, "n", 2)
     n_steps = round(t_final / dt)
     stride = round(record_dt / dt)
     x = system.x0()
-    times, errors = [0.0], [x[0:2] - system.desired(0.0)[0]]
+    times, errors = [0.0], [x[0:n] - system.desired(0.0)[0]]
     for k in range(n_steps):
         t = k * dt
         load = system.load_at(t)
@@ -121,5 +124,5 @@ def rk4(system: CaseOne, t_final: float, dt: float, record_dt: float = 1e-3):
         x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         if (k + 1) % stride == 0:
             times.append((k + 1) * dt)
-            errors.append(x[0:2] - system.desired((k + 1) * dt)[0])
+            errors.append(x[0:n] - system.desired((k + 1) * dt)[0])
     return np.array(times), np.array(errors), n_steps

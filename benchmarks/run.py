@@ -271,7 +271,7 @@ def serial_chains() -> dict:
     result = robtrack.simulate(sc, system)
     loop = PinocchioLoop(sc, system)
     start = time.perf_counter()
-    errors, steps = loop.rk4(horizon, sc.simulation.dt, sc.simulation.record_dt)
+    _, errors, steps = rk4(loop, horizon, sc.simulation.dt, sc.simulation.record_dt)
     pin_wall = time.perf_counter() - start
     out["pinocchio_python_loop"] = {
         "horizon_s": horizon, "steps": steps, "wall_s": pin_wall, "steps_per_s": steps / pin_wall,

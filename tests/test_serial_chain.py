@@ -191,7 +191,9 @@ def chain_scenario(description: str, **changes) -> dict:
     return tree
 
 
-@pytest.mark.parametrize("description", ["puma560", "panda"])
+# The Panda only: each robot is a kernel variant of its own to compile (about 17 s); the PUMA's
+# plant is integrated against pinocchio's in test_the_closed_loop_equals_one_written_with_pinocchio
+@pytest.mark.parametrize("description", ["panda"])
 def test_energy_is_conserved_without_input_or_friction(description):
     from robtrack.simulation import simulate
 
@@ -348,6 +350,7 @@ def test_the_closed_loop_equals_one_written_with_pinocchio():
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from chain_loop import PinocchioLoop
+    from reference_loop import rk4
     from robtrack.scenario import load_scenario
     from robtrack.simulation import build_system, simulate
 
@@ -357,7 +360,9 @@ def test_the_closed_loop_equals_one_written_with_pinocchio():
     system = build_system(sc)
     result = simulate(sc, system)
     assert len(system.switching.switch_steps) >= 2
-    errors, _ = PinocchioLoop(sc, system).rk4(horizon, sc.simulation.dt, sc.simulation.record_dt)
+    _, errors, _ = rk4(
+        PinocchioLoop(sc, system), horizon, sc.simulation.dt, sc.simulation.record_dt
+    )
     np.testing.assert_allclose(result.trace.e, errors, rtol=0, atol=1e-12)
 
 
