@@ -406,3 +406,58 @@ def test_a_bad_urdf_in_a_scenario_is_one_line_on_stderr_and_exit_2(tmp_path):
     assert proc.stderr.count("\n") == 1, proc.stderr
     assert f"{tmp_path / 'bad.urdf'}: not a URDF" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+URDF_ARM = """<?xml version="1.0"?>
+<robot name="twisted">
+  <link name="base"/>
+  {links}
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0.1 -0.2 0.3" rpy="0.3 -0.2 0.5"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0.1 0.0" rpy="-0.7 0.1 0.2"/><axis xyz="0.3 0.5 0.8"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.0 0.3 0.1" rpy="0.0 0.4 0.0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.5" upper="0.5" effort="100" velocity="1"/></joint>
+  <joint name="tool_mount" type="fixed"><parent link="l3"/><child link="tool"/>
+    <origin xyz="0.05 0.0 0.2" rpy="0.1 0.2 0.3"/></joint>
+  <joint name="j4" type="revolute"><parent link="tool"/><child link="l4"/>
+    <origin xyz="0.0 0.0 0.1" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
+</robot>
+"""
+
+
+def test_a_urdf_chain_agrees_with_pinocchios_own_model_of_the_file(tmp_path):
+    """The URDF importer (placements, unaligned axes, a prismatic joint, a fixed joint merged
+    into its parent) against pinocchio's model built from the same file."""
+    rng = np.random.default_rng(7)
+    links = []
+    for name in ("l1", "l2", "l3", "tool", "l4"):
+        mass = rng.uniform(0.5, 2.0)
+        x, y, z = rng.uniform(-0.2, 0.2, size=3)
+        links.append(
+            f'<link name="{name}"><inertial><origin xyz="{x} {y} {z}" rpy="0.1 0.2 0.3"/>'
+            f'<mass value="{mass}"/><inertia ixx="0.05" ixy="0.001" ixz="0.002" iyy="0.04" '
+            'iyz="0.003" izz="0.03"/></inertial></link>'
+        )
+    path = tmp_path / "twisted.urdf"
+    path.write_text(URDF_ARM.format(links="\n  ".join(links)))
+    chain = chain_from_urdf(path)
+    assert chain.n == 4 and [j.kind for j in chain.joints].count("prismatic") == 1
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    theta, md = chain.theta(), chain.model_data()
+    for _ in range(10):
+        q, dq, ddq = rng.uniform(-1.0, 1.0, size=(3, 4))
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        np.testing.assert_allclose(dynamics.mass_matrix(CHAIN_ID, q, theta, md), M, atol=1e-12)
+        tau = pin.rnea(model, data, q, dq, ddq)
+        W = dynamics.regressor_matrix(CHAIN_ID, q, dq, ddq, chain.n_theta, md)
+        np.testing.assert_allclose(W[:, : chain.n_theta] @ theta, tau, atol=1e-11)
+        G = pin.computeGeneralizedGravity(model, data, q)
+        np.testing.assert_allclose(dynamics.gravity_vector(CHAIN_ID, q, theta, md), G,
+                                   atol=1e-11)  # fmt: skip
