@@ -461,3 +461,31 @@ def test_a_urdf_chain_agrees_with_pinocchios_own_model_of_the_file(tmp_path):
         G = pin.computeGeneralizedGravity(model, data, q)
         np.testing.assert_allclose(dynamics.gravity_vector(CHAIN_ID, q, theta, md), G,
                                    atol=1e-11)  # fmt: skip
+
+
+def test_the_content_hash_follows_the_robot_file(tmp_path):
+    """--resume must not reuse a run after the robot's description changed, though the
+    scenario's text (which only names the file) did not."""
+    import time
+
+    import yaml
+
+    from robtrack.experiment import description_digest
+    from robtrack.scenario import load_scenario
+    from robtrack.sweep import scenario_hash
+
+    table = random_dh(8, 2, "modified")
+    (tmp_path / "arm.yaml").write_text(yaml.safe_dump(table))
+    tree = {"robot": {"model": "serial_chain", "description": "arm.yaml",
+                      "loads": [{"alpha": [0.0] * 6}]},
+            "initial": {"q": [0.0, 0.0]},
+            "trajectory": {"joints": [{"constant": 0.0}, {"constant": 0.0}]}}  # fmt: skip
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(tree))
+    first = load_scenario(tmp_path / "s.yaml")
+    before, digest = scenario_hash(first), description_digest(first)
+    time.sleep(0.01)
+    table["links"][1]["mass"] += 1.0
+    (tmp_path / "arm.yaml").write_text(yaml.safe_dump(table))
+    second = load_scenario(tmp_path / "s.yaml")
+    assert first.to_yaml() == second.to_yaml()
+    assert description_digest(second) != digest and scenario_hash(second) != before

@@ -45,8 +45,19 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     summary["status"] = "diverged" if result.diverged else "ok"
     # ties summary.json to the scenario.yaml and trace.h5 of the same run
     summary["scenario_sha256"] = hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
+    digest = description_digest(scenario)
+    if digest is not None:  # the robot file is an input the scenario only names
+        summary["robot_description_sha256"] = digest
     summary["provenance"] = trace.provenance
     return summary
+
+
+def description_digest(scenario: Scenario) -> str | None:
+    """SHA-256 of the robot a ``serial_chain`` scenario's description gives (its numbers, see
+    :meth:`robtrack.chain.Chain.digest`); None for the hand-written models."""
+    from robtrack.models import MODELS
+
+    return scenario.robot.chain.digest() if MODELS[scenario.robot.model].described else None
 
 
 def run_scenario(

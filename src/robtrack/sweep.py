@@ -135,9 +135,14 @@ def slug(value: Any) -> str:
 
 
 def scenario_hash(scenario: Scenario) -> str:
-    """Content hash of a resolved scenario and of the code that runs it (version and sources),
-    so ``--resume`` re-executes a run after any change of the code."""
-    text = "\n".join([__version__, provenance.code_hash(), scenario.to_yaml()])
+    """Content hash of a resolved scenario, of the robot file it names (a serial chain's) and of
+    the code that runs it (version and sources), so ``--resume`` re-executes a run after any
+    change of the code or of the robot's description."""
+    from robtrack.experiment import description_digest
+
+    parts = [__version__, provenance.code_hash(), scenario.to_yaml()]
+    digest = description_digest(scenario)
+    text = "\n".join(parts if digest is None else [*parts, digest])
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
