@@ -202,10 +202,24 @@ class Payload:
     link: int | str = "flange"
 
     def inertia_matrix(self) -> np.ndarray:
-        i = {k: float(self.inertia.get(k, 0.0)) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
-        return np.array([[i["xx"], i["xy"], i["xz"]],
-                         [i["xy"], i["yy"], i["yz"]],
-                         [i["xz"], i["yz"], i["zz"]]])  # fmt: skip
+        return inertia_matrix(self.inertia)
+
+
+#: the entries of a rotational inertia a file gives by name (those left out are 0)
+INERTIA_ENTRIES = ("xx", "yy", "zz", "xy", "xz", "yz")
+
+
+def inertia_matrix(entries: Mapping[str, float]) -> np.ndarray:
+    """The symmetric 3 × 3 inertia [kg·m²] of named entries (:data:`INERTIA_ENTRIES`)."""
+    i = {k: float(entries.get(k, 0.0)) for k in INERTIA_ENTRIES}
+    return np.array([[i["xx"], i["xy"], i["xz"]],
+                     [i["xy"], i["yy"], i["yz"]],
+                     [i["xz"], i["yz"], i["zz"]]])  # fmt: skip
+
+
+def is_positive_semidefinite(matrix: np.ndarray) -> bool:
+    """An inertia's test, with room for round-off in the given digits."""
+    return bool(np.linalg.eigvalsh(matrix).min() >= -1e-12 * max(1.0, float(abs(matrix).max())))
 
 
 # --- geometry ---------------------------------------------------------------------------------
@@ -276,7 +290,7 @@ def _vector(source: str, where: str, value: Any, size: int) -> np.ndarray:
 
 
 def _inertia(source: str, where: str, value: Any) -> np.ndarray:
-    names = ("xx", "yy", "zz", "xy", "xz", "yz")
+    names = INERTIA_ENTRIES
     if not isinstance(value, Mapping):
         raise InputError(f"{source}: {where}: needs a mapping of {', '.join(names)}")
     unknown = sorted(set(value) - set(names))
@@ -284,11 +298,8 @@ def _inertia(source: str, where: str, value: Any) -> np.ndarray:
         raise InputError(
             f"{source}: {where}.{unknown[0]}: unknown field; known: {', '.join(names)}"
         )
-    i = {k: _number(source, f"{where}.{k}", value.get(k, 0.0)) for k in names}
-    matrix = np.array([[i["xx"], i["xy"], i["xz"]],
-                       [i["xy"], i["yy"], i["yz"]],
-                       [i["xz"], i["yz"], i["zz"]]])  # fmt: skip
-    if np.linalg.eigvalsh(matrix).min() < -1e-12 * max(1.0, abs(matrix).max()):
+    matrix = inertia_matrix({k: _number(source, f"{where}.{k}", value.get(k, 0.0)) for k in names})
+    if not is_positive_semidefinite(matrix):
         raise InputError(f"{source}: {where}: not positive semi-definite")
     return matrix
 

@@ -98,8 +98,6 @@ def dispatch_source(
     functions: Sequence[Function],
     imports: str,
     decorator: str = "jit",
-    has_member: Callable[[Branch, str], bool] = lambda branch, member: True,
-    fallback_imports: Sequence[str] = (),
 ) -> str:
     """A module of compiled functions that switch on ``kind_name`` over ``branches``, the
     entries of ``registry`` (``what`` each is, for the error message)."""
@@ -117,12 +115,8 @@ def dispatch_source(
         "",
         "from __future__ import annotations",
         "",
-        "from robtrack._jit import "
-        + ", ".join(
-            sorted({decorator} | ({"inline_jit"} if any(f.inline for f in functions) else set()))
-        ),
+        f"from robtrack._jit import {decorator}",
         f"from {imports} import {', '.join(modules)}",
-        *fallback_imports,
         "",
         "#: the registered ids and names this dispatch was generated for",
         "COMPILED_IDS = {",
@@ -131,18 +125,14 @@ def dispatch_source(
     ]
     for function in functions:
         signature = f"def {function.name}({kind_name}, {function.arguments}):"
-        lines += ["", "", f"@{'inline_jit' if function.inline else decorator}", signature,
+        lines += ["", "", f"@{decorator}", signature,
                   '    """For the registered entry with this id:',
                   f'    {function.computes}."""']  # fmt: skip
         for i, branch in enumerate(branches):
             keyword = "if" if i == 0 else "elif"
             member = branch.function if function.member == "*" else function.member
-            lines.append(f"    {keyword} {kind_name} == {branch.kind}:  # {branch.label}")
-            if function.fallback is not None and not has_member(branch, member):
-                body = function.fallback.format(module=branch.module).splitlines()
-                lines += [f"        {statement}" for statement in body]
-            else:
-                lines.append(f"        {branch.module}.{member}({function.arguments})")
+            lines += [f"    {keyword} {kind_name} == {branch.kind}:  # {branch.label}",
+                      f"        {branch.module}.{member}({function.arguments})"]  # fmt: skip
         lines += ["    else:", f'        raise ValueError("{UNKNOWN_ID.format(what)}")']
     return "\n".join(lines) + "\n"
 

@@ -77,11 +77,12 @@ class Payload(Strict):
     def _check(self) -> Payload:
         if len(self.com) != 3:
             raise ValueError(f"com: needs 3 values, got {len(self.com)}")
-        unknown = sorted(set(self.inertia) - {"xx", "yy", "zz", "xy", "xz", "yz"})
+        from robtrack.chain import INERTIA_ENTRIES, inertia_matrix, is_positive_semidefinite
+
+        unknown = sorted(set(self.inertia) - set(INERTIA_ENTRIES))
         if unknown:
-            raise ValueError(f"inertia.{unknown[0]}: unknown; known: xx, yy, zz, xy, xz, yz")
-        matrix = self.as_chain_payload().inertia_matrix()
-        if np.linalg.eigvalsh(matrix).min() < -1e-12 * max(1.0, float(abs(matrix).max())):
+            raise ValueError(f"inertia.{unknown[0]}: unknown; known: {', '.join(INERTIA_ENTRIES)}")
+        if not is_positive_semidefinite(inertia_matrix(self.inertia)):
             raise ValueError("inertia: not positive semi-definite")
         return self
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 
 from robtrack._jit import jit
+from robtrack.models._shared import sign
 
 #: θ entries per joint (10 inertial parameters and the armature)
 PARAMETERS_PER_JOINT = 11
@@ -435,13 +436,13 @@ def coriolis(w, q, dq, theta, out, n, aux):
     for i in range(n):
         w[zero + i] = 0.0
     for j in range(n):
-        for sign in (1.0, -1.0):
+        for step in (1.0, -1.0):
             for i in range(n):
                 w[shifted + i] = w[dq + i]
-            w[shifted + j] += sign
+            w[shifted + j] += step
             _inverse_dynamics(w, q, shifted, zero, theta, n, aux, True, False, 0)
             for i in range(n):
-                if sign > 0.0:
+                if step > 0.0:
                     w[out + i * n + j] = 0.25 * w[torque + i]
                 else:
                     w[out + i * n + j] -= 0.25 * w[torque + i]
@@ -455,13 +456,9 @@ def regressor(w, q, dq, ddq, out, n, row_stride, aux):
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
     _forward(w, dq, ddq, n, aux, True, True, 0)
-    for j in range(n):  # a ← A = a + ω × v, the classical acceleration of the origin
+    for j in range(n):  # _block reads the classical acceleration: in place of the spatial one
         v = work + _WORK * j
-        a = v + _A
-        wx, wy, wz = w[v], w[v + 1], w[v + 2]
-        w[a + 3] += wy * w[v + 5] - wz * w[v + 4]
-        w[a + 4] += wz * w[v + 3] - wx * w[v + 5]
-        w[a + 5] += wx * w[v + 4] - wy * w[v + 3]
+        _classical_acceleration(w, v, v + _A, v + _A)
     s = base + 12
     for i in range(n):
         row = out + i * row_stride
@@ -480,6 +477,18 @@ def regressor(w, q, dq, ddq, out, n, row_stride, aux):
             a = v + _A
             _block(w, s, v, a, row + PARAMETERS_PER_JOINT * j)
             w[row + PARAMETERS_PER_JOINT * j + 10] = w[ddq + i] if j == i else 0.0
+
+
+@jit
+def _classical_acceleration(w, v, a, dst):
+    """[ω̇; a_lin + ω × v_lin] (the classical acceleration of the frame's origin) of the body
+    whose spatial velocity and acceleration are at w[v] and w[a], into w[dst] (may be a)."""
+    wx, wy, wz = w[v], w[v + 1], w[v + 2]
+    ax = w[a + 3] + wy * w[v + 5] - wz * w[v + 4]
+    ay = w[a + 4] + wz * w[v + 3] - wx * w[v + 5]
+    az = w[a + 5] + wx * w[v + 4] - wy * w[v + 3]
+    w[dst], w[dst + 1], w[dst + 2] = w[a], w[a + 1], w[a + 2]
+    w[dst + 3], w[dst + 4], w[dst + 5] = ax, ay, az
 
 
 @jit
@@ -530,29 +539,24 @@ def regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
         w[lam + at] += w[y + j] * w[c + 12]
         w[lam + at + 1] += w[y + j] * w[c + 13]
         w[lam + at + 2] += w[y + j] * w[c + 14]
-        # _block reads ω̇ and the classical acceleration A = a + ω × v: staged in the force
-        # slot, which the Newton–Euler pass below overwrites
-        wx, wy, wz = w[v], w[v + 1], w[v + 2]
-        w[f], w[f + 1], w[f + 2] = w[a], w[a + 1], w[a + 2]
-        w[f + 3] = w[a + 3] + wy * w[v + 5] - wz * w[v + 4]
-        w[f + 4] = w[a + 4] + wz * w[v + 3] - wx * w[v + 5]
-        w[f + 5] = w[a + 5] + wx * w[v + 4] - wy * w[v + 3]
+        # _block reads the classical acceleration: staged in the force slot, which the
+        # Newton–Euler pass below overwrites (the spatial one is still needed there)
+        _classical_acceleration(w, v, a, f)
         out = g + PARAMETERS_PER_JOINT * j
         _block(w, lam, v, f, out)
         w[out + 10] = w[y + j] * w[ddq + j]
-    for j in range(n):
+    for j in range(n):  # f(q̇)ᵀ y: joint j's row of f is sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|]
         rate = w[dq + j]
-        s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
-        speed = abs(rate)
-        w[g + m + 3 * j] = w[y + j] * s
-        w[g + m + 3 * j + 1] = -w[y + j] * s * math.sqrt(speed)
-        w[g + m + 3 * j + 2] = w[y + j] * s * speed
+        k = g + m + 3 * j
+        w[k] = w[y + j] * sign(rate)
+        w[k + 1] = -w[k] * math.sqrt(abs(rate))
+        w[k + 2] = w[k] * abs(rate)
     _body_forces(w, g, n, aux, True, 0)
     _backward(w, ddq, g, n, aux)
     _, torque, _, _ = _vectors(aux, n)
-    for j in range(n):
+    for j in range(n):  # u = Y g_θ + f(q̇) g_α
         rate = w[dq + j]
-        s = 1.0 if rate > 0.0 else (-1.0 if rate < 0.0 else 0.0)
-        speed = abs(rate)
         k = g + m + 3 * j
-        w[u + j] = w[torque + j] + s * (w[k] - math.sqrt(speed) * w[k + 1] + speed * w[k + 2])
+        w[u + j] = w[torque + j] + sign(rate) * (
+            w[k] - math.sqrt(abs(rate)) * w[k + 1] + abs(rate) * w[k + 2]
+        )
