@@ -314,6 +314,36 @@ def sweep_scaling() -> list[dict]:
     return rows
 
 
+SENSING_VARIANTS = {
+    "ideal": (),
+    "encoder_4096_continuous": ("sensing.counts_per_revolution=4096",),
+    "sampled_1khz_encoder_4096_noise": (
+        "control.period=0.001",
+        "sensing.counts_per_revolution=4096",
+        "sensing.noise_std=1e-4",
+    ),
+}
+
+
+def sensing_speed(repeat: int = 7) -> dict:
+    """Case 1 with realistic sensing and 1 kHz sampled control against the ideal loop, the runs
+    interleaved so that a slow moment of the machine hits every variant alike."""
+    scenarios = {name: scenario(*sets) for name, sets in SENSING_VARIANTS.items()}
+    for sc in scenarios.values():
+        robtrack.simulate(sc)  # compile or load the cache
+    walls: dict[str, list[float]] = {name: [] for name in scenarios}
+    steps = {}
+    for _ in range(repeat):
+        for name, sc in scenarios.items():
+            result = robtrack.simulate(sc)
+            walls[name].append(result.wall_time_s)
+            steps[name] = result.steps
+    rates = {name: steps[name] / statistics.median(w) for name, w in walls.items()}
+    return {name: {"steps_per_s": rate, "vs_ideal": rate / rates["ideal"],
+                   "overrides": list(SENSING_VARIANTS[name])}
+            for name, rate in rates.items()}  # fmt: skip
+
+
 def step(label: str, measure):
     """Run one part of the benchmark, saying so first (the whole takes about ten minutes)."""
     start = time.perf_counter()
@@ -338,6 +368,7 @@ def main() -> None:
         "comparisons": step("against numpy and solve_ivp", comparisons),
         "scaling": step("scaling with horizon, step and joints", scaling),
         "serial_chains": step("serial chains (PUMA 560, Panda) and pinocchio", serial_chains),
+        "sensing": step("realistic sensing and sampled control", sensing_speed),
         "end_to_end": step("end to end (CLI, files, figures)", end_to_end),
         "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
     }
@@ -383,6 +414,9 @@ def main() -> None:
         f"{pin_loop['max_dev_rad']:.1e} rad over {pin_loop['horizon_s']:g} s); first PUMA run "
         f"with an empty cache (compiling) {c['first_run_compiling_s']:.1f} s"
     )
+    rates = [f"{name} {row['steps_per_s'] / 1e6:.2f} M steps/s ({row['vs_ideal']:.2f}x)"
+             for name, row in results["sensing"].items()]  # fmt: skip
+    print("\nSensing (case 1, 20 s): " + "; ".join(rates))
     e = results["end_to_end"]
     print(
         f"\nEnd to end: first run (compiling) {e['first_run_s']:.1f} s; warm `run --no-plots` "

@@ -87,9 +87,10 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
     dist = DisturbanceArrays(np.zeros((1, ROW_SIZE)), np.zeros((1, 2)))
     observer = ObserverArrays(HIGH_GAIN, np.array([2.0, 1.0, 0.005, np.inf]))
     lay, par, w = pack(plant, traj, dist, observer, controller, state_size=8)
-    view = scratch_view(w, 2, plant.n_theta)
-    assert set(view) == {s.name for s in segments.SCRATCH} | {"X", "DX"}
+    view = scratch_view(w, 2, plant.n_theta, lay)
+    assert set(view) == {s.name for s in segments.SCRATCH} | {"X", "DX", "ACTUATOR"}
     assert view["X"].shape == view["DX"].shape == (8,)
+    assert view["ACTUATOR"].shape == (4,)  # no delay: one command and the last output
     constants = constants_view(lay, par)
     np.testing.assert_array_equal(constants["THETA_TABLE"], plant.theta.ravel())
     np.testing.assert_array_equal(constants["P22"], controller.P22.ravel())

@@ -41,3 +41,15 @@ def observer_rhs(kind, par, prm, w, x, dx, n, m):
         high_gain.rhs(par, prm, w, x, dx, n, m)
     else:
         raise ValueError("unknown observer id in the compiled dispatch")
+
+
+@jit
+def observer_sample(kind, par, prm, w, x, n, m):
+    """For the registered entry with this id:
+    the states at w[x] advanced one control sample (sampled control, held e)."""
+    if kind == 0:  # none
+        true_velocity.sample(par, prm, w, x, n, m)
+    elif kind == 1:  # hgo
+        high_gain.sample(par, prm, w, x, n, m)
+    else:
+        raise ValueError("unknown observer id in the compiled dispatch")

@@ -45,6 +45,7 @@ class ScratchOffsets(NamedTuple):
     VELOCITY_SUM: int
     VELOCITY_DIFFERENCE: int
     ZERO: int
+    MEASUREMENT_OFFSET: int
     TAU: int
     OMEGA: int
     SIGNAL_TIME: int
@@ -96,13 +97,14 @@ def scratch_offsets(n, m):
     o30 = o29 + n  # VELOCITY_SUM
     o31 = o30 + n  # VELOCITY_DIFFERENCE
     o32 = o31 + n  # ZERO
-    o33 = o32 + n  # TAU
-    o34 = o33 + n  # OMEGA
-    o35 = o34 + 1  # SIGNAL_TIME
-    o36 = o35 + 1  # BOUNDARY_TIME
-    o37 = o36 + 1  # BOUNDARY
-    o38 = o37 + 1  # LOAD_ROW
-    o39 = o38 + MODEL_AUX_PER_JOINT * n + MODEL_AUX_SIZE  # MODEL_AUX
+    o33 = o32 + n  # MEASUREMENT_OFFSET
+    o34 = o33 + n  # TAU
+    o35 = o34 + n  # OMEGA
+    o36 = o35 + 1  # SIGNAL_TIME
+    o37 = o36 + 1  # BOUNDARY_TIME
+    o38 = o37 + 1  # BOUNDARY
+    o39 = o38 + 1  # LOAD_ROW
+    o40 = o39 + MODEL_AUX_PER_JOINT * n + MODEL_AUX_SIZE  # MODEL_AUX
     return ScratchOffsets(
         o0,
         o1,
@@ -144,4 +146,5 @@ def scratch_offsets(n, m):
         o37,
         o38,
         o39,
+        o40,
     )

@@ -37,6 +37,7 @@ VECTOR_METRICS = (
     "torque_range_after_transient",
     "torque_variation_rate",
     "torque_high_frequency_share",
+    "velocity_estimate_error_rms",
 )
 SCALAR_METRICS = ("final_estimate", "switches", "diverged", "t_end", "steps", "wall_time_s")
 #: the envelope's sampling interval [s]
@@ -410,6 +411,7 @@ TABLE_METRICS = (
     ("torque_range_after_transient", "torque range after transient [N·m]"),
     ("torque_variation_rate", "τ variation [N·m/s]"),
     ("torque_high_frequency_share", "τ power above chatter frequency"),
+    ("velocity_estimate_error_rms", "velocity-estimate error [rad/s]"),
 )
 
 

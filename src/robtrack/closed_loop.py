@@ -14,7 +14,7 @@ import numpy as np
 from robtrack import layout as L  # noqa: N812
 from robtrack._controller_dispatch import control_law
 from robtrack._jit import jit
-from robtrack._observer_dispatch import observer_rhs, velocity_estimate
+from robtrack._observer_dispatch import observer_rhs, observer_sample, velocity_estimate
 from robtrack._state import state_offsets
 from robtrack.dynamics import (
     MODEL_AUX_SIZE,
@@ -23,6 +23,15 @@ from robtrack.dynamics import (
     gravity,
     inertia,
     solve_spd,
+)
+from robtrack.sensing import (
+    INPUTS_ONLY,
+    SAMPLED,
+    SENSED,
+    actuate_sample,
+    measure_into,
+    measurement_offset_into,
+    saturate_torque,
 )
 from robtrack.signals import desired_into, disturbance_into
 
@@ -39,20 +48,28 @@ class Plant(NamedTuple):
 
 
 @jit
-def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind):
+def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind, io_mode):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
     ``lay``, ``par`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
     read from the scratch's stage state and dx/dt written after it
     (:func:`robtrack._state.state_offsets`). Also leaves the applied torque τ [N·m] and the
     disturbance ω [N·m] at (t, x) in the scratch's TAU and OMEGA.
+
+    ``io_mode`` (:mod:`robtrack.sensing`, a compile-time constant): IDEAL, the law sees q;
+    SENSED, it sees the measurement y (the scratch's MEASUREMENT_OFFSET holds this step's b + ν)
+    and the actuator saturates τ; SAMPLED, only the plant moves (q, q̇), under the τ the last
+    sample left in TAU (the observer's and the law's states change at samples only);
+    INPUTS_ONLY, only the scratch's inputs (q, q̇, θ, α, q_d and its derivatives, ω; the
+    sampled law's first step). The inputs and the plant are written out here, not in
+    functions of their own: inlined by numba, such functions made case 1 3–10 % slower.
     Returns False if M(q) is not positive definite (a broken model), True otherwise.
     """
     o = L.scratch_offsets(n, m)
     s = state_offsets(n, m, obs_kind, ctrl_kind)
-    q, dq, qd, dqd, ddqd, e, de = o.Q, o.DQ, o.QD, o.DQD, o.DDQD, o.E, o.DE
-    theta, alpha = o.THETA, o.ALPHA
+    q, dq, qd, dqd, e, de = o.Q, o.DQ, o.QD, o.DQD, o.E, o.DE
     x, dx = s.X, s.DX
+    theta, alpha, ddqd = o.THETA, o.ALPHA, o.DDQD
     for j in range(n):
         w[q + j] = w[x + j]
         w[dq + j] = w[x + n + j]
@@ -82,14 +99,21 @@ def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind
             n, lay[L.N_DIST_TERMS], par, lay[L.DIST_TERMS], lay[L.DIST_MASK], t, w, o.OMEGA
         )
         w[o.SIGNAL_TIME] = t
-    for j in range(n):
-        w[e + j] = w[q + j] - w[qd + j]
-        w[de + j] = w[dq + j] - w[dqd + j]
-    obs_params = lay[L.OBS_PARAMS]
-    velocity_estimate(obs_kind, par, obs_params, w, x + s.OBSERVER, n, m)
-    control_law(ctrl_kind, lay, par, w, t, n, m, model, load_index, x + s.CONTROLLER,
-                dx + s.CONTROLLER)  # fmt: skip
-
+    if io_mode == INPUTS_ONLY:
+        return True
+    if io_mode != SAMPLED:  # the law, on y = q or the measured y
+        if io_mode == SENSED:
+            measure_into(lay, par, w, n, m)
+        for j in range(n):
+            w[e + j] = w[q + j] - w[qd + j]
+            w[de + j] = w[dq + j] - w[dqd + j]
+        velocity_estimate(obs_kind, par, lay[L.OBS_PARAMS], w, x + s.OBSERVER, n, m)
+        control_law(ctrl_kind, lay, par, w, t, n, m, model, load_index, x + s.CONTROLLER,
+                    dx + s.CONTROLLER)  # fmt: skip
+        if io_mode == SENSED:
+            saturate_torque(lay, par, w, n, m)
+            for j in range(n):
+                w[q + j] = w[x + j]  # the plant moves with the true q
     mass, cor, gravity_, friction_, rhs, ddq = (
         o.MASS, o.CORIOLIS, o.GRAVITY, o.FRICTION, o.RHS, o.DDQ,
     )  # fmt: skip
@@ -106,5 +130,43 @@ def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind
     for j in range(n):
         w[dx + j] = w[dq + j]
         w[dx + n + j] = w[ddq + j]
-    observer_rhs(obs_kind, par, obs_params, w, x + s.OBSERVER, dx + s.OBSERVER, n, m)
+    if io_mode != SAMPLED:
+        observer_rhs(obs_kind, par, lay[L.OBS_PARAMS], w, x + s.OBSERVER, dx + s.OBSERVER, n, m)
     return ok
+
+
+@jit
+def control_sample(t, load_index, lay, par, w, x, period, sample, n, m, model, obs_kind,
+                   ctrl_kind):  # fmt: skip
+    """Sampled control at t = sample · ``period`` [s]: the torque the plant gets until the next
+    sample into the scratch's TAU, and the observer's and the law's states in ``x`` advanced.
+
+    First the states move from the previous sample to this one: the observer by its exact
+    discretisation (:func:`observer_sample`) on the error measured then (still in E), the law's
+    states by an Euler step of the derivative the law gave then. Then y = Q_Δ(q) + b + ν is
+    measured, the law evaluated on it (so the recorded states at a sample are those its τ used)
+    and its command passed through the actuator (delay, rate and torque limits).
+    """
+    o = L.scratch_offsets(n, m)
+    s = state_offsets(n, m, obs_kind, ctrl_kind)
+    xs, dx = s.X, s.DX
+    if sample > 0:
+        for i in range(s.OBSERVER, s.CONTROLLER):
+            w[xs + i] = x[i]
+        observer_sample(obs_kind, par, lay[L.OBS_SAMPLED], w, xs + s.OBSERVER, n, m)
+        for i in range(s.OBSERVER, s.CONTROLLER):
+            x[i] = w[xs + i]
+        for i in range(s.CONTROLLER, s.DIM):
+            x[i] += period * w[dx + i]
+    for i in range(s.DIM):
+        w[xs + i] = x[i]
+    closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind, INPUTS_ONLY)
+    measurement_offset_into(lay, par, w, n, m, sample)
+    measure_into(lay, par, w, n, m)
+    for j in range(n):
+        w[o.E + j] = w[o.Q + j] - w[o.QD + j]
+        w[o.DE + j] = w[o.DQ + j] - w[o.DQD + j]
+    velocity_estimate(obs_kind, par, lay[L.OBS_PARAMS], w, xs + s.OBSERVER, n, m)
+    control_law(ctrl_kind, lay, par, w, t, n, m, model, load_index, xs + s.CONTROLLER,
+                dx + s.CONTROLLER)  # fmt: skip
+    actuate_sample(lay, par, w, n, m, sample)

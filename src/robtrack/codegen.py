@@ -75,6 +75,9 @@ OBSERVER_FUNCTIONS = (
              "ŝ [rad/s] into the scratch's S_HAT from the observer's states at w[x]", "velocity"),
     Function("observer_rhs", "par, prm, w, x, dx, n, m",
              "the observer states' time derivative into w[dx]", "rhs"),
+    Function("observer_sample", "par, prm, w, x, n, m",
+             "the states at w[x] advanced one control sample (sampled control, held e)",
+             "sample"),
 )  # fmt: skip
 CONTROLLER_FUNCTIONS = (
     Function("control_law", "lay, par, w, t, n, m, model, load_index, x, dx",

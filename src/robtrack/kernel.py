@@ -28,7 +28,8 @@ from robtrack import layout as L  # noqa: N812
 from robtrack._jit import jit
 from robtrack._numba_compat import cached_on_disk, literal_entry_point
 from robtrack._state import state_offsets
-from robtrack.closed_loop import closed_loop_rhs
+from robtrack.closed_loop import closed_loop_rhs, control_sample
+from robtrack.sensing import SAMPLED, SENSED, measurement_offset_into
 
 #: the explicit Runge–Kutta tableau of the stage loop: nodes c, the sub-diagonal of A (stage s's
 #: state is x + dt a_s k_{s−1}; a_0 is unused) and the weights b. Classical RK4 (fourth order,
@@ -74,6 +75,7 @@ def integrate(
     model,
     obs_kind,
     ctrl_kind,
+    io_mode,
 ):
     """Run the closed loop from x0 for ``n_steps`` RK steps of ``dt`` [s].
 
@@ -83,7 +85,10 @@ def integrate(
     of :data:`BOUND_NAMES`). The number of joints ``n``, of rigid-body parameters ``m``, the
     ``model`` id and the observer's and controller's kinds are compile-time constants: numba
     compiles one kernel per combination (cached on disk), every small loop is unrolled and
-    unused branches vanish.
+    unused branches vanish. So is ``io_mode`` (:mod:`robtrack.sensing`): IDEAL and SENSED
+    integrate the whole closed loop (SENSED with this step's measurement noise drawn before its
+    stages); SAMPLED integrates the plant alone, and every ``lay[SAMPLE_STEPS]`` steps runs the
+    sampled law (:func:`robtrack.closed_loop.control_sample`) first.
 
     Returns
     -------
@@ -102,9 +107,14 @@ def integrate(
     literally(model)
     literally(obs_kind)
     literally(ctrl_kind)
+    literally(io_mode)
     o = L.scratch_offsets(n, m)
     s = state_offsets(n, m, obs_kind, ctrl_kind)
     dim = s.DIM
+    # the states the RK stages move: all of them, or the plant's alone under sampled control
+    moving = 2 * n if io_mode == SAMPLED else dim
+    sample_steps = lay[L.SAMPLE_STEPS]
+    period = sample_steps * dt
     xs, dx = s.X, s.DX  # the stage state and its derivative live in w
     # one more than the regular samples: a divergence between two of them is recorded too
     n_rec = n_steps // stride + 2
@@ -117,7 +127,7 @@ def integrate(
 
     x = x0.copy()
     increment = np.empty(dim)  # Σ_s b_s k_s
-    tau, omega, qd, e = o.TAU, o.OMEGA, o.QD, o.E
+    tau, omega, qd = o.TAU, o.OMEGA, o.QD
     position_bound, error_bound = bounds[0], bounds[1]
     torque_bound, estimate_bound = bounds[2], bounds[3]
     load = initial_load
@@ -133,13 +143,20 @@ def integrate(
             load = switch_loads[next_switch]
             next_switch += 1
         row = load - 1
+        if io_mode == SENSED:
+            measurement_offset_into(lay, par, w, n, m, k)
+        elif io_mode == SAMPLED and k % sample_steps == 0:
+            control_sample(t, row, lay, par, w, x, period, k // sample_steps, n, m, model,
+                           obs_kind, ctrl_kind)  # fmt: skip
         for i in range(dim):
             w[xs + i] = x[i]
             increment[i] = 0.0
         for stage in range(_STAGES):
             # A stage at c = 1 takes the next step's time exactly, so the time-signal cache hits.
             t_stage = (k + 1) * dt if _C[stage] == 1.0 else t + _C[stage] * dt
-            if not closed_loop_rhs(t_stage, row, lay, par, w, n, m, model, obs_kind, ctrl_kind):
+            if not closed_loop_rhs(
+                t_stage, row, lay, par, w, n, m, model, obs_kind, ctrl_kind, io_mode
+            ):
                 reason = MASS_NOT_PD  # event: at any stage
                 break
             if stage == 0:
@@ -151,7 +168,7 @@ def integrate(
                     for j in range(n):
                         if abs(x[j]) > position_bound:
                             reason = POSITION
-                        elif abs(w[e + j]) > error_bound:
+                        elif abs(x[j] - w[qd + j]) > error_bound:
                             reason = ERROR
                         elif abs(w[tau + j]) > torque_bound:
                             reason = TORQUE
@@ -176,15 +193,15 @@ def integrate(
             if stage + 1 < _STAGES:
                 # the next stage's state x + dt a_{s+1} k_s (the tableau is sub-diagonal)
                 advance = _A[stage + 1] * dt
-                for i in range(dim):
+                for i in range(moving):
                     increment[i] += weight * w[dx + i]
                     w[xs + i] = x[i] + advance * w[dx + i]
             else:
-                for i in range(dim):
+                for i in range(moving):
                     increment[i] += weight * w[dx + i]
         if k == n_steps or reason != NO_DIVERGENCE:
             break
-        for i in range(dim):
+        for i in range(moving):
             x[i] += dt * increment[i]
         steps_done = k + 1
     return (
@@ -202,8 +219,9 @@ def integrate(
 _ENTRY_POINTS: dict[tuple[int, ...], object] = {}
 
 
-def entry_point(args: tuple, variant: tuple[int, int, int, int, int]):
-    """The compiled kernel for one (n, m, model, observer kind, controller kind), callable.
+def entry_point(args: tuple, variant: tuple[int, int, int, int, int, int]):
+    """The compiled kernel for one (n, m, model, observer kind, controller kind, io mode),
+    callable.
 
     numba resolves ``literally`` arguments anew on every call through the dispatcher, which
     costs about 50 ms; the compiled overload's own entry point does not

@@ -42,37 +42,46 @@ __all__ = [
 
 # fmt: off
 # --- sizes and kinds: lay[index] --------------------------------------------------------------
+# SAMPLE_STEPS: RK4 steps per control sample (1: continuous control); DELAY: control.delay in
+# samples; NOISE_KEY: the measurement noise's key (robtrack.sensing); ACTUATOR_BUFFER: where the
+# actuator's delayed commands and its last output start in w
 (N, N_THETA, N_REG, N_TRAJ_TERMS, N_DIST_TERMS, N_LOADS,
- MODEL, OBS_KIND, CTRL_KIND) = range(9)
+ MODEL, OBS_KIND, CTRL_KIND, SAMPLE_STEPS, DELAY, NOISE_KEY, ACTUATOR_BUFFER) = range(13)
+_SIZES = 13
 
 # --- segments of par (constants): lay[index] is the segment's offset in par --------------------
 _PAR_SEGMENTS = (
     "THETA_TABLE", "ALPHA_TABLE", "TRAJ_OFFSET", "TRAJ_AMPLITUDE", "TRAJ_FREQUENCY",
     "TRAJ_PHASE", "DIST_TERMS", "DIST_MASK", "OBS_PARAMS", "CTRL_PARAMS",
-    "KP", "KV", "M0", "M0_INV", "P21", "P22",
+    "KP", "KV", "M0", "M0_INV", "P21", "P22", "SENSING", "OBS_SAMPLED",
 )
 (THETA_TABLE, ALPHA_TABLE, TRAJ_OFFSET, TRAJ_AMPLITUDE, TRAJ_FREQUENCY,
  TRAJ_PHASE, DIST_TERMS, DIST_MASK, OBS_PARAMS, CTRL_PARAMS,
- KP, KV, M0, M0_INV, P21, P22) = range(9, 9 + len(_PAR_SEGMENTS))
+ KP, KV, M0, M0_INV, P21, P22, SENSING, OBS_SAMPLED) = range(_SIZES, _SIZES + len(_PAR_SEGMENTS))
 
-LAYOUT_SIZE = 9 + len(_PAR_SEGMENTS)
+LAYOUT_SIZE = _SIZES + len(_PAR_SEGMENTS)
 # fmt: on
 
 
-def scratch_view(w: np.ndarray, n: int, m: int) -> dict[str, np.ndarray]:
+def scratch_view(
+    w: np.ndarray, n: int, m: int, lay: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """The scratch as named views (robtrack.segments.SCRATCH), for debugging and tests:
     ``scratch_view(w, 2, 3)["TAU"]`` is τ; ``X`` and ``DX`` are the stage state and its
-    derivative."""
+    derivative, ``ACTUATOR`` the actuator's delayed commands and last output (with ``lay``, the
+    packed run's layout, which says where they start; without it, ``w`` ends with X and DX)."""
     views = {name: w[part] for name, part in scratch_slices(n, m).items()}
     end = scratch_offsets(n, m).END
-    size = (w.size - end) // 2
+    buffer = w.size if lay is None else int(lay[ACTUATOR_BUFFER])
+    size = (buffer - end) // 2
     views["X"], views["DX"] = w[end : end + size], w[end + size : end + 2 * size]
+    views["ACTUATOR"] = w[buffer:]
     return views
 
 
 def constants_view(lay: np.ndarray, par: np.ndarray) -> dict[str, np.ndarray]:
     """The constants of a packed run as named views (for debugging and tests)."""
-    starts = [int(lay[index]) for index in range(THETA_TABLE, P22 + 1)] + [par.size - 1]
+    starts = [int(lay[index]) for index in range(THETA_TABLE, OBS_SAMPLED + 1)] + [par.size - 1]
     return {name: par[a:b] for name, a, b in zip(_PAR_SEGMENTS, starts, starts[1:], strict=False)}
 
 
@@ -93,11 +102,15 @@ class _Packer:
 
 
 def pack(
-    plant, trajectory, disturbance, observer, controller, state_size: int
+    plant, trajectory, disturbance, observer, controller, state_size: int, sensing=None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lay, par, w) for the kernel from the named tuples of :mod:`robtrack.simulation`;
-    ``state_size`` is the closed-loop state's length (the stage state's room in ``w``)."""
+    ``state_size`` is the closed-loop state's length (the stage state's room in ``w``);
+    ``sensing`` a :class:`robtrack.sensing.SensingArrays` (None: ideal, continuous)."""
+    from robtrack.sensing import ideal_sensing
+
     n = plant.alpha.shape[1] // 3
+    sensing = ideal_sensing(n) if sensing is None else sensing
     m = plant.n_theta
     p = m + 3 * n
     lay = np.zeros(LAYOUT_SIZE, dtype=np.int64)
@@ -108,20 +121,24 @@ def pack(
     lay[MODEL] = plant.model_id
     lay[OBS_KIND] = observer.kind
     lay[CTRL_KIND] = controller.kind
+    lay[SAMPLE_STEPS], lay[DELAY], lay[NOISE_KEY] = sensing.sample_steps, sensing.delay, sensing.key
 
     packer = _Packer()
     values = (
         plant.theta, plant.alpha, trajectory.offset, trajectory.amplitude, trajectory.frequency,
         trajectory.phase, disturbance.terms, disturbance.mask, observer.params, controller.params,
         controller.kp, controller.kv, controller.M0, controller.M0_inv, controller.P21,
-        controller.P22,
+        controller.P22, sensing.params, sensing.observer_params,
     )  # fmt: skip
-    for index, value in zip(range(THETA_TABLE, P22 + 1), values, strict=True):
+    for index, value in zip(range(THETA_TABLE, OBS_SAMPLED + 1), values, strict=True):
         lay[index] = packer.add(value)
     # one trailing element, so that an empty last segment still has a valid offset
     packer.add([0.0])
     scratch = scratch_offsets(n, m)
-    work = np.zeros(scratch.END + 2 * state_size)
+    # the scratch, the stage state and its derivative, then the actuator's delayed commands
+    # ((delay + 1) n) and its last output (n), zero before the first sample
+    lay[ACTUATOR_BUFFER] = scratch.END + 2 * state_size
+    work = np.zeros(lay[ACTUATOR_BUFFER] + (sensing.delay + 2) * n)
     # Nothing is cached yet: NaN equals no time or angle, and no load row is -1.
     work[scratch.SIGNAL_TIME] = work[scratch.BOUNDARY_TIME] = np.nan
     work[scratch.LOAD_ROW] = -1.0

@@ -371,3 +371,43 @@ def plot_comparison(traces: dict[str, Trace], out: Path, fmt: str = "png") -> li
         fig.tight_layout()
         paths.append(_save(fig, out / f"comparison_link{j + 1}.png", fmt))
     return paths
+
+
+def plot_sensing(cells: list[dict], path: Path, fmt: str = "png") -> Path:
+    """The observer's velocity-estimate error against ε, one line per encoder resolution, one
+    panel per control period (``cells`` from :func:`robtrack.report.sensing_cells`: medians
+    over the ok runs of each cell; a cell whose runs all diverged is marked × at the top)."""
+    plt = _pyplot()
+
+    def measured(cell: dict) -> bool:  # ok runs long enough to be measured after the transient
+        error = cell["velocity_error"]
+        return error is not None and bool(np.isfinite(error).all())
+
+    periods = list(dict.fromkeys(c["period"] for c in cells))
+    fig, axes = plt.subplots(1, len(periods), figsize=(2 * COLUMN_WIDTH, 2.6), sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, period in zip(axes[0], periods, strict=True):
+        chosen = [c for c in cells if c["period"] == period]
+        for j, counts in enumerate(dict.fromkeys(c["counts"] for c in chosen)):
+            line = sorted((c for c in chosen if c["counts"] == counts), key=lambda c: c["eps"])
+            label = "exact q" if counts is None else f"{counts} counts"
+            ok = [c for c in line if measured(c)]
+            shown = ax.plot([c["eps"] for c in ok], [max(c["velocity_error"]) for c in ok],
+                            marker="o", label=label, **_style(j))  # fmt: skip
+            lost = [c["eps"] for c in line if c["velocity_error"] is None]  # all diverged
+            if lost:
+                ax.plot(lost, [1.0] * len(lost), "x", color=shown[0].get_color() if shown
+                        else None, transform=ax.get_xaxis_transform())  # fmt: skip
+        if any(measured(c) for c in chosen):
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        else:
+            ax.text(0.5, 0.5, "nothing measured", transform=ax.transAxes, ha="center")
+        ax.set_xlabel("ε [s]")
+        title = "continuous control" if period is None else f"sampled, T = {period * 1e3:g} ms"
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("RMS ê2 − ė [rad/s]")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path, fmt)

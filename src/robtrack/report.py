@@ -13,6 +13,7 @@ seeds (for CI); its verdicts are about those short runs only, and the report say
 
 from __future__ import annotations
 
+import itertools
 import json
 import re
 import statistics
@@ -62,6 +63,16 @@ BASELINES = {
     **{name: {"controller.type": name, "controller.nominal_load": 1}
        for name in ("computed_torque", "adrc", "slotine_li", "pd_gravity_dirty")},
 }  # fmt: skip
+#: realistic sensing (section 10): the grid of configs/sweeps/eps_sensing.yaml; a cell of it
+#: "tracks" when none of its runs diverged and max |e_j| over the final window of every run is
+#: below SENSING_TRACKING_RAD (about 1°: a few times the true-velocity reference's 0.0034 rad
+#: and over ten times a 4096-count encoder's half count, 7.7e-4 rad)
+SENSING_SWEEP = CONFIGS / "sweeps" / "eps_sensing.yaml"
+SENSING_TRACKING_RAD = 0.02
+#: the realistic cells the verdict rests on: an encoder of at least this many counts per
+#: revolution, sampled at this period [s]
+REALISTIC_COUNTS = 4096
+REALISTIC_PERIOD = 0.001
 #: "free of chattering": the median share of τ's power above output.chatter_frequency is below
 #: this on every joint
 CHATTER_SHARE = 0.01
@@ -78,12 +89,13 @@ class Horizons:
     eps_seeds: int  # per ε
     compare_seeds: int  # Theorem 2 against the baseline
     baseline_seeds: int  # every law of BASELINES, per case
+    sensing_seeds: int  # per cell of the realistic-sensing grid
 
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
-                baseline_seeds=50)  # fmt: skip
+                baseline_seeds=50, sensing_seeds=3)  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
-                 baseline_seeds=2)  # fmt: skip
+                 baseline_seeds=2, sensing_seeds=1)  # fmt: skip
 
 
 def _figure_seed() -> int:
@@ -129,7 +141,16 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
             h.long_seeds,
             variants={k: v for k, v in BASELINES.items() if k not in PAPER_LAWS},
         ),
+        "sensing": study("case1.yaml", long_, h.sensing_seeds, grid=sensing_grid()),
     }
+
+
+def sensing_grid() -> dict[str, list[Any]]:
+    """The realistic-sensing grid (ε × encoder counts × sample period), from the shipped sweep
+    configs/sweeps/eps_sensing.yaml, so the report runs what a user runs."""
+    from robtrack.scenario import read_yaml
+
+    return read_yaml(SENSING_SWEEP)["grid"]
 
 
 def run_studies(
@@ -250,6 +271,7 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
                          f"(threshold {BOUNDED_SLOPE} /s), final value "
                          f"{statistics.median(s['final_estimate'] for s in ok):.3g} (median)"))  # fmt: skip
     rows.append(_observer_verdict(m, long_t))
+    rows.append(_sensing_verdict(m))
     rows += _comparison_verdicts(m)
     rows += _baseline_verdicts(m)
     return rows
@@ -346,6 +368,67 @@ def _observer_verdict(m: dict[str, Any], long_t: float) -> tuple[str, str, str]:
     return (claim, "shown" if ratio <= OBSERVER_FACTOR else "not shown",
             f"{horizon}: final max \\|e\\| with the observer {_fmt(obs)} vs true velocity "
             f"{_fmt(ref)} rad (medians; ratio {ratio:.3g}, threshold {OBSERVER_FACTOR})")  # fmt: skip
+
+
+def sensing_cells(m: dict[str, Any]) -> list[dict[str, Any]]:
+    """Per cell (ε, counts, period) of the sensing study: its runs split, whether it tracks,
+    and the medians over its ok runs."""
+    grid = sensing_grid()
+    keys = ("observer.eps", "sensing.counts_per_revolution", "control.period")
+    cells = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        runs = [r for r in _runs(m, "sensing") if tuple(r["grid"][k] for k in keys) == values]
+        ok, diverged = _split(runs)
+        worst = max((max(s["max_abs_error_final"]) for s in ok), default=float("nan"))
+        cells.append({
+            "eps": values[0], "counts": values[1], "period": values[2], "runs": len(runs),
+            "ok": ok, "diverged": diverged,
+            "tracks": bool(ok) and not diverged and worst < SENSING_TRACKING_RAD,
+            "worst_error": worst,
+            "error": _median_joints(ok, "max_abs_error_final") if ok else None,
+            "velocity_error": (_median_joints(ok, "velocity_estimate_error_rms")
+                               if ok else None),
+            "peak_torque": _median_joints(ok, "peak_torque") if ok else None,
+        })  # fmt: skip
+    return cells
+
+
+def _cell_label(cell: dict[str, Any]) -> str:
+    counts = "exact q" if cell["counts"] is None else f"{cell['counts']} counts"
+    period = "continuous" if cell["period"] is None else f"T = {cell['period'] * 1e3:g} ms"
+    return f"ε = {cell['eps']:g}, {counts}, {period}"
+
+
+def _sensing_verdict(m: dict[str, Any]) -> tuple[str, str, str]:
+    claim = (f"no velocity measurement needed under realistic sensing (an encoder of "
+             f"{REALISTIC_COUNTS} counts or finer, control sampled at "
+             f"{REALISTIC_PERIOD * 1e3:g} ms)")  # fmt: skip
+    cells = sensing_cells(m)
+    t_final = m["t_final"]["sensing"][0]
+    realistic = [c for c in cells if c["counts"] is not None and c["counts"] >= REALISTIC_COUNTS
+                 and c["period"] is not None and c["period"] >= REALISTIC_PERIOD]  # fmt: skip
+    by_eps: dict[float, list[dict[str, Any]]] = {}
+    for cell in realistic:
+        by_eps.setdefault(cell["eps"], []).append(cell)
+    every = [eps for eps, group in by_eps.items() if all(c["tracks"] for c in group)]
+    tracking = [c for c in realistic if c["tracks"]]
+    failing = [c for c in realistic if not c["tracks"]]
+    horizon = f"case 1 over {t_final:g} s, {realistic[0]['runs']} seeds per cell"
+
+    def describe(cell: dict[str, Any]) -> str:
+        if cell["diverged"]:
+            times = [s["divergence_time"] for s in cell["diverged"]]
+            return (f"{_cell_label(cell)}: {len(cell['diverged'])}/{cell['runs']} diverged "
+                    f"(median {statistics.median(times):.4g} s)")  # fmt: skip
+        return f"{_cell_label(cell)}: worst max \\|e\\| {cell['worst_error']:.3g} rad"
+
+    verdict = "shown" if every else ("partly" if tracking else "not shown")
+    evidence = (f"{horizon}; a cell tracks when no run diverged and max \\|e\\| over the last "
+                f"window stays below {SENSING_TRACKING_RAD} rad. Tracking in every realistic "
+                f"cell at ε = {', '.join(f'{e:g}' for e in every) or 'none'}. Tracking: "
+                f"{'; '.join(map(describe, tracking)) or 'none'}. Not tracking: "
+                f"{'; '.join(map(describe, failing)) or 'none'}")  # fmt: skip
+    return (claim, verdict, evidence)
 
 
 def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
@@ -612,6 +695,35 @@ def _baselines_section(m: dict[str, Any], lines: list[str]) -> None:
     lines.append("")
 
 
+def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
+    from robtrack.plots import plot_sensing
+
+    cells = sensing_cells(m)
+    t_final = m["t_final"]["sensing"][0]
+    lines += [f"## 10. Without velocity measurement under realistic sensing ({t_final:g} s)", "",
+              "Case 1 (Theorem 1, the high-gain observer) for the observer's ε × the encoder's "
+              "resolution × the control's sample period (`configs/sweeps/eps_sensing.yaml`; "
+              "docs/control-law.md, \"Sensing, sampling, actuation\"). The velocity-estimate "
+              "error is the RMS of ê2 − ė after the transient, largest joint. Medians over the "
+              f"runs that finished ok; a cell tracks when none diverged and max \\|e\\| over "
+              f"the last window stays below {SENSING_TRACKING_RAD} rad in every run.", "",
+              "| ε | encoder | control | runs ok | diverged (median at [s]) | max \\|e\\| over "
+              "the last window [rad] | velocity-estimate error [rad/s] | peak \\|τ\\| [N·m] | "
+              "tracks |", "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for c in cells:
+        times = [s["divergence_time"] for s in c["diverged"]]
+        when = f" ({statistics.median(times):.4g})" if times else ""
+        encoder = "exact" if c["counts"] is None else f"{c['counts']} counts"
+        control = "continuous" if c["period"] is None else f"{c['period'] * 1e3:g} ms"
+        cells_text = [_fmt(c[k]) if c[k] is not None else "–"
+                      for k in ("error", "velocity_error", "peak_torque")]  # fmt: skip
+        lines.append(f"| {c['eps']:g} | {encoder} | {control} | {len(c['ok'])} | "
+                     f"{len(c['diverged'])}{when} | {' | '.join(cells_text)} | "
+                     f"{'yes' if c['tracks'] else 'no'} |")  # fmt: skip
+    figure = plot_sensing(cells, out / "figures" / "sensing_velocity_error.png")
+    lines += ["", f"![velocity-estimate error](figures/{figure.name})", ""]
+
+
 def build_report(
     out: str | Path = "results/report",
     quick: bool = False,
@@ -644,7 +756,8 @@ def build_report(
     lines.append("")
     _sensitivity(m, lines)
     _baselines_section(m, lines)
-    lines += ["## 9. Errata and the realizable law", ""]
+    _sensing_section(out, m, lines)
+    lines += ["## 11. Errata and the realizable law", ""]
     for name in ("errata.md", "control-law.md"):
         path = DOCS / name
         if path.is_file():  # a source checkout: include the text, one heading level down

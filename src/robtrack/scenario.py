@@ -454,6 +454,68 @@ class Simulation(Strict):
         return round(self.record_dt / self.dt)
 
 
+#: a per-joint setting: one value for every joint, or one per joint
+PerJoint = Annotated[float, Field(gt=0)] | list[Positive]
+
+
+class Sensing(Strict):
+    """What the controller measures: y_j = Q_Δ(q_j) + b_j + ν_j (docs/control-law.md).
+
+    Defaults: exact q (today's ideal measurement). Δ comes from ``counts_per_revolution``
+    (Δ = 2π / counts) or ``quantum`` directly; ν is white Gaussian noise drawn per control
+    sample (per RK4 step in continuous control) by a counter-based generator keyed by ``seed``.
+    """
+
+    counts_per_revolution: int | None = Field(
+        None, gt=0, description="encoder counts per joint revolution: Δ = 2π / counts [rad]"
+    )
+    quantum: Positive | None = Field(None, description="Δ [rad] (or [m], a prismatic joint)")
+    noise_std: NonNegative = Field(0.0, description="std of ν [rad]")
+    bias: float | Vector = Field(0.0, description="b [rad]: one value, or one per joint")
+    seed: int | None = Field(
+        None, ge=0, description="the noise's key (None: switching.seed), so runs differ per seed"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Sensing:
+        if self.counts_per_revolution is not None and self.quantum is not None:
+            raise ValueError("give counts_per_revolution or quantum, not both")
+        return self
+
+    @property
+    def resolution(self) -> float:
+        """Δ [rad] (0: no quantization)."""
+        if self.counts_per_revolution is not None:
+            return 2.0 * math.pi / self.counts_per_revolution
+        return 0.0 if self.quantum is None else float(self.quantum)
+
+    @property
+    def ideal(self) -> bool:
+        bias = self.bias if isinstance(self.bias, list) else [self.bias]
+        return self.resolution == 0.0 and self.noise_std == 0.0 and not any(bias)
+
+
+class Control(Strict):
+    """When the controller runs: continuously (``period: null``, today's loop) or sampled, with τ
+    held between samples (zero-order hold) and the observer discretised at the period."""
+
+    period: Positive | None = Field(
+        None, description="sample period T [s], a multiple of simulation.dt (None: continuous)"
+    )
+    delay: int = Field(0, ge=0, description="τ reaches the plant this many samples late")
+
+
+class Actuator(Strict):
+    """The actuator between the law and the plant (defaults: ideal)."""
+
+    torque_limit: PerJoint | None = Field(
+        None, description="|τ_j| ≤ limit [N·m] at the plant: one value or one per joint"
+    )
+    rate_limit: PerJoint | None = Field(
+        None, description="|dτ_j/dt| ≤ limit [N·m/s] (needs control.period)"
+    )
+
+
 class Output(Strict):
     final_window: Positive = Field(5.0, description="[s] window of the *_final metrics")
     transient: NonNegative = Field(
@@ -484,6 +546,9 @@ class Scenario(Strict):
     observer: Observer = Observer()
     # a factory, not an instance: building one runs the registry check, which imports the kernel
     controller: Controller = Field(default_factory=Controller)
+    sensing: Sensing = Sensing()
+    control: Control = Control()
+    actuator: Actuator = Actuator()
     simulation: Simulation = Simulation()
     output: Output = Output()
 
@@ -525,6 +590,40 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _check_sensing(self) -> Scenario:
+        n = self.robot.joints
+        sim = self.simulation
+        for where, value in (("sensing.bias", self.sensing.bias),
+                             ("actuator.torque_limit", self.actuator.torque_limit),
+                             ("actuator.rate_limit", self.actuator.rate_limit)):  # fmt: skip
+            if isinstance(value, list) and len(value) != n:
+                raise ValueError(f"{where}: needs one value or {n} (one per joint), got "
+                                 f"{len(value)}")  # fmt: skip
+        period = self.control.period
+        if period is None:
+            for where, needs in (("control.delay", self.control.delay),
+                                 ("actuator.rate_limit", self.actuator.rate_limit)):  # fmt: skip
+                if needs:
+                    raise ValueError(f"{where}: needs sampled control (set control.period)")
+            return self
+        ratio = period / sim.dt
+        if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1:
+            raise ValueError(
+                f"control.period: {period:g} s is not a multiple of simulation.dt = {sim.dt:g} s "
+                "(the plant's RK4 step; robtrack does not round it)"
+            )
+        if period > sim.t_final:
+            raise ValueError(f"control.period: {period:g} s is longer than the run "
+                             f"(simulation.t_final = {sim.t_final:g} s)")  # fmt: skip
+        if self.control.delay * period >= sim.t_final:
+            raise ValueError(
+                f"control.delay: {self.control.delay} samples of {period:g} s "
+                f"= {self.control.delay * period:g} s is not shorter than the run "
+                f"(simulation.t_final = {sim.t_final:g} s)"
+            )
+        return self
+
+    @model_validator(mode="after")
     def _check_budget(self) -> Scenario:
         sim = self.simulation
         n = self.robot.joints
@@ -536,7 +635,8 @@ class Scenario(Strict):
 
         m = PARAMETERS_PER_JOINT * n
         state = state_size(n, m, self.observer.type, self.controller.type)
-        megabytes = samples * (state + 3 * n + 2) * 8 / 1e6
+        # and the delayed commands the actuator holds (control.delay + 1 per joint)
+        megabytes = (samples * (state + 3 * n + 2) + (self.control.delay + 1) * n) * 8 / 1e6
         if megabytes > sim.max_memory_mb:
             raise ValueError(
                 f"simulation: the trace of {samples:.4g} samples would need {megabytes:.4g} MB, "

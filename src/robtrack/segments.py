@@ -80,6 +80,12 @@ SCRATCH: tuple[Segment, ...] = (
     Segment("VELOCITY_SUM", "n", "work", "q̇̂ + q̇_r [rad/s] (Slotine–Li)"),
     Segment("VELOCITY_DIFFERENCE", "n", "work", "q̇̂ − q̇_r [rad/s] (Slotine–Li)"),
     Segment("ZERO", "n", "work", "zeros (a velocity or acceleration of 0); never written"),
+    Segment(
+        "MEASUREMENT_OFFSET",
+        "n",
+        "signal",
+        "b + ν, the measurement's bias and noise of this step or sample [rad]",
+    ),
     Segment("TAU", "n", "output", "the applied torque τ [N·m]"),
     Segment("OMEGA", "n", "signal", "the disturbance torque ω(t) [N·m]"),
     Segment("SIGNAL_TIME", "1", "cache", "the time [s] q_d and ω were evaluated at (NaN: none)"),

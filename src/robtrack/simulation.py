@@ -25,6 +25,7 @@ from robtrack.models import get_model, parameter_table
 from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
 from robtrack.segments import state_size, state_slices
+from robtrack.sensing import IDEAL, SensingArrays, build_sensing
 from robtrack.signals import (
     ROW_SIZE,
     DisturbanceArrays,
@@ -50,6 +51,8 @@ class System(NamedTuple):
     x0: np.ndarray
     P: np.ndarray
     p_check: PResult | None  # P against its inequality (None for controllers without P)
+    #: sensing, sampling and actuator (robtrack.sensing; None: ideal and continuous)
+    sensing: SensingArrays | None = None
 
 
 @dataclass
@@ -254,14 +257,16 @@ def build_system(scenario: Scenario) -> System:
         x0,
         P,
         p_check,
+        build_sensing(scenario, observer),
     )
 
 
-def kernel_variant(system: System) -> tuple[int, int, int, int, int]:
+def kernel_variant(system: System) -> tuple[int, int, int, int, int, int]:
     """The compile-time constants of the kernel this system runs on (one compile each)."""
     plant = system.plant
     n = plant.alpha.shape[1] // 3
-    return (n, plant.n_theta, plant.model_id, system.observer.kind, system.controller.kind)
+    mode = IDEAL if system.sensing is None else system.sensing.mode
+    return (n, plant.n_theta, plant.model_id, system.observer.kind, system.controller.kind, mode)
 
 
 def divergence_bounds(scenario: Scenario) -> np.ndarray:
@@ -335,7 +340,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     part = state_slices(n, m, scenario.observer.type, scenario.controller.type)
     lay, par, w = pack(
         system.plant, system.trajectory, system.disturbance, system.observer, system.controller,
-        system.x0.size,
+        system.x0.size, system.sensing,
     )  # fmt: skip
     sw = system.switching
     variant = kernel_variant(system)
@@ -345,7 +350,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
     )  # fmt: skip
     from robtrack._state import state_offsets
 
-    if state_offsets(*variant[:2], *variant[3:]).DIM != system.x0.size:
+    if state_offsets(*variant[:2], *variant[3:5]).DIM != system.x0.size:
         # the compiled layout must be the registry's, or the kernel writes outside its arrays
         raise RuntimeError(
             "the compiled state layout differs from the registries' (an entry changed or two "

@@ -8,8 +8,12 @@ An observer is a module of this package with two compiled functions,
 - ``rhs(par, prm, w, x, dx, n, m)``: its states' time derivative into ``w[dx …]``, evaluated
   after the plant (the scratch holds e, ė, q̈ and q̈_d then);
 
+- ``sample(par, prm, w, x, n, m)``: under sampled control (``control.period``), its states
+  advanced by one period in place, with the measured error held over it (its discretisation);
+
 ``build_params(observer, n)`` (its constants from the scenario's ``observer`` section, read at
-``par[prm …]``) and ``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
+``par[prm …]``), ``sampled_params(observer, n, period)`` (the constants ``sample`` reads),
+``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
 The compiled dispatch is generated into :mod:`robtrack._observer_dispatch` by
 ``python scripts/generate.py``.
 

@@ -24,6 +24,11 @@ def initial_state(observer: Any, n: int, e0: np.ndarray, de0: np.ndarray) -> np.
     return np.concatenate([e0, de0])
 
 
+def sampled_params(observer: Any, n: int, period: float) -> np.ndarray:
+    """No constants: sampled, the states are the error and its rate at the sample."""
+    return np.zeros(0)
+
+
 @jit
 def velocity(par, prm, w, x, n, m):
     """ŝ = ė."""
@@ -39,3 +44,12 @@ def rhs(par, prm, w, x, dx, n, m):
     for j in range(n):
         w[dx + j] = w[o.DE + j]
         w[dx + n + j] = w[o.DDQ + j] - w[o.DDQD + j]
+
+
+@jit
+def sample(par, prm, w, x, n, m):
+    """ê1 = e, ê2 = ė at the sample (the measured e, the true ė)."""
+    o = L.scratch_offsets(n, m)
+    for j in range(n):
+        w[x + j] = w[o.E + j]
+        w[x + n + j] = w[o.DE + j]
