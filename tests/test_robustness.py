@@ -426,7 +426,9 @@ def alive(pid: int) -> bool:
 
 
 def start_sweep(tmp_path, workers: int) -> tuple[subprocess.Popen, Path]:
-    path = write_sweep(tmp_path, seeds=40, overrides={"simulation.t_final": 30.0,
+    # runs long enough (about 0.6 s each) that a signal sent after the first one finished
+    # surely lands mid-sweep, also when a cold compile cache makes the first one late
+    path = write_sweep(tmp_path, seeds=40, overrides={"simulation.t_final": 120.0,
                                                       "output.plots": False})  # fmt: skip
     out = tmp_path / "out"
     command = [sys.executable, "-m", "robtrack", "compare", str(path), "--out", str(out),
