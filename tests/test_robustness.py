@@ -433,12 +433,22 @@ def start_sweep(tmp_path, workers: int) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "out"
     command = [sys.executable, "-m", "robtrack", "compare", str(path), "--out", str(out),
                "--workers", str(workers), "--no-traces"]  # fmt: skip
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)  # fmt: skip
+    # the console to a file, not a pipe: the workers inherit it, and the sweep's own exit is
+    # what is timed (the workers' end is checked apart)
+    with open(tmp_path / "stderr.txt", "wb") as stderr:
+        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stderr,
+                                start_new_session=True)  # fmt: skip
     deadline = time.time() + 120
     while time.time() < deadline and not list(out.glob("runs/*/summary.json")):
         time.sleep(0.05)
     return proc, out
+
+
+def assert_workers_end(workers: set[int]) -> None:
+    deadline = time.time() + 5
+    while time.time() < deadline and any(alive(pid) for pid in workers):
+        time.sleep(0.1)
+    assert not any(alive(pid) for pid in workers)
 
 
 @pytest.mark.slow
@@ -448,10 +458,7 @@ def test_workers_die_with_a_killed_sweep(tmp_path):
     assert workers
     proc.kill()
     proc.wait()
-    deadline = time.time() + 5
-    while time.time() < deadline and any(alive(pid) for pid in workers):
-        time.sleep(0.1)
-    assert not any(alive(pid) for pid in workers)
+    assert_workers_end(workers)
     finished = len(list(out.glob("runs/*/summary.json")))
     time.sleep(1.0)
     assert len(list(out.glob("runs/*/summary.json"))) == finished  # nobody writes any more
@@ -460,12 +467,15 @@ def test_workers_die_with_a_killed_sweep(tmp_path):
 @pytest.mark.slow
 def test_ctrl_c_stops_a_sweep_promptly_with_exit_130_and_a_partial_summary(tmp_path):
     proc, out = start_sweep(tmp_path, workers=2)
+    workers = {pid for pid in children_of(proc.pid) if alive(pid)}
     os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
     start = time.time()
-    _, stderr = proc.communicate(timeout=30)
+    proc.wait(timeout=30)
     assert time.time() - start < 10
+    stderr = (tmp_path / "stderr.txt").read_text()
     assert proc.returncode == 130, stderr
-    assert "interrupted" in stderr.decode()
+    assert "interrupted" in stderr
+    assert_workers_end(workers)
     rows = (out / "summary.partial.csv").read_text().splitlines()
     assert len(rows) >= 2 and re.match(r"run_id,", rows[0])
     np.testing.assert_equal(len(rows) - 1 <= 40, True)
