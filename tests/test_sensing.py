@@ -261,3 +261,12 @@ def test_bad_sensing_control_and_actuator_input_is_refused_by_field(sections, ne
         case1(**sections)
     message = str(info.value)
     assert needle in message and "\n" not in message and message.startswith("case1.yaml"), message
+
+
+def test_the_velocity_estimate_error_is_zero_with_true_velocity_and_not_with_the_observer():
+    from robtrack.metrics import summarize
+
+    reference = summarize(simulate(case1(t_final=3.0, observer={"type": "none"})))
+    observed = summarize(simulate(case1(t_final=3.0)))
+    assert np.abs(reference["velocity_estimate_error_rms"]).max() < 1e-12
+    assert np.all(observed["velocity_estimate_error_rms"] > 1e-3)

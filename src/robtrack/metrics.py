@@ -88,13 +88,6 @@ def torque_high_frequency_share(time: np.ndarray, tau: np.ndarray, cutoff: float
         return np.where(total > 0.0, high / total, 0.0)
 
 
-def desired_velocity(trajectory: Any, time: np.ndarray) -> np.ndarray:
-    """q̇_d [rad/s] at the given times [s], (T, n), from a run's trajectory arrays
-    (:class:`robtrack.signals.TrajectoryArrays`: Σ_k a sin(ω t + φ))."""
-    angle = trajectory.frequency[None] * time[:, None, None] + trajectory.phase[None]
-    return (trajectory.amplitude * trajectory.frequency * np.cos(angle)).sum(axis=2)
-
-
 def summarize(
     result: SimulationResult, final_window: float | None = None, transient: float | None = None
 ) -> dict[str, Any]:
@@ -120,8 +113,10 @@ def summarize(
     if trace.diverged and steady.size:
         steady[-1] = False
     best_error, best_end = best_window(trace.time, trace.e, final_window)
-    trajectory = result.system.trajectory
-    velocity_error = trace.de_hat - (trace.dq - desired_velocity(trajectory, trace.time))
+    from robtrack.signals import evaluate_trajectory
+
+    _, dq_d, _ = evaluate_trajectory(result.system.trajectory, trace.time)
+    velocity_error = trace.de_hat - (trace.dq - dq_d)
     # the window the *_final metrics really cover: a run shorter than the window (or one that
     # diverged early) covers only its own length
     covered = min(float(final_window), float(t_end - trace.time[0])) if trace.time.size else 0.0

@@ -455,7 +455,7 @@ class Simulation(Strict):
 
 
 #: a per-joint setting: one value for every joint, or one per joint
-PerJoint = Annotated[float, Field(gt=0)] | list[Positive]
+PerJoint = Positive | list[Positive]
 
 
 class Sensing(Strict):

@@ -143,19 +143,26 @@ def disturbance_into(n, n_terms, par, terms, mask, t, w, out):
             w[out + j] += par[mask + k * n + j] * value
 
 
+@jit
+def _trajectory_table(n, n_terms, par, times, out):
+    w = np.empty(3 * n)
+    for i in range(times.size):
+        desired_into(n, n_terms, par, 0, n, n + n * n_terms, n + 2 * n * n_terms, times[i], w,
+                     0, n, 2 * n)  # fmt: skip
+        for k in range(3 * n):
+            out[i, k] = w[k]
+
+
 def evaluate_trajectory(
     traj: TrajectoryArrays, times: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q_d, q̇_d, q̈_d at each time, as (len(times), n) arrays, by the kernel's own code."""
     n, n_terms = traj.amplitude.shape
     par = np.concatenate([np.ravel(a) for a in traj]).astype(float)
-    o_amp = n
-    o_freq, o_phase = o_amp + n * n_terms, o_amp + 2 * n * n_terms
-    out = np.empty((len(times), 3, n))
-    w = np.empty(3 * n)
-    for i, t in enumerate(np.asarray(times, dtype=float)):
-        desired_into(n, n_terms, par, 0, o_amp, o_freq, o_phase, float(t), w, 0, n, 2 * n)
-        out[i] = w.reshape(3, n)
+    times = np.ascontiguousarray(times, dtype=float)
+    out = np.empty((times.size, 3 * n))
+    _trajectory_table(n, n_terms, par, times, out)
+    out = out.reshape(times.size, 3, n)
     return out[:, 0], out[:, 1], out[:, 2]
 
 
