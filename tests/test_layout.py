@@ -100,8 +100,9 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
 
 
 def test_two_registry_entries_of_one_id_are_refused_when_generating():
-    from robtrack.codegen import CONTROLLER_FUNCTIONS, Branch, dispatch_source
+    from robtrack.codegen import CONTROLLER_FUNCTIONS, Branch, _registry_dispatch_source
 
     branches = [Branch(5, "adrc", "adrc", "adrc"), Branch(5, "pid", "pid", "pid")]
     with pytest.raises(ValueError, match="entries adrc, pid share the id 5"):
-        dispatch_source("CONTROLLERS", "controller", "kind", branches, CONTROLLER_FUNCTIONS, "x")
+        _registry_dispatch_source("CONTROLLERS", "controller", branches, CONTROLLER_FUNCTIONS,
+                                  "x")  # fmt: skip

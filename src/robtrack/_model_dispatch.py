@@ -32,10 +32,10 @@ COMPILED_IDS = {
 
 #: inertia's implementation for each id
 INERTIA = {
-    0: planar2.inertia,
-    1: point_masses.inertia,
-    2: chen1994.inertia,
-    3: serial_chain.inertia,
+    0: planar2.inertia,  # planar2
+    1: point_masses.inertia,  # point_masses
+    2: chen1994.inertia,  # chen1994
+    3: serial_chain.inertia,  # serial_chain
 }
 
 
@@ -57,7 +57,9 @@ def _inertia_any(model_id, w, q, theta, out, n, aux):
 def inertia(model_id, w, q, theta, out, n, aux):
     """For the registered entry with this id:
     M(q) [kg·m²] into w[out : out + n²]."""
-    _inertia_any(model_id, w, q, theta, out, n, aux)
+    if model_id not in INERTIA:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    INERTIA[model_id](w, q, theta, out, n, aux)
 
 
 @overload(inertia, prefer_literal=True, inline="always")
@@ -80,10 +82,10 @@ def _inertia_overload(model_id, w, q, theta, out, n, aux):
 
 #: coriolis's implementation for each id
 CORIOLIS = {
-    0: planar2.coriolis,
-    1: point_masses.coriolis,
-    2: chen1994.coriolis,
-    3: serial_chain.coriolis,
+    0: planar2.coriolis,  # planar2
+    1: point_masses.coriolis,  # point_masses
+    2: chen1994.coriolis,  # chen1994
+    3: serial_chain.coriolis,  # serial_chain
 }
 
 
@@ -105,7 +107,9 @@ def _coriolis_any(model_id, w, q, dq, theta, out, n, aux):
 def coriolis(model_id, w, q, dq, theta, out, n, aux):
     """For the registered entry with this id:
     C(q, q̇) [kg·m²/s] into w[out : out + n²]."""
-    _coriolis_any(model_id, w, q, dq, theta, out, n, aux)
+    if model_id not in CORIOLIS:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    CORIOLIS[model_id](w, q, dq, theta, out, n, aux)
 
 
 @overload(coriolis, prefer_literal=True, inline="always")
@@ -128,10 +132,10 @@ def _coriolis_overload(model_id, w, q, dq, theta, out, n, aux):
 
 #: gravity's implementation for each id
 GRAVITY = {
-    0: planar2.gravity,
-    1: point_masses.gravity,
-    2: chen1994.gravity,
-    3: serial_chain.gravity,
+    0: planar2.gravity,  # planar2
+    1: point_masses.gravity,  # point_masses
+    2: chen1994.gravity,  # chen1994
+    3: serial_chain.gravity,  # serial_chain
 }
 
 
@@ -153,7 +157,9 @@ def _gravity_any(model_id, w, q, theta, out, n, aux):
 def gravity(model_id, w, q, theta, out, n, aux):
     """For the registered entry with this id:
     G(q) [N·m] into w[out : out + n]."""
-    _gravity_any(model_id, w, q, theta, out, n, aux)
+    if model_id not in GRAVITY:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    GRAVITY[model_id](w, q, theta, out, n, aux)
 
 
 @overload(gravity, prefer_literal=True, inline="always")
@@ -176,10 +182,10 @@ def _gravity_overload(model_id, w, q, theta, out, n, aux):
 
 #: regressor's implementation for each id
 REGRESSOR = {
-    0: planar2.regressor,
-    1: point_masses.regressor,
-    2: chen1994.regressor,
-    3: serial_chain.regressor,
+    0: planar2.regressor,  # planar2
+    1: point_masses.regressor,  # point_masses
+    2: chen1994.regressor,  # chen1994
+    3: serial_chain.regressor,  # serial_chain
 }
 
 
@@ -201,7 +207,9 @@ def _regressor_any(model_id, w, q, dq, ddq, out, n, row_stride, aux):
 def regressor(model_id, w, q, dq, ddq, out, n, row_stride, aux):
     """For the registered entry with this id:
     Y(q, q̇, q̈)'s m columns into rows of row_stride at w[out]."""
-    _regressor_any(model_id, w, q, dq, ddq, out, n, row_stride, aux)
+    if model_id not in REGRESSOR:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    REGRESSOR[model_id](w, q, dq, ddq, out, n, row_stride, aux)
 
 
 @overload(regressor, prefer_literal=True, inline="always")
@@ -245,10 +253,10 @@ def _chen1994_coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux):
 
 #: coriolis_subtract's implementation for each id
 CORIOLIS_SUBTRACT = {
-    0: _planar2_coriolis_subtract,
-    1: _point_masses_coriolis_subtract,
-    2: _chen1994_coriolis_subtract,
-    3: serial_chain.coriolis_subtract,
+    0: _planar2_coriolis_subtract,  # planar2
+    1: _point_masses_coriolis_subtract,  # point_masses
+    2: _chen1994_coriolis_subtract,  # chen1994
+    3: serial_chain.coriolis_subtract,  # serial_chain
 }
 
 
@@ -270,7 +278,9 @@ def _coriolis_subtract_any(model_id, w, q, dq, theta, cor, rhs, n, aux):
 def coriolis_subtract(model_id, w, q, dq, theta, cor, rhs, n, aux):
     """For the registered entry with this id:
     w[rhs : rhs + n] −= C(q, q̇) q̇ (C may be left at w[cor])."""
-    _coriolis_subtract_any(model_id, w, q, dq, theta, cor, rhs, n, aux)
+    if model_id not in CORIOLIS_SUBTRACT:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    CORIOLIS_SUBTRACT[model_id](w, q, dq, theta, cor, rhs, n, aux)
 
 
 @overload(coriolis_subtract, prefer_literal=True, inline="always")
@@ -317,10 +327,10 @@ def _chen1994_regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
 
 #: regressor_projection's implementation for each id
 REGRESSOR_PROJECTION = {
-    0: _planar2_regressor_projection,
-    1: _point_masses_regressor_projection,
-    2: _chen1994_regressor_projection,
-    3: serial_chain.regressor_projection,
+    0: _planar2_regressor_projection,  # planar2
+    1: _point_masses_regressor_projection,  # point_masses
+    2: _chen1994_regressor_projection,  # chen1994
+    3: serial_chain.regressor_projection,  # serial_chain
 }
 
 
@@ -342,7 +352,9 @@ def _regressor_projection_any(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux):
 def regressor_projection(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux):
     """For the registered entry with this id:
     g = W(q, q̇, q̈)ᵀ y (m + 3n) and u = W g (n), W = [Y, f]."""
-    _regressor_projection_any(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux)
+    if model_id not in REGRESSOR_PROJECTION:
+        raise ValueError(UNKNOWN_ID.format("model"))
+    REGRESSOR_PROJECTION[model_id](w, q, dq, ddq, y, g, u, W, n, m, aux)
 
 
 @overload(regressor_projection, prefer_literal=True, inline="always")
