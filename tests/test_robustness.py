@@ -433,11 +433,17 @@ def start_sweep(tmp_path, workers: int) -> tuple[subprocess.Popen, Path]:
     out = tmp_path / "out"
     command = [sys.executable, "-m", "robtrack", "compare", str(path), "--out", str(out),
                "--workers", str(workers), "--no-traces"]  # fmt: skip
+
     # the console to a file, not a pipe: the workers inherit it, and the sweep's own exit is
     # what is timed (the workers' end is checked apart)
+    # SIGINT at its default, as in a terminal: a suite started as a background job inherits it
+    # ignored (POSIX shells ignore SIGINT in asynchronous commands), and Python then keeps it so
+    def default_sigint() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
     with open(tmp_path / "stderr.txt", "wb") as stderr:
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stderr,
-                                start_new_session=True)  # fmt: skip
+                                start_new_session=True, preexec_fn=default_sigint)  # fmt: skip
     deadline = time.time() + 120
     while time.time() < deadline and not list(out.glob("runs/*/summary.json")):
         time.sleep(0.05)
