@@ -22,7 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import literally
+from numba import literally, types
+from numba.extending import overload
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._jit import jit
@@ -55,6 +56,48 @@ DIVERGENCE_REASONS = {
 }
 #: order of the ``bounds`` array the kernel takes
 BOUND_NAMES = ("position", "error", "torque", "estimate")
+
+
+def before_stages(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                  obs_kind, ctrl_kind):  # fmt: skip
+    """What the sensing mode does at step k, t = k dt [s], before the stages: SENSED draws the
+    step's measurement noise; SAMPLED runs the sampled law when a sample is due; IDEAL nothing.
+
+    Compiled only as the overload below, on the literal mode, so that a variant types its own
+    mode's code only (an ``if`` on the mode typed the sampled law into every variant: case 1's
+    first compile took 36 s instead of 20).
+    """
+    raise NotImplementedError("compiled code only")  # pragma: no cover
+
+
+@overload(before_stages, prefer_literal=True, inline="always")
+def _before_stages(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                   obs_kind, ctrl_kind):  # fmt: skip
+    if not isinstance(io_mode, types.IntegerLiteral):
+        raise TypeError("before_stages: the sensing mode must be a compile-time constant")
+    mode = io_mode.literal_value
+    if mode == SENSED:
+
+        def draw(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                 obs_kind, ctrl_kind):  # fmt: skip
+            measurement_offset_into(lay, par, w, n, m, k)
+
+        return draw
+    if mode == SAMPLED:
+
+        def sample(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                   obs_kind, ctrl_kind):  # fmt: skip
+            if k % sample_steps == 0:
+                control_sample(t, row, lay, par, w, x, period, k // sample_steps, n, m, model,
+                               obs_kind, ctrl_kind)  # fmt: skip
+
+        return sample
+
+    def nothing(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                obs_kind, ctrl_kind):  # fmt: skip
+        pass
+
+    return nothing
 
 
 @jit
@@ -143,11 +186,8 @@ def integrate(
             load = switch_loads[next_switch]
             next_switch += 1
         row = load - 1
-        if io_mode == SENSED:
-            measurement_offset_into(lay, par, w, n, m, k)
-        elif io_mode == SAMPLED and k % sample_steps == 0:
-            control_sample(t, row, lay, par, w, x, period, k // sample_steps, n, m, model,
-                           obs_kind, ctrl_kind)  # fmt: skip
+        before_stages(io_mode, t, k, row, lay, par, w, x, period, sample_steps, n, m, model,
+                      obs_kind, ctrl_kind)  # fmt: skip
         for i in range(dim):
             w[xs + i] = x[i]
             increment[i] = 0.0
