@@ -17,8 +17,10 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/robtrack run configs/case1.yaml --out results/case1
 
+# one test process per core, a test file per process at a time (its module fixtures run once);
+# the cold suite is compile-bound, so this halves it on two cores
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist loadfile
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py
