@@ -369,10 +369,10 @@ def test_compare_exits_1_when_a_run_fails(tmp_path, monkeypatch):
 
     real = batch.execute_run
 
-    def flaky(run_id, *args):
-        if run_id.endswith("seed001"):
-            return {"run_id": run_id, "status": "error", "error": "disk full", "summary": None}
-        return real(run_id, *args)
+    def flaky(task):
+        if task.run_id.endswith("seed001"):
+            return {"run_id": task.run_id, "status": "error", "error": "disk full", "summary": None}
+        return real(task)
 
     monkeypatch.setattr(batch, "execute_run", flaky)
     path = write_sweep(tmp_path, seeds=3, overrides={"simulation.t_final": 0.2})

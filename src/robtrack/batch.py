@@ -1,22 +1,25 @@
 """Running a sweep: parallel workers (local processes or a Dask cluster), resume, summaries.
 
-Each run writes ``runs/<run-id>/`` as ``robtrack run`` does (summary.json last, atomically), plus
-``curve.npy``, ‖e(t)‖ every 10 ms, for the envelope figure. A run that fails or diverges is
-recorded with its status and the others go on. ``resume=True`` skips runs whose summary.json
-already holds the same scenario hash.
+In the folder layout each run writes ``runs/<run-id>/`` as ``robtrack run`` does (summary.json
+last, atomically), plus ``curve.npy``, ‖e(t)‖ every 10 ms, for the envelope figure; in the shard
+layout (big sweeps, :mod:`robtrack.shards`) the workers write nothing and the sweep process
+stores each batch's summaries and curves as one shard. A run that fails or diverges is recorded
+with its status and the others go on. ``resume=True`` skips runs already finished with the same
+scenario hash. Workers receive the validated scenarios themselves (pickled), not YAML to parse.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 import re
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +27,8 @@ from typing import Any
 import numpy as np
 
 from robtrack.io import atomic_path, write_text
+from robtrack.scenario import Scenario
+from robtrack.shards import SHARD_THRESHOLD, ShardRecord, ShardStore, shard_size
 from robtrack.sweep import RunSpec, SweepFile
 
 #: vector metrics of summary.json, expanded to one column per joint
@@ -54,55 +59,74 @@ class SweepOutcome:
     figures: list[Path]
 
 
-def execute_batch(tasks: Sequence[tuple]) -> list[dict[str, Any]]:
-    """Run tasks (run id, resolved scenario YAML, run folder, keep trace, overrides) here.
+@dataclass(frozen=True)
+class RunTask:
+    """One run as a worker receives it (pickled: the validated scenario travels as it is)."""
 
-    Top-level so worker processes and Dask can import it; the compiled kernel stays loaded
-    across the batch.
+    run_id: str
+    scenario: Scenario
+    scenario_hash: str
+    #: the run's folder (folder layout), or None: results come back in memory (shard layout)
+    run_dir: str | None
+    keep_trace: bool
+    overrides: tuple[str, ...] = ()
+    command: tuple[str, ...] | None = None
+
+
+def execute_batch(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
+    """Run tasks here, one after the other. Top-level so that worker processes and Dask can
+    import it; the compiled kernel stays loaded across the batch."""
+    return [execute_run(task) for task in tasks]
+
+
+def execute_run(task: RunTask) -> dict[str, Any]:
+    """One run; never raises: failures come back as status 'error' with the message.
+
+    With a ``run_dir`` the run writes its folder as ``robtrack run`` does (plus curve.npy);
+    without, nothing is written and the summary's JSON text and the curve come back.
     """
-    return [execute_run(*task) for task in tasks]
-
-
-def execute_run(
-    run_id: str,
-    scenario_yaml: str,
-    run_dir: str,
-    keep_trace: bool,
-    overrides: Sequence[str] = (),
-    command: Sequence[str] | None = None,
-) -> dict[str, Any]:
-    """One run; never raises: failures come back as status 'error' with the message."""
     from robtrack.errors import InputError
-    from robtrack.experiment import run_scenario
-    from robtrack.scenario import load_own_yaml, scenario_from_dict
-    from robtrack.sweep import scenario_hash
+    from robtrack.experiment import run_scenario, simulate_summarized
+    from robtrack.io import json_text
 
+    scenario = task.scenario
+    row: dict[str, Any] = {"run_id": task.run_id, "scenario_hash": task.scenario_hash,
+                           "status": "error", "error": "", "summary": None,
+                           "summary_json": None, "curve": None}  # fmt: skip
+    extra = {"run_id": task.run_id, "scenario_hash": task.scenario_hash}
+    stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
     try:
-        scenario = scenario_from_dict(load_own_yaml(scenario_yaml), run_id)
-        extra = {"run_id": run_id, "scenario_hash": scenario_hash(scenario)}
-        stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
+        if task.run_dir is None:
+            result, summary = simulate_summarized(scenario, None, task.overrides, task.command,
+                                                  extra)  # fmt: skip
+            if task.keep_trace:
+                row["curve"] = _curve(result.trace, stride)
+        else:
 
-        def write_curve(folder: Path, result: Any) -> None:
-            trace = result.trace
-            norms = np.linalg.norm(trace.e[::stride], axis=1)
-            with atomic_path(folder / "curve.npy") as tmp, open(tmp, "wb") as f:
-                np.save(f, np.column_stack([trace.time[::stride], norms]))
+            def write_curve(folder: Path, result: Any) -> None:
+                with atomic_path(folder / "curve.npy") as tmp, open(tmp, "wb") as f:
+                    np.save(f, _curve(result.trace, stride))
 
-        outcome = run_scenario(scenario, run_dir, plots=False, trace=keep_trace, extra=extra,
-                               extra_files=write_curve, lock=False, overrides=overrides,
-                               command=command)  # fmt: skip
-        summary = outcome.summary
-        return {"run_id": run_id, "status": summary["status"], "error": "", "summary": summary}
+            outcome = run_scenario(scenario, task.run_dir, plots=False, trace=task.keep_trace,
+                                   extra=extra, extra_files=write_curve, lock=False,
+                                   overrides=task.overrides, command=task.command)  # fmt: skip
+            summary = outcome.summary
+        # as summary.json holds it (NaN as null): the same row from memory, a folder, a shard
+        row["summary_json"] = json_text(summary)
+        row["summary"] = json.loads(row["summary_json"])
+        row["status"] = summary["status"]
     except InputError as exc:
-        return {"run_id": run_id, "status": "error", "error": str(exc), "summary": None}
+        row["error"] = str(exc)
     except Exception as exc:  # a failing run must not stop the sweep
-        return {"run_id": run_id, "status": "error", "error": f"{type(exc).__name__}: {exc}",
-                "summary": None}  # fmt: skip
+        row["error"] = f"{type(exc).__name__}: {exc}"
+    return row
+
+
+def _curve(trace: Any, stride: int) -> np.ndarray:
+    return np.column_stack([trace.time[::stride], np.linalg.norm(trace.e[::stride], axis=1)])
 
 
 def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
-    import json
-
     path = run_dir / "summary.json"
     if not path.is_file():
         return None
@@ -249,6 +273,21 @@ def _run_dask(
             cluster.close()
 
 
+LAYOUTS = ("auto", "folders", "shards")
+
+
+def resolve_layout(layout: str, runs: int) -> str:
+    """'folders' or 'shards': ``auto`` is shards above :data:`robtrack.shards.SHARD_THRESHOLD`
+    runs."""
+    from robtrack.errors import InputError
+
+    if layout not in LAYOUTS:
+        raise InputError(f"--layout: expected one of {', '.join(LAYOUTS)}, got {layout!r}")
+    if layout == "auto":
+        return "shards" if runs > SHARD_THRESHOLD else "folders"
+    return layout
+
+
 def run_sweep(
     sweep: SweepFile,
     runs: list[RunSpec],
@@ -262,64 +301,107 @@ def run_sweep(
     progress: bool = True,
     figures: bool = True,
     command: Sequence[str] | None = None,
+    layout: str = "auto",
 ) -> SweepOutcome:
     """Run (or resume) a sweep into ``out_dir``; ``stop_after`` executes at most that many runs
-    and then stops as an interrupted sweep would (for tests and partial runs)."""
+    and then stops as an interrupted sweep would (for tests and partial runs).
+
+    ``layout`` is ``folders`` (a folder per run under ``runs/``), ``shards`` (one HDF5 shard per
+    batch and a manifest, :mod:`robtrack.shards`; a run keeps its summary and, with
+    ``keep_traces``, its curve, not its whole trace) or ``auto`` (shards above
+    :data:`robtrack.shards.SHARD_THRESHOLD` runs). summary.csv, the statistics, the table and
+    the figures are the same from either.
+    """
     out = Path(out_dir)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
+    layout = resolve_layout(layout, len(runs))
     workers = workers or os.cpu_count() or 1
-    results: dict[str, dict[str, Any]] = {}
-    pending: list[tuple] = []
+    by_id = {run.run_id: run for run in runs}
+    rows: dict[str, dict[str, Any]] = {}  # run id -> its summary.csv row
+    store = ShardStore(out) if layout == "shards" else None
+    records: dict[str, ShardRecord] = {}
+    if store is not None:
+        store.start(resume)
+        found = store.finished() if resume else {}
+        reusable = [record for run_id, record in found.items() if run_id in by_id
+                    and record.scenario_hash == by_id[run_id].scenario_hash
+                    and record.status in ("ok", "diverged")]  # fmt: skip
+        for record, summary in store.summaries(reusable):
+            rows[record.run_id] = summary_row(
+                by_id[record.run_id], _finished_row(by_id[record.run_id], summary)
+            )
+            records[record.run_id] = record
+    else:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    frozen_command = tuple(command) if command is not None else None
+    pending: list[RunTask] = []
     for run in runs:
+        if run.run_id in rows:
+            continue
         run_dir = out / "runs" / run.run_id
-        finished = _finished_summary(run, run_dir) if resume else None
+        finished = _finished_summary(run, run_dir) if resume and store is None else None
         if finished is not None:
-            results[run.run_id] = _finished_row(run, finished)
-        else:
-            pending.append((run.run_id, run.scenario.to_yaml(), str(run_dir), keep_traces,
-                            run.overrides, command))  # fmt: skip
-    reused = len(results)
+            rows[run.run_id] = summary_row(run, _finished_row(run, finished))
+            continue
+        pending.append(RunTask(run.run_id, run.scenario, run.scenario_hash,
+                               None if store is not None else str(run_dir), keep_traces,
+                               tuple(run.overrides), frozen_command))  # fmt: skip
+    reused = len(rows)
     interrupted = stop_after is not None and stop_after < len(pending)
     pending = pending[:stop_after] if stop_after is not None else pending
     bar = Progress(len(pending), progress)
 
     def on_done(batch_rows: list[dict[str, Any]]) -> None:
+        if store is not None:
+            for record in store.write(batch_rows, sweep.name):
+                records[record.run_id] = record
         for row in batch_rows:
-            results[row["run_id"]] = row
+            rows[row["run_id"]] = summary_row(by_id[row["run_id"]], row)
         bar.update(batch_rows)
 
     # no more processes than runs: a sweep of one run pays no worker start-up
     workers = max(1, min(workers, len(pending)))
-    batches = _batches(pending, workers)
+    if store is not None:
+        size = shard_size(len(pending), workers)
+        batches = [pending[i : i + size] for i in range(0, len(pending), size)]
+    else:
+        batches = _batches(pending, workers)
     try:
         if executor == "dask":
             _run_dask(batches, scheduler, workers, on_done)
         else:
             _run_local(batches, workers, on_done)
     except KeyboardInterrupt:
-        # what finished is kept (also the runs of batches still in flight that had finished
-        # theirs on disk): the partial summary, then the interruption goes on up
-        for run in runs:
-            finished = None if run.run_id in results else _finished_summary(
+        # what finished is kept (in the folder layout also the runs of batches still in flight
+        # that had finished theirs on disk): the partial summary, then the interruption goes on
+        for run in runs if store is None else ():
+            finished = None if run.run_id in rows else _finished_summary(
                 run, out / "runs" / run.run_id)  # fmt: skip
             if finished is not None:
-                results[run.run_id] = _finished_row(run, finished)
-        rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
-        write_csv(out / "summary.partial.csv", rows)
+                rows[run.run_id] = summary_row(run, _finished_row(run, finished))
+        write_csv(out / "summary.partial.csv", [rows[r.run_id] for r in runs if r.run_id in rows])
         raise
-    rows = [summary_row(run, results[run.run_id]) for run in runs if run.run_id in results]
+    ordered = [rows[run.run_id] for run in runs if run.run_id in rows]
     figure_paths: list[Path] = []
     if not interrupted:
-        write_csv(out / "summary.csv", rows)
-        write_csv(out / "summary_stats.csv", summary_stats(rows, list(sweep.grid)))
-        write_text(out / "table.md", comparison_table(rows, list(sweep.grid)))
+        if store is not None:
+            store.finish()
+        write_csv(out / "summary.csv", ordered)
+        write_csv(out / "summary_stats.csv", summary_stats(ordered, list(sweep.grid)))
+        write_text(out / "table.md", comparison_table(ordered, list(sweep.grid)))
         if figures:
             from robtrack.plots import plot_sweep
 
+            def shard_curves(run_ids: Sequence[str]) -> Iterator[tuple[str, np.ndarray]]:
+                assert store is not None
+                wanted = [records[i] for i in run_ids if i in records]
+                for record, curve in store.curves(wanted):
+                    yield record.run_id, curve
+
             # the format the runs' scenarios ask for (output.figure_format, e.g. by --set)
             fmt = runs[0].scenario.output.figure_format if runs else "png"
-            figure_paths = plot_sweep(rows, runs, out, list(sweep.grid), fmt)
-    return SweepOutcome(rows, len(pending), reused, interrupted, out, figure_paths)
+            figure_paths = plot_sweep(ordered, runs, out, list(sweep.grid), fmt,
+                                      curves=None if store is None else shard_curves)  # fmt: skip
+    return SweepOutcome(ordered, len(pending), reused, interrupted, out, figure_paths)
 
 
 def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
@@ -421,6 +503,10 @@ def _joint_columns(rows: list[dict[str, Any]], key: str) -> list[str]:
     return sorted(found, key=lambda k: int(k.rsplit("_", 1)[1]))
 
 
+#: table.md lists at most this many diverged or failed runs by name
+MAX_LISTED = 200
+
+
 def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ()) -> str:
     """Markdown: one row per (variant, grid cell) with its ok / diverged / failed counts and the
     median over its ok runs of each metric, per joint (joint 1 / joint 2 / …). Diverged and
@@ -449,6 +535,8 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
         counts_cells = [str(counts["ok"]), diverged, str(counts["error"])]
         lines.append("| " + " | ".join([*key, *counts_cells, *cells]) + " |")
         for r in group:
+            if len(left_out) == MAX_LISTED:
+                break
             if r["status"] == "diverged":
                 when = r.get("divergence_time")
                 when_text = f" at t = {float(when):.4g} s" if when not in ("", None) else ""
@@ -460,6 +548,9 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
     text += "\nMedians over the runs that finished ok; per joint, joint 1 / joint 2 / ….\n"
     if left_out:
         text += "\nLeft out of the medians:\n\n" + "\n".join(left_out) + "\n"
+        unlisted = sum(r["status"] != "ok" for r in rows) - len(left_out)
+        if unlisted:
+            text += f"- and {unlisted} more (summary.csv has every run)\n"
     return text
 
 

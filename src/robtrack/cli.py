@@ -211,6 +211,14 @@ def compare(
     no_traces: Annotated[
         bool, typer.Option("--no-traces", help="Keep only summaries (large sweeps).")
     ] = False,
+    layout: Annotated[
+        str,
+        typer.Option(
+            "--layout",
+            help="auto | folders | shards: a folder per run, or one HDF5 shard per batch "
+            "(auto: shards above 2000 runs).",
+        ),
+    ] = "auto",
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -240,7 +248,10 @@ def compare(
             raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
         if workers is not None and workers < 1:
             raise InputError("--workers: needs a positive number")
+        from robtrack.batch import resolve_layout
+
         sweep, runs = _in_file(sweep_file, lambda: load_sweep(sweep_file, set_ or []))
+        resolve_layout(layout, len(runs))  # a bad --layout fails before anything runs
         target = out or Path("results") / slug(sweep.name)
         if not quiet:
             typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
@@ -251,6 +262,7 @@ def compare(
             workers=workers,
             resume=resume,
             keep_traces=not no_traces,
+            layout=layout,
             executor=executor,
             scheduler=scheduler,
             command=["robtrack", *sys.argv[1:]],

@@ -34,7 +34,8 @@ def default_out_dir(scenario: Scenario) -> Path:
 def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     """summary.json's content: the metrics plus what produced them."""
     trace = result.trace
-    summary = summarize(result, scenario.output.final_window, scenario.output.transient)
+    output = scenario.output
+    summary = summarize(result, output.final_window, output.transient, output.chatter_frequency)
     summary["scenario"] = scenario.name
     summary["controller"] = scenario.controller.type
     summary["realizable"] = not trace.non_realizable
@@ -58,6 +59,22 @@ def description_digest(scenario: Scenario) -> str | None:
     from robtrack.models import MODELS
 
     return scenario.robot.chain.digest() if MODELS[scenario.robot.model].described else None
+
+
+def simulate_summarized(
+    scenario: Scenario,
+    system: Any = None,
+    overrides: Sequence[str] = (),
+    command: Sequence[str] | None = None,
+    extra: dict[str, Any] | None = None,
+) -> tuple[SimulationResult, dict[str, Any]]:
+    """Simulate ``scenario`` in memory: the result (with its provenance) and summary.json's
+    content plus ``extra`` keys. Writes nothing; ``system`` is ``build_system(scenario)`` when
+    the caller has it already."""
+    system = build_system(scenario) if system is None else system
+    result = simulate(scenario, system)
+    result.trace.provenance = run_provenance(overrides, command)
+    return result, {**run_summary(result, scenario), **(extra or {})}
 
 
 def run_scenario(
@@ -95,12 +112,11 @@ def run_scenario(
                     "compiling the simulation kernel for this model and controller (once, 15–30 s)"
                 )
                 print(f"robtrack: {message}...", file=sys.stderr, flush=True)
-        result = simulate(scenario, system)
-        result.trace.provenance = run_provenance(overrides, command)
-        summary = {**run_summary(result, scenario), **(extra or {})}
+        result, summary = simulate_summarized(scenario, system, overrides, command, extra)
         if trace:
             write_trace(staging / "trace.h5", result.trace, scenario.output.compression)
-        write_text(staging / "scenario.yaml", scenario.to_yaml())
+        # the text the trace and summary.json's scenario_sha256 hold, not a second dump
+        write_text(staging / "scenario.yaml", result.trace.scenario_yaml)
         if extra_files is not None:
             extra_files(staging, result)
         figures: list[Path] = []

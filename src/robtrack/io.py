@@ -113,7 +113,12 @@ def write_text(path: str | Path, text: str) -> None:
 
 def write_json(path: str | Path, data: Any) -> None:
     """Write JSON atomically (NaN and infinities as null, so any JSON reader accepts it)."""
-    write_text(path, json.dumps(_json_safe(data), indent=2) + "\n")
+    write_text(path, json_text(data, indent=2) + "\n")
+
+
+def json_text(data: Any, indent: int | None = None) -> str:
+    """``data`` (with numpy arrays and scalars) as strict JSON: NaN and infinities as null."""
+    return json.dumps(_json_safe(data), indent=indent, allow_nan=False)
 
 
 def _json_safe(data: Any) -> Any:

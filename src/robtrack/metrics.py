@@ -17,16 +17,25 @@ if TYPE_CHECKING:
 DEFAULT_CHATTER_FREQUENCY = 20.0
 
 
-def _rms(x: np.ndarray) -> np.ndarray:
-    if x.shape[0] == 0:
-        return np.full(x.shape[1], np.nan)
-    return np.sqrt(np.mean(x**2, axis=0))
+# The helpers take joint rows, (n, samples) C-ordered: numpy reduces a (samples, n) array along
+# its first axis some 50 times slower than the transposed copy along its last.
 
 
-def _max_abs(x: np.ndarray) -> np.ndarray:
-    if x.shape[0] == 0:
-        return np.full(x.shape[1], np.nan)
-    return np.max(np.abs(x), axis=0)
+def _rows(x: np.ndarray) -> np.ndarray:
+    """(samples, n) → (n, samples), contiguous."""
+    return np.ascontiguousarray(x.T)
+
+
+def _rms(rows: np.ndarray) -> np.ndarray:
+    if rows.shape[1] == 0:
+        return np.full(rows.shape[0], np.nan)
+    return np.sqrt(np.einsum("ij,ij->i", rows, rows) / rows.shape[1])
+
+
+def _max_abs(rows: np.ndarray) -> np.ndarray:
+    if rows.shape[1] == 0:
+        return np.full(rows.shape[0], np.nan)
+    return np.abs(rows).max(axis=1)
 
 
 def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[float, float]:
@@ -38,7 +47,7 @@ def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[flo
         return float("nan"), float("nan")
     # recorded samples are uniform except a divergence's last one, which never is the best
     width = max(1, round(window / (time[1] - time[0])) + 1)
-    worst = np.abs(error).max(axis=1)
+    worst = np.abs(_rows(error)).max(axis=0)
     ends = maximum_filter1d(worst, size=width, origin=(width - 1) // 2, mode="nearest")
     ends = ends[width - 1 :]
     best = int(np.argmin(ends))
@@ -51,10 +60,10 @@ def _slope(time: np.ndarray, values: np.ndarray) -> float:
     return float(np.polyfit(time - time[-1], values, 1)[0])
 
 
-def _range(x: np.ndarray, n: int) -> np.ndarray:
-    if x.shape[0] == 0:
-        return np.full(n, np.nan)
-    return x.max(axis=0) - x.min(axis=0)
+def _range(rows: np.ndarray) -> np.ndarray:
+    if rows.shape[1] == 0:
+        return np.full(rows.shape[0], np.nan)
+    return rows.max(axis=1) - rows.min(axis=1)
 
 
 def torque_variation_rate(time: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -68,7 +77,7 @@ def torque_variation_rate(time: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """
     if time.size < 2 or time[-1] == time[0]:
         return np.full(tau.shape[1], np.nan)
-    return np.abs(np.diff(tau, axis=0)).sum(axis=0) / (time[-1] - time[0])
+    return np.abs(np.diff(_rows(tau), axis=1)).sum(axis=1) / (time[-1] - time[0])
 
 
 def torque_high_frequency_share(time: np.ndarray, tau: np.ndarray, cutoff: float) -> np.ndarray:
@@ -77,69 +86,78 @@ def torque_high_frequency_share(time: np.ndarray, tau: np.ndarray, cutoff: float
     if time.size < 8:
         return np.full(tau.shape[1], np.nan)
     dt = (time[-1] - time[0]) / (time.size - 1)
-    centred = tau - tau.mean(axis=0)
-    power = np.abs(np.fft.rfft(centred, axis=0)) ** 2
+    rows = _rows(tau)
+    centred = rows - rows.mean(axis=1, keepdims=True)
+    power = np.abs(np.fft.rfft(centred, axis=1)) ** 2
     # one-sided: every bin but DC and (for an even count) Nyquist stands for two
-    power[1 : (time.size + 1) // 2] *= 2.0
+    power[:, 1 : (time.size + 1) // 2] *= 2.0
     frequencies = np.fft.rfftfreq(time.size, dt)
-    total = power[1:].sum(axis=0)
-    high = power[frequencies > cutoff].sum(axis=0)
+    total = power[:, 1:].sum(axis=1)
+    high = power[:, frequencies > cutoff].sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(total > 0.0, high / total, 0.0)
 
 
 def summarize(
-    result: SimulationResult, final_window: float | None = None, transient: float | None = None
+    result: SimulationResult,
+    final_window: float | None = None,
+    transient: float | None = None,
+    chatter_frequency: float | None = None,
 ) -> dict[str, Any]:
     """The summary of a run: numbers, and (n,) arrays for the per-joint metrics.
 
     ``*_final`` metrics are over the recorded samples with t ≥ t_end − ``final_window`` [s] (the
-    whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s]. Both default
-    to the run's scenario (``output.final_window``, ``output.transient``), as ``robtrack run``
-    uses them. ``wall_time_s`` is the kernel's own time.
+    whole run if it is shorter); ``*_after_transient`` over t ≥ ``transient`` [s]; the share of
+    torque power above ``chatter_frequency`` [Hz]. Each defaults to the run's scenario
+    (``output.final_window``, ``output.transient``, ``output.chatter_frequency``), as
+    ``robtrack run`` uses them. ``wall_time_s`` is the kernel's own time.
     """
     trace, steps, t_end, wall_time_s = result.trace, result.steps, result.t_end, result.wall_time_s
-    output = trace.scenario.get("output", {})
-    if final_window is None:
-        final_window = output.get("final_window", 5.0)
-    if transient is None:
-        transient = output.get("transient", 2.0)
-    chatter_frequency = output.get("chatter_frequency", DEFAULT_CHATTER_FREQUENCY)
-    final = trace.time >= t_end - final_window - 1e-12
-    late = trace.time >= transient
+    if final_window is None or transient is None or chatter_frequency is None:
+        output = trace.scenario.get("output", {})  # parses the trace's YAML: only when needed
+        if final_window is None:
+            final_window = output.get("final_window", 5.0)
+        if transient is None:
+            transient = output.get("transient", 2.0)
+        if chatter_frequency is None:
+            chatter_frequency = output.get("chatter_frequency", DEFAULT_CHATTER_FREQUENCY)
+    # the recorded times increase: each window is a slice (a view), found by bisection
+    time = trace.time
+    final = slice(int(np.searchsorted(time, t_end - final_window - 1e-12)), None)
+    late_start = int(np.searchsorted(time, transient))
+    late = slice(late_start, None)
     # chattering is judged after the transient on the regular samples (a diverged run's last
     # sample is off the grid)
-    steady = late.copy()
-    if trace.diverged and steady.size:
-        steady[-1] = False
-    best_error, best_end = best_window(trace.time, trace.e, final_window)
+    steady = slice(late_start, time.size - 1 if trace.diverged and time.size else time.size)
+    best_error, best_end = best_window(time, trace.e, final_window)
     from robtrack.signals import evaluate_trajectory
 
-    _, dq_d, _ = evaluate_trajectory(result.system.trajectory, trace.time)
-    velocity_error = trace.de_hat - (trace.dq - dq_d)
+    _, dq_d, _ = evaluate_trajectory(result.system.trajectory, time)
+    error, tau = _rows(trace.e), _rows(trace.tau)
+    velocity_error = _rows(trace.de_hat - (trace.dq - dq_d))
     # the window the *_final metrics really cover: a run shorter than the window (or one that
     # diverged early) covers only its own length
-    covered = min(float(final_window), float(t_end - trace.time[0])) if trace.time.size else 0.0
+    covered = min(float(final_window), float(t_end - time[0])) if time.size else 0.0
     summary: dict[str, Any] = {
         "final_window_s": covered,
-        "max_abs_error_final": _max_abs(trace.e[final]),
-        "rms_error": _rms(trace.e),
-        "rms_error_final": _rms(trace.e[final]),
-        "peak_torque": _max_abs(trace.tau),
-        "rms_torque": _rms(trace.tau),
-        "torque_range": _range(trace.tau, trace.joints),
+        "max_abs_error_final": _max_abs(error[:, final]),
+        "rms_error": _rms(error),
+        "rms_error_final": _rms(error[:, final]),
+        "peak_torque": _max_abs(tau),
+        "rms_torque": _rms(tau),
+        "torque_range": _range(tau),
         "transient_s": float(transient),
-        "torque_range_after_transient": _range(trace.tau[late], trace.joints),
+        "torque_range_after_transient": _range(tau[:, late]),
         "chatter_frequency_hz": float(chatter_frequency),
-        "torque_variation_rate": torque_variation_rate(trace.time[steady], trace.tau[steady]),
+        "torque_variation_rate": torque_variation_rate(time[steady], trace.tau[steady]),
         "torque_high_frequency_share": torque_high_frequency_share(
-            trace.time[steady], trace.tau[steady], chatter_frequency
+            time[steady], trace.tau[steady], chatter_frequency
         ),
-        "velocity_estimate_error_rms": _rms(velocity_error[late]),
+        "velocity_estimate_error_rms": _rms(velocity_error[:, late]),
         "best_window_error": best_error,
         "best_window_end": best_end,
         "final_estimate": float(trace.estimate[-1]) if trace.estimate.size else float("nan"),
-        "estimate_slope_final": _slope(trace.time[final], trace.estimate[final]),
+        "estimate_slope_final": _slope(time[final], trace.estimate[final]),
         "switches": int(trace.switch_times.size),
         "diverged": bool(trace.diverged),
         "divergence_reason": trace.divergence_reason or None,

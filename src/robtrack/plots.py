@@ -8,7 +8,9 @@ Intervals where a load other than load 1 is active are shaded on every time axis
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -238,15 +240,33 @@ def plot_run(trace: Trace, out_dir: str | Path, name: str = "", fmt: str = "png"
 # --- sweeps ----------------------------------------------------------------------------------
 
 
+#: an envelope is drawn over at most this many ok runs of a unit (the first ones; said in its title)
+MAX_ENVELOPE_RUNS = 5000
+
+
+def folder_curves(out_dir: str | Path) -> Callable[[Sequence[str]], Iterator[tuple[str, Any]]]:
+    """The curves of a folder-layout sweep: ``runs/<id>/curve.npy`` for the ids that have one."""
+
+    def load(run_ids: Sequence[str]) -> Iterator[tuple[str, Any]]:
+        for run_id in run_ids:
+            path = Path(out_dir) / "runs" / run_id / "curve.npy"
+            if path.is_file():
+                yield run_id, np.load(path)
+
+    return load
+
+
 def plot_sweep(
     rows: list[dict], runs: list, out_dir: str | Path, grid_paths: list[str] | None = None,
     fmt: str = "png",
+    curves: Callable[[Sequence[str]], Iterator[tuple[str, Any]]] | None = None,
 ) -> list[Path]:  # fmt: skip
     """A sweep's figures, one unit per (variant, grid cell): the envelope of ‖e(t)‖ across the
     unit's runs that finished ok, box plots of the final error and peak torque per unit, and
     (when traces were kept and there are at most four units) the paper's Figures 5–6 layout
     comparing each unit's first ok run per link. Diverged runs are left out and counted.
-    ``fmt`` is one of :data:`FORMATS`."""
+    ``fmt`` is one of :data:`FORMATS`; ``curves(run_ids)`` yields (run id, curve) pairs for
+    those of the ids that have one (default: the folder layout's, :func:`folder_curves`)."""
     from robtrack.batch import group_label, group_rows, status_counts
     from robtrack.sweep import slug
 
@@ -254,20 +274,19 @@ def plot_sweep(
     out = Path(out_dir) / "figures"
     out.mkdir(parents=True, exist_ok=True)
     paths: list[Path] = []
+    load = curves or folder_curves(out_dir)
     groups = group_rows(rows, grid_paths)
     first_ok: dict[str, str] = {}
     for key, group in groups.items():
         label = group_label(key, grid_paths)
         counts = status_counts(group)
-        curves = []
-        for row in group:
-            path = Path(out_dir) / "runs" / row["run_id"] / "curve.npy"
-            if row["status"] == "ok" and path.is_file():
-                curves.append(np.load(path))
-                first_ok.setdefault(label, row["run_id"])
-        if curves:
+        ok_ids = [row["run_id"] for row in group if row["status"] == "ok"]
+        found = list(load(ok_ids[:MAX_ENVELOPE_RUNS]))
+        if found:
+            first_ok.setdefault(label, found[0][0])
             name = "envelope_" + "__".join(slug(part) for part in key) + ".png"
-            paths.append(plot_envelope(curves, out / name, label, counts, fmt))
+            shown = [curve for _, curve in found]
+            paths.append(plot_envelope(shown, out / name, label, counts, fmt, len(ok_ids)))
     paths.append(plot_boxplots(rows, grid_paths, out / "boxplots.png", fmt))
     if 2 <= len(first_ok) <= 4:
         from robtrack.io import read_trace
@@ -290,9 +309,10 @@ def _left_out(counts: dict[str, int]) -> str:
 
 def plot_envelope(
     curves: list[np.ndarray], path: Path, name: str, counts: dict[str, int] | None = None,
-    fmt: str = "png",
+    fmt: str = "png", ok_runs: int | None = None,
 ) -> Path:  # fmt: skip
-    """Median and 5–95 % band of ‖e(t)‖ [rad] across runs (curves of (time, ‖e‖) columns)."""
+    """Median and 5–95 % band of ‖e(t)‖ [rad] across runs (curves of (time, ‖e‖) columns);
+    ``ok_runs`` is how many ok runs the unit has when the curves are only the first of them."""
     plt = _pyplot()
     length = min(c.shape[0] for c in curves)
     time = curves[0][:length, 0]
@@ -306,7 +326,10 @@ def plot_envelope(
     ax.set_ylabel(r"$\|e(t)\|$ [rad]")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
-    title = f"{name}: tracking error across {len(curves)} ok runs{_left_out(counts or {})}"
+    across = f"{len(curves)} ok runs"
+    if ok_runs is not None and ok_runs > len(curves):
+        across = f"the first {len(curves)} of {ok_runs} ok runs"
+    title = f"{name}: tracking error across {across}{_left_out(counts or {})}"
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return _save(fig, path, fmt)

@@ -830,7 +830,7 @@ def scenario_from_dict(
     ``robot.description`` file is taken from ``base_dir`` (the scenario file's folder)."""
     if not isinstance(tree, dict):
         raise InputError(f"{source}: the top level must be a mapping")
-    tree = _deep_copy(tree)
+    tree = copy_tree(tree)
     for text in overrides:
         parts, value = parse_override(text)
         apply_override(tree, parts, value, text.split("=", 1)[0])
@@ -973,9 +973,10 @@ def _resolve_description(tree: dict[str, Any], base_dir: Path | None) -> None:
         robot["description"] = str((base_dir / path).resolve())
 
 
-def _deep_copy(tree: Any) -> Any:
+def copy_tree(tree: Any) -> Any:
+    """A copy of a raw scenario tree (nested dicts and lists), sharing only its leaves."""
     if isinstance(tree, dict):
-        return {k: _deep_copy(v) for k, v in tree.items()}
+        return {k: copy_tree(v) for k, v in tree.items()}
     if isinstance(tree, list):
-        return [_deep_copy(v) for v in tree]
+        return [copy_tree(v) for v in tree]
     return tree

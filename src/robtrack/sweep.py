@@ -40,9 +40,8 @@ from robtrack.errors import InputError
 from robtrack.scenario import (
     Scenario,
     apply_override,
-    dump_yaml,
+    copy_tree,
     format_validation_error,
-    load_own_yaml,
     parse_override,
     read_yaml,
     scenario_from_dict,
@@ -140,7 +139,9 @@ def scenario_hash(scenario: Scenario) -> str:
     change of the code or of the robot's description."""
     from robtrack.experiment import description_digest
 
-    parts = [__version__, provenance.code_hash(), scenario.to_yaml()]
+    # canonical JSON of the resolved values: what the YAML says, at a twentieth of its cost
+    resolved = json.dumps(scenario.model_dump(mode="json"), sort_keys=True, allow_nan=False)
+    parts = [__version__, provenance.code_hash(), resolved]
     digest = description_digest(scenario)
     text = "\n".join(parts if digest is None else [*parts, digest])
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -186,7 +187,7 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
             for seed in seeds:
                 parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
-                tree: dict[str, Any] = load_own_yaml(dump_yaml(base))
+                tree: dict[str, Any] = copy_tree(base)
                 run_where = f"{where} ({run_id})"
                 applied = [
                     *sweep.overrides.items(),

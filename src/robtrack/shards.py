@@ -1,0 +1,212 @@
+"""Shards: a big sweep's per-run results as one HDF5 file per batch, plus a manifest.
+
+The shard layout of ``robtrack compare`` (``--layout shards``, the default above
+:data:`SHARD_THRESHOLD` runs) writes, instead of a folder per run::
+
+    <out>/shards/shard-<token>-<k>.h5   one per batch of runs
+    <out>/manifest.jsonl                 one line per finished shard
+
+A shard holds, per run, its id, scenario hash, status, error text, summary (the JSON text
+summary.json would hold) and, unless traces are off, its curve ‖e(t)‖ every 10 ms. The sweep
+process writes each shard whole (a temporary file renamed into place) and then appends its
+manifest line (flushed and fsynced): the shard's name, its SHA-256 and the (run id, scenario
+hash, status) of every run in it. A run is finished when a manifest line lists it and the shard
+named there exists with that SHA-256; a shard the manifest does not list (the sweep was killed
+between the rename and the append) is removed by the next resume. A sweep started without
+``--resume`` appends a ``{"fresh": …}`` line: resuming reads the lines after the last one, and
+a completed sweep deletes the shards no line after it lists.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robtrack.io import atomic_path
+
+#: above this many runs a sweep writes shards unless ``--layout folders`` is asked
+SHARD_THRESHOLD = 2000
+#: at most this many shards per invocation (so a 100,000-run sweep leaves a few hundred files)
+MAX_SHARDS = 250
+#: and at most this many runs per shard (so an interruption loses little)
+MAX_SHARD_RUNS = 1000
+SHARD_DIR = "shards"
+MANIFEST = "manifest.jsonl"
+FORMAT = "robtrack-shard/1"
+_SHARD_NAME = re.compile(r"^shard-[0-9a-f]+-\d{5,}\.h5$")
+
+
+@dataclass(frozen=True)
+class ShardRecord:
+    """Where a finished run's results are: shard file name and row in it."""
+
+    run_id: str
+    scenario_hash: str
+    status: str
+    shard: str
+    index: int
+
+
+def shard_size(pending: int, workers: int) -> int:
+    """Runs per shard: at most :data:`MAX_SHARDS` shards, at most :data:`MAX_SHARD_RUNS` runs
+    each, and a few shards per worker so that the work stays balanced."""
+    balanced = -(-pending // (4 * max(1, workers)))
+    fewest = -(-pending // MAX_SHARDS)
+    return max(1, fewest, min(balanced, 200, MAX_SHARD_RUNS))
+
+
+def file_sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+class ShardStore:
+    """The shards and manifest of one sweep output folder (written by one process)."""
+
+    def __init__(self, out_dir: str | Path) -> None:
+        self.out = Path(out_dir)
+        self.folder = self.out / SHARD_DIR
+        self.manifest = self.out / MANIFEST
+        self.token = f"{time.time_ns():x}"
+        self.count = 0
+
+    # -- writing -----------------------------------------------------------------------------
+    def start(self, resume: bool) -> None:
+        """Begin an invocation: without ``resume`` a fresh generation (older shards stay until
+        this one completes); with it, shards the manifest never listed are removed."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        if resume:
+            listed = {entry["shard"] for entry in self._entries()}
+            for path in self._shard_files():
+                if path.name not in listed:
+                    path.unlink(missing_ok=True)
+        else:
+            self._append({"fresh": self.token})
+
+    def write(self, rows: Sequence[dict[str, Any]], sweep_name: str) -> list[ShardRecord]:
+        """Write one shard of finished runs (dicts with run_id, scenario_hash, status, error,
+        summary_json, curve) and list it in the manifest; returns where each run now is."""
+        import h5py
+
+        name = f"shard-{self.token}-{self.count:05d}.h5"
+        self.count += 1
+        text = h5py.string_dtype()
+        curves = [row.get("curve") for row in rows]
+        lengths = [0 if c is None else len(c) for c in curves]
+        offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+        stacked = [c for c in curves if c is not None and len(c)]
+        curve = np.concatenate(stacked) if stacked else np.zeros((0, 2))
+        with atomic_path(self.folder / name) as tmp, h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["sweep"] = sweep_name
+            for key in ("run_id", "scenario_hash", "status", "error"):
+                f.create_dataset(key, data=[str(row[key]) for row in rows], dtype=text)
+            f.create_dataset("summary", data=[row["summary_json"] or "" for row in rows],
+                             dtype=text, compression="gzip")  # fmt: skip
+            f.create_dataset("curve_offsets", data=offsets)
+            dataset = f.create_dataset("curve", data=curve, compression="gzip")
+            dataset.attrs["columns"] = "time [s], ||e|| [rad]"
+        digest = file_sha256(self.folder / name)
+        listed = [[r["run_id"], r["scenario_hash"], r["status"]] for r in rows]
+        self._append({"shard": name, "sha256": digest, "runs": listed})
+        return [ShardRecord(r["run_id"], r["scenario_hash"], r["status"], name, index)
+                for index, r in enumerate(rows)]  # fmt: skip
+
+    def finish(self) -> None:
+        """A completed invocation: delete the shards of older generations no entry of the
+        current one lists."""
+        listed = {entry["shard"] for entry in self._entries()}
+        for path in self._shard_files():
+            if path.name not in listed:
+                path.unlink(missing_ok=True)
+
+    def _append(self, entry: dict[str, Any]) -> None:
+        line = json.dumps(entry, separators=(",", ":")) + "\n"
+        with open(self.manifest, "a+b") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell():  # a line cut by a kill is closed, so the new one stands alone
+                f.seek(-1, os.SEEK_END)
+                if f.read(1) != b"\n":
+                    line = "\n" + line
+            f.write(line.encode())
+            f.flush()
+            os.fsync(f.fileno())
+
+    # -- reading -----------------------------------------------------------------------------
+    def _shard_files(self) -> list[Path]:
+        if not self.folder.is_dir():
+            return []
+        return [p for p in self.folder.iterdir() if _SHARD_NAME.match(p.name)]
+
+    def _entries(self) -> list[dict[str, Any]]:
+        """The manifest's shard entries after its last fresh start (cut lines skipped)."""
+        entries: list[dict[str, Any]] = []
+        if not self.manifest.is_file():
+            return entries
+        with open(self.manifest, encoding="utf-8", errors="replace") as f:
+            for line in f:
+                try:
+                    entry = json.loads(line)
+                except ValueError:
+                    continue
+                if not isinstance(entry, dict):
+                    continue
+                if "fresh" in entry:
+                    entries = []
+                elif isinstance(entry.get("shard"), str) and isinstance(entry.get("runs"), list):
+                    entries.append(entry)
+        return entries
+
+    def finished(self) -> dict[str, ShardRecord]:
+        """Run id → record of its latest result in an intact shard of the current generation."""
+        records: dict[str, ShardRecord] = {}
+        for entry in self._entries():
+            path = self.folder / entry["shard"]
+            if not _SHARD_NAME.match(entry["shard"]) or not path.is_file():
+                continue
+            if file_sha256(path) != entry.get("sha256"):
+                continue  # a damaged shard: its runs run again
+            for index, item in enumerate(entry["runs"]):
+                run_id, run_hash, status = (str(v) for v in item)
+                records[run_id] = ShardRecord(run_id, run_hash, status, entry["shard"], index)
+        return records
+
+    def summaries(self, records: Sequence[ShardRecord]) -> Iterator[tuple[ShardRecord, dict]]:
+        """(record, summary) for each record, reading each shard once."""
+        import h5py
+
+        by_shard: dict[str, list[ShardRecord]] = {}
+        for record in records:
+            by_shard.setdefault(record.shard, []).append(record)
+        for shard, group in by_shard.items():
+            with h5py.File(self.folder / shard, "r") as f:
+                texts = f["summary"].asstr()[...]
+            for record in group:
+                yield record, json.loads(texts[record.index])
+
+    def curves(self, records: Sequence[ShardRecord]) -> Iterator[tuple[ShardRecord, np.ndarray]]:
+        """(record, curve of (time, ‖e‖) rows) for each record that has one."""
+        import h5py
+
+        by_shard: dict[str, list[ShardRecord]] = {}
+        for record in records:
+            by_shard.setdefault(record.shard, []).append(record)
+        for shard, group in by_shard.items():
+            with h5py.File(self.folder / shard, "r") as f:
+                offsets, curve = f["curve_offsets"][...], f["curve"][...]
+                for record in group:
+                    start, end = offsets[record.index], offsets[record.index + 1]
+                    if end > start:
+                        yield record, curve[start:end]
