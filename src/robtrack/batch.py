@@ -27,9 +27,8 @@ from typing import Any
 import numpy as np
 
 from robtrack.io import atomic_path, write_text
-from robtrack.scenario import Scenario
 from robtrack.shards import SHARD_THRESHOLD, ShardRecord, ShardStore, shard_size
-from robtrack.sweep import RunSpec, SweepFile
+from robtrack.sweep import RunSpec, SweepFile, build_run_scenario
 
 #: vector metrics of summary.json, expanded to one column per joint
 VECTOR_METRICS = (
@@ -61,10 +60,14 @@ class SweepOutcome:
 
 @dataclass(frozen=True)
 class RunTask:
-    """One run as a worker receives it (pickled: the validated scenario travels as it is)."""
+    """One run as a worker receives it: the worker builds the run's scenario from the base
+    tree (one object per sweep, so a pickled batch carries it once) and the run's overrides."""
 
     run_id: str
-    scenario: Scenario
+    base_tree: dict[str, Any]
+    applied: tuple[tuple[str, Any], ...]
+    name: str
+    where: str
     scenario_hash: str
     #: the run's folder (folder layout), or None: results come back in memory (shard layout)
     run_dir: str | None
@@ -89,13 +92,13 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     from robtrack.experiment import run_scenario, simulate_summarized
     from robtrack.io import json_text
 
-    scenario = task.scenario
     row: dict[str, Any] = {"run_id": task.run_id, "scenario_hash": task.scenario_hash,
                            "status": "error", "error": "", "summary": None,
                            "summary_json": None, "curve": None}  # fmt: skip
     extra = {"run_id": task.run_id, "scenario_hash": task.scenario_hash}
-    stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
     try:
+        scenario = build_run_scenario(task.base_tree, task.applied, task.name, task.where)
+        stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
         if task.run_dir is None:
             result, summary = simulate_summarized(scenario, None, task.overrides, task.command,
                                                   extra)  # fmt: skip
@@ -342,7 +345,8 @@ def run_sweep(
         if finished is not None:
             rows[run.run_id] = summary_row(run, _finished_row(run, finished))
             continue
-        pending.append(RunTask(run.run_id, run.scenario, run.scenario_hash,
+        pending.append(RunTask(run.run_id, run.base_tree, tuple(run.applied), run.name,
+                               run.where, run.scenario_hash,
                                None if store is not None else str(run_dir), keep_traces,
                                tuple(run.overrides), frozen_command))  # fmt: skip
     reused = len(rows)
@@ -398,7 +402,7 @@ def run_sweep(
                     yield record.run_id, curve
 
             # the format the runs' scenarios ask for (output.figure_format, e.g. by --set)
-            fmt = runs[0].scenario.output.figure_format if runs else "png"
+            fmt = runs[0].cell.output.figure_format if runs else "png"
             figure_paths = plot_sweep(ordered, runs, out, list(sweep.grid), fmt,
                                       curves=None if store is None else shard_curves)  # fmt: skip
     return SweepOutcome(ordered, len(pending), reused, interrupted, out, figure_paths)
@@ -413,7 +417,7 @@ def summary_row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
                 "divergence_reason": summary.get("divergence_reason") or "",
                 "divergence_time": _blank_if_none(summary.get("divergence_time")),
                 "scenario_hash": run.scenario_hash})  # fmt: skip
-    n = run.scenario.robot.joints
+    n = run.joints
     for key in SCALAR_METRICS:
         row[key] = summary.get(key, "")
     for key in VECTOR_METRICS:

@@ -177,10 +177,10 @@ def run_studies(
         failed = [row for row in outcome.rows if row["status"] == "error"]
         if failed:
             raise RuntimeError(f"report study {name}: {failed[0]['run_id']}: {failed[0]['error']}")
-        m["t_final"][name] = sorted({run.scenario.simulation.t_final for run in runs})
+        m["t_final"][name] = sorted({run.cell.simulation.t_final for run in runs})
         m["studies"][name] = [
             {"run_id": run.run_id, "variant": run.variant, "seed": run.seed,
-             "grid": run.grid_values, "eps": run.scenario.observer.eps,
+             "grid": run.grid_values, "eps": run.cell.observer.eps,
              "dir": str(Path("studies") / name / "runs" / run.run_id),
              "summary": json.loads((out / "studies" / name / "runs" / run.run_id /
                                     "summary.json").read_text())}

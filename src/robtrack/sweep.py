@@ -16,11 +16,12 @@ scenario; its content hash lets ``--resume`` recognise finished runs.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -110,16 +111,55 @@ class SweepFile(BaseModel):
 
 @dataclass
 class RunSpec:
-    """One run of a sweep."""
+    """One run of a sweep, cheap to hold by the hundred thousand: its own scenario is built on
+    demand (:attr:`scenario`, or a worker's :func:`build_run_scenario`) from the shared base
+    tree and the overrides it applies.
+
+    ``cell`` is the validated scenario of the run's variant and grid cell at the sweep's first
+    seed, shared by the cell's runs: they differ only in ``switching.seed``, an integer no
+    validation rejects, so the cell's validation is each run's.
+    """
 
     run_id: str
     variant: str
     grid_values: dict[str, Any]
     seed: int
-    scenario: Scenario
-    scenario_hash: str = field(default="")
+    cell: Scenario
+    scenario_hash: str
     #: the overrides applied to the base scenario, as ``--set`` texts (the run's provenance)
-    overrides: list[str] = field(default_factory=list)
+    overrides: list[str]
+    #: the base scenario's raw tree (shared by every run) and the (dotted key, value) pairs
+    #: applied to it, in order
+    base_tree: dict[str, Any] = field(repr=False)
+    applied: list[tuple[str, Any]] = field(repr=False)
+    #: the run's scenario name (``<sweep name>/<run id>``) and where its errors say it is
+    name: str = ""
+    where: str = ""
+
+    @property
+    def joints(self) -> int:
+        return self.cell.robot.joints
+
+    @functools.cached_property
+    def scenario(self) -> Scenario:
+        """The run's own resolved scenario."""
+        return build_run_scenario(self.base_tree, self.applied, self.name, self.where)
+
+
+def build_run_scenario(
+    base_tree: dict[str, Any], applied: Sequence[tuple[str, Any]], name: str, where: str
+) -> Scenario:
+    """The validated scenario of a sweep run: ``applied`` (dotted key, value) pairs set in a copy
+    of ``base_tree``, the run named ``name`` (the sweep's name / run id)."""
+    tree = copy_tree(base_tree)
+    try:
+        for key, value in applied:
+            apply_override(tree, key.split("."), value, key)
+        tree["name"] = name
+        return scenario_from_dict(tree, where)
+    except InputError as exc:
+        message = str(exc).removeprefix("--set ")
+        raise InputError(message if message.startswith(where) else f"{where}: {message}") from None
 
 
 def slug(value: Any) -> str:
@@ -137,13 +177,25 @@ def scenario_hash(scenario: Scenario) -> str:
     """Content hash of a resolved scenario, of the robot file it names (a serial chain's) and of
     the code that runs it (version and sources), so ``--resume`` re-executes a run after any
     change of the code or of the robot's description."""
+    return _run_hash(_hash_key(scenario), scenario.name, scenario.switching.seed)
+
+
+def _hash_key(scenario: Scenario) -> str:
+    """Everything a run's hash covers but its name and switching seed: shared by a sweep cell's
+    runs."""
     from robtrack.experiment import description_digest
 
+    resolved = scenario.model_dump(mode="json")
+    resolved["name"] = resolved["switching"]["seed"] = None
     # canonical JSON of the resolved values: what the YAML says, at a twentieth of its cost
-    resolved = json.dumps(scenario.model_dump(mode="json"), sort_keys=True, allow_nan=False)
-    parts = [__version__, provenance.code_hash(), resolved]
+    parts = [__version__, provenance.code_hash(),
+             json.dumps(resolved, sort_keys=True, allow_nan=False)]  # fmt: skip
     digest = description_digest(scenario)
-    text = "\n".join(parts if digest is None else [*parts, digest])
+    return "\n".join(parts if digest is None else [*parts, digest])
+
+
+def _run_hash(key: str, name: str, seed: int) -> str:
+    text = f"{key}\nname={json.dumps(name)}\nseed={seed}"
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -184,38 +236,22 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
     for variant, changes in variants.items():
         for combo in itertools.product(*(sweep.grid[p] for p in grid_paths)):
             grid_values = dict(zip(grid_paths, combo, strict=True))
+            parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
+            cell_applied = [*sweep.overrides.items(), *changes.items(), *grid_values.items()]
+            cell_overrides = [f"{key}={json.dumps(value)}" for key, value in cell_applied]
+            cell: Scenario | None = None
             for seed in seeds:
-                parts = [slug(variant)] + [f"{p}={slug(v)}" for p, v in grid_values.items()]
                 run_id = "__".join([*parts, f"seed{seed:0{width}d}"])
-                tree: dict[str, Any] = copy_tree(base)
-                run_where = f"{where} ({run_id})"
-                applied = [
-                    *sweep.overrides.items(),
-                    *changes.items(),
-                    *grid_values.items(),
-                    ("switching.seed", seed),
-                ]
-                try:
-                    for key, value in applied:
-                        apply_override(tree, key.split("."), value, key)
-                    tree["name"] = f"{sweep.name}/{run_id}"
-                    scenario = scenario_from_dict(tree, run_where)
-                except InputError as exc:
-                    message = str(exc).removeprefix("--set ")
-                    raise InputError(
-                        message if message.startswith(where) else f"{run_where}: {message}"
-                    ) from None
-                runs.append(
-                    RunSpec(
-                        run_id,
-                        variant,
-                        grid_values,
-                        seed,
-                        scenario,
-                        scenario_hash(scenario),
-                        [f"{key}={json.dumps(value)}" for key, value in applied],
-                    )
-                )
+                applied = [*cell_applied, ("switching.seed", seed)]
+                name, run_where = f"{sweep.name}/{run_id}", f"{where} ({run_id})"
+                # validated once per cell: its runs differ only in their name and seed
+                if cell is None:
+                    cell = build_run_scenario(base, applied, name, run_where)
+                    key = _hash_key(cell)
+                runs.append(RunSpec(run_id, variant, grid_values, seed, cell,
+                                    _run_hash(key, name, seed),
+                                    [*cell_overrides, f"switching.seed={seed}"], base, applied,
+                                    name, run_where))  # fmt: skip
     seen: dict[str, RunSpec] = {}
     for run in runs:
         if run.run_id in seen:
