@@ -82,8 +82,11 @@ def test_shards_give_the_folders_summaries_tables_and_figures(tmp_path):
         summary = json.loads(f["summary"].asstr()[0])
         offsets, curve = f["curve_offsets"][...], f["curve"][...]
     on_disk = json.loads((tmp_path / "f" / "runs" / run_id / "summary.json").read_text())
-    assert {k: v for k, v in summary.items() if k not in ("wall_time_s", "provenance")} == {
-        k: v for k, v in on_disk.items() if k not in ("wall_time_s", "provenance")}  # fmt: skip
+    # the same but for the kernel's time, the provenance's clock, and no scenario.yaml to hash
+    skip = ("wall_time_s", "provenance", "scenario_sha256")
+    assert summary["scenario_sha256"] is None and on_disk["scenario_sha256"]
+    assert {k: v for k, v in summary.items() if k not in skip} == {
+        k: v for k, v in on_disk.items() if k not in skip}  # fmt: skip
     import numpy as np
 
     np.testing.assert_array_equal(

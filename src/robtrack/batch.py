@@ -100,8 +100,9 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         scenario = build_run_scenario(task.base_tree, task.applied, task.name, task.where)
         stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
         if task.run_dir is None:
+            # no scenario.yaml in a shard: its run is identified by the scenario hash
             result, summary = simulate_summarized(scenario, None, task.overrides, task.command,
-                                                  extra)  # fmt: skip
+                                                  extra, scenario_yaml=False)  # fmt: skip
             if task.keep_trace:
                 row["curve"] = _curve(result.trace, stride)
         else:

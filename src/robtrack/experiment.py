@@ -45,7 +45,8 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     summary["robtrack_version"] = trace.robtrack_version
     summary["status"] = "diverged" if result.diverged else "ok"
     # ties summary.json to the scenario.yaml and trace.h5 of the same run
-    summary["scenario_sha256"] = hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
+    summary["scenario_sha256"] = (hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
+                                  if trace.scenario_yaml else None)  # fmt: skip
     digest = description_digest(scenario)
     if digest is not None:  # the robot file is an input the scenario only names
         summary["robot_description_sha256"] = digest
@@ -67,12 +68,13 @@ def simulate_summarized(
     overrides: Sequence[str] = (),
     command: Sequence[str] | None = None,
     extra: dict[str, Any] | None = None,
+    scenario_yaml: bool = True,
 ) -> tuple[SimulationResult, dict[str, Any]]:
     """Simulate ``scenario`` in memory: the result (with its provenance) and summary.json's
     content plus ``extra`` keys. Writes nothing; ``system`` is ``build_system(scenario)`` when
-    the caller has it already."""
+    the caller has it already; ``scenario_yaml=False``: see :func:`robtrack.simulate`."""
     system = build_system(scenario) if system is None else system
-    result = simulate(scenario, system)
+    result = simulate(scenario, system, scenario_yaml)
     result.trace.provenance = run_provenance(overrides, command)
     return result, {**run_summary(result, scenario), **(extra or {})}
 

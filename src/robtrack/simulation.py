@@ -325,11 +325,15 @@ def controller_states(
     return (np.column_stack(columns) if columns else None), labels
 
 
-def simulate(scenario: Scenario, system: System | None = None) -> SimulationResult:
+def simulate(
+    scenario: Scenario, system: System | None = None, scenario_yaml: bool = True
+) -> SimulationResult:
     """Run one scenario and return its trace (partial if it diverged).
 
     The run stops at the first instant that passes one of the scenario's divergence bounds
-    (``simulation.*_bound``); the trace then ends with that instant and says why.
+    (``simulation.*_bound``); the trace then ends with that instant and says why. The trace
+    holds the resolved scenario's YAML text unless ``scenario_yaml=False`` (a sharded sweep's
+    runs, which write no scenario.yaml: the dump costs as much as a 1 s run's kernel).
     """
     from robtrack.kernel import DIVERGENCE_REASONS, entry_point
 
@@ -385,7 +389,7 @@ def simulate(scenario: Scenario, system: System | None = None) -> SimulationResu
         estimate=estimate,
         switch_times=sw.switching_times(sim.dt)[reached],
         switch_loads=sw.switch_loads[reached].copy(),
-        scenario_yaml=scenario.to_yaml(),
+        scenario_yaml=scenario.to_yaml() if scenario_yaml else "",
         robtrack_version=__version__,
         created=datetime.now(UTC).isoformat(timespec="seconds"),
         P=system.P,
