@@ -58,8 +58,8 @@ def run(lib: ctypes.CDLL, scenario, system) -> dict:
     stride = round(sim.record_dt / dt)
     switching = system.switching
     times = np.ascontiguousarray(switching.switching_times(dt), dtype=float)
-    loads = np.ascontiguousarray(np.concatenate([[scenario.switching.initial_load],
-                                                 switching.switch_loads]), dtype=np.int32)  # fmt: skip
+    sequence = np.concatenate([[scenario.switching.initial_load], switching.switch_loads])
+    loads = np.ascontiguousarray(sequence, dtype=np.int32)
     # robtrack's initial state: q, dq, the observer's e_hat1, e_hat2 and the estimate phi
     x = np.array(system.x0, dtype=float)
     if x.shape != (9,):

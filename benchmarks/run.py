@@ -23,6 +23,7 @@ import robtrack
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from reference_loop import CaseOne, rk4
+from scale import dask_vs_local, kernel_vs_c, monte_carlo, shards_100k
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE1 = ROOT / "configs" / "case1.yaml"
@@ -364,6 +365,7 @@ def main() -> None:
         },
         "robtrack_version": robtrack.__version__,
         "kernel_case1_20s": step("kernel, case 1, 20 s", kernel_rate),
+        "kernel_vs_c": step("kernel against the C loop, case 1, 20 s", kernel_vs_c),
         "comparisons_horizon_s": COMPARE_HORIZON,
         "comparisons": step("against numpy and solve_ivp", comparisons),
         "scaling": step("scaling with horizon, step and joints", scaling),
@@ -371,6 +373,11 @@ def main() -> None:
         "sensing": step("realistic sensing and sampled control", sensing_speed),
         "end_to_end": step("end to end (CLI, files, figures)", end_to_end),
         "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
+        "monte_carlo": step("1,000-seed Monte Carlo on 2 workers (about 3 min)", monte_carlo),
+        "dask": step("10,000 runs on Dask and on the local pool (about 3 min)", dask_vs_local),
+        "shards_100k": step(
+            "100,000-run sharded sweep, killed and resumed (about 10 min)", shards_100k
+        ),
     }
     k = results["kernel_case1_20s"]
     print(
@@ -429,6 +436,31 @@ def main() -> None:
             f"Sweep: {row['runs']} case-1 runs (20 s, traces off) on {row['workers']} worker(s): "
             f"{row['wall_s']:.1f} s, aggregate {row['aggregate_steps_per_s'] / 1e6:.2f} M steps/s"
         )
+    kc = results["kernel_vs_c"]
+    if "skipped" in kc:
+        print(f"\nKernel vs C: skipped ({kc['skipped']})")
+    else:
+        print(f"\nKernel vs C (case 1, 20 s, best of {7}): robtrack "
+              f"{kc['kernel_steps_per_s_best'] / 1e6:.2f} M steps/s, C "
+              f"{kc['c_steps_per_s_best'] / 1e6:.2f} M steps/s: {kc['ratio_best']:.2f}x C "
+              f"(medians {kc['ratio_median']:.2f}x); max |e_C - e| = "
+              f"{kc['max_abs_e_difference_rad']:.1e} rad")  # fmt: skip
+    mc = results["monte_carlo"]
+    print(f"Monte Carlo, 1,000 case-1 seeds on 2 workers: {mc['no_traces_s']:.1f} s without "
+          f"traces, {mc['traces_s']:.1f} s with; kernel time {mc['kernel_time_total_s']:.1f} s; "
+          f"worker start {mc['worker_start_s']:.2f} s; per run: "
+          + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in mc["per_run"].items()))  # fmt: skip
+    d = results["dask"]
+    if "skipped" not in d:
+        print(
+            f"Dask: {d['runs']} runs of {d['t_final_s']:g} s: local pool {d['local_s']:.1f} s, "
+            f"Dask LocalCluster {d['dask_s']:.1f} s ({d['dask_overhead'] * 100:+.1f} %)"
+        )
+    sh = results["shards_100k"]
+    print(f"Shards: {sh['runs']} runs of {sh['t_final_s']:g} s, killed after "
+          f"{sh['killed_after_s']:.0f} s ({sh['finished_at_kill']} finished), resumed in "
+          f"{sh['resume_s']:.0f} s: {sh['rows']} rows ({sh['ok']} ok), {sh['files']} files, "
+          f"{sh['shards']} shards, {sh['bytes'] / 1e6:.0f} MB")  # fmt: skip
     path = Path(__file__).resolve().parent / "results.json"
     path.write_text(json.dumps(results, indent=2, default=str) + "\n")
     print(f"\nwrote {path.relative_to(ROOT)}")

@@ -1,0 +1,195 @@
+"""Benchmark steps of issue 17: the kernel against hand-written C, the 1,000-seed Monte Carlo
+and its per-run overhead, a 100,000-run sharded sweep killed and resumed, Dask against the local
+pool. Each is a function returning a JSON-able dict; benchmarks/run.py calls them in order."""
+
+from __future__ import annotations
+
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+import robtrack
+from robtrack.batch import read_csv
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE1 = ROOT / "configs" / "case1.yaml"
+ROUNDS = 7
+
+
+def kernel_vs_c() -> dict:
+    """robtrack's kernel and the C loop (reference_loop.c) on case 1, 20 s, alternating in one
+    process, best and median of seven each (the kernel's own time, ``wall_time_s``)."""
+    from c_reference import build, run
+
+    with tempfile.TemporaryDirectory() as folder:
+        lib, how = build(Path(folder))
+        if lib is None:
+            print(f"bench: {how}", file=sys.stderr, flush=True)
+            return {"skipped": how}
+        sc = robtrack.load_scenario(CASE1)
+        system = robtrack.build_system(sc)
+        result = robtrack.simulate(sc, system)
+        first = run(lib, sc, system)
+        deviation = float(np.abs(first["e"] - result.trace.e).max())
+        kernel, c = [], []
+        for _ in range(ROUNDS):
+            kernel.append(robtrack.simulate(sc, system).wall_time_s)
+            c.append(run(lib, sc, system)["wall_s"])
+    steps = result.steps
+    return {
+        "compiler": how, "steps": steps, "max_abs_e_difference_rad": deviation,
+        "kernel_steps_per_s_best": steps / min(kernel),
+        "kernel_steps_per_s_median": steps / statistics.median(kernel),
+        "c_steps_per_s_best": steps / min(c), "c_steps_per_s_median": steps / statistics.median(c),
+        "ratio_best": min(c) / min(kernel), "ratio_median": statistics.median(c) /
+        statistics.median(kernel),
+    }  # fmt: skip
+
+
+def _sweep_file(folder: Path, seeds: int, **overrides) -> Path:
+    path = folder / "sweep.yaml"
+    body = {"name": "bench", "base": str(CASE1), "seeds": seeds}
+    if overrides:
+        body["overrides"] = overrides
+    path.write_text(yaml.safe_dump(body))
+    return path
+
+
+def _compare(sweep: Path, out: Path, *flags: str) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "robtrack", "compare", str(sweep), "--out", str(out),
+                    "-q", *flags], check=True, capture_output=True, cwd=ROOT)  # fmt: skip
+    return time.perf_counter() - start
+
+
+def monte_carlo() -> dict:
+    """`robtrack compare` of 1,000 case-1 seeds (20 s each) on 2 workers, without and with
+    traces, and where a run's time goes (in-process, 30 runs)."""
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = _sweep_file(Path(tmp), 1000)
+        out["no_traces_s"] = _compare(sweep, Path(tmp) / "a", "--workers", "2", "--no-traces")
+        out["traces_s"] = _compare(sweep, Path(tmp) / "b", "--workers", "2")
+        rows = read_csv(Path(tmp) / "a" / "summary.csv")
+        out["kernel_time_total_s"] = sum(float(r["wall_time_s"]) for r in rows)
+        out["trace_bytes_per_run"] = statistics.median(
+            p.stat().st_size for p in (Path(tmp) / "b" / "runs").glob("*/trace.h5"))  # fmt: skip
+    out["per_run"] = per_run_overhead()
+    out["worker_start_s"] = _worker_start()
+    return out
+
+
+def per_run_overhead(runs: int = 30) -> dict:
+    """Median seconds per case-1 run (20 s) of each part of a sweep run, in-process."""
+    from robtrack.experiment import run_summary
+    from robtrack.io import json_text, write_json, write_text
+    from robtrack.sweep import load_sweep
+
+    parts: dict[str, list[float]] = {k: [] for k in ("validate", "build_system", "kernel",
+                                                     "simulate_rest", "scenario_yaml", "metrics",
+                                                     "folder_writes")}  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        _, specs = load_sweep(_sweep_file(Path(tmp), runs + 1))
+        robtrack.simulate(specs[0].scenario)
+        for spec in specs[1:]:
+            t0 = time.perf_counter()
+            sc = spec.scenario
+            t1 = time.perf_counter()
+            system = robtrack.build_system(sc)
+            t2 = time.perf_counter()
+            result = robtrack.simulate(sc, system, scenario_yaml=False)
+            t3 = time.perf_counter()
+            text = sc.to_yaml()
+            t4 = time.perf_counter()
+            summary = run_summary(result, sc)
+            t5 = time.perf_counter()
+            folder = Path(tmp) / spec.run_id
+            write_text(folder / "scenario.yaml", text)
+            write_json(folder / "summary.json", summary)
+            json_text(summary)
+            t6 = time.perf_counter()
+            for key, value in zip(parts, (t1 - t0, t2 - t1, result.wall_time_s,
+                                          t3 - t2 - result.wall_time_s, t4 - t3, t5 - t4,
+                                          t6 - t5), strict=True):  # fmt: skip
+                parts[key].append(value)
+    return {key: statistics.median(values) for key, values in parts.items()}
+
+
+def _worker_start() -> float:
+    """Seconds for a fresh process to import robtrack and load case 1's compiled kernel."""
+    code = (f"import robtrack; sc = robtrack.load_scenario({str(CASE1)!r}, "
+            "['simulation.t_final=0.001']); robtrack.simulate(sc)")  # fmt: skip
+    times = []
+    for _ in range(3):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def files_under(folder: Path) -> int:
+    return sum(len(names) for _, _, names in os.walk(folder))
+
+
+def shards_100k(runs: int = 100_000, t_final: float = 1.0) -> dict:
+    """A sharded sweep of 100,000 case-1 runs of 1 s on 2 workers: SIGKILLed after about a
+    third, resumed, and the files it leaves counted."""
+    from robtrack.shards import ShardStore
+
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = _sweep_file(Path(tmp), runs, **{"simulation.t_final": t_final})
+        out = Path(tmp) / "out"
+        command = [sys.executable, "-m", "robtrack", "compare", str(sweep), "--out", str(out),
+                   "--workers", "2", "-q"]  # fmt: skip
+        start = time.perf_counter()
+        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                start_new_session=True, cwd=ROOT)  # fmt: skip
+        store = ShardStore(out)
+        while proc.poll() is None and len(store.finished()) < runs // 3:
+            time.sleep(1.0)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+        killed_at = time.perf_counter() - start
+        finished = len(store.finished())
+        start = time.perf_counter()
+        resumed = subprocess.run([*command, "--resume"], capture_output=True, text=True,
+                                 cwd=ROOT)  # fmt: skip
+        resume_s = time.perf_counter() - start
+        rows = read_csv(out / "summary.csv") if resumed.returncode == 0 else []
+        return {
+            "runs": runs, "t_final_s": t_final, "killed_after_s": killed_at,
+            "finished_at_kill": finished, "resume_s": resume_s,
+            "resume_exit": resumed.returncode, "rows": len(rows),
+            "ok": sum(r["status"] == "ok" for r in rows),
+            "distinct_run_ids": len({r["run_id"] for r in rows}),
+            "files": files_under(out), "shards": len(list((out / "shards").glob("*.h5"))),
+            "bytes": sum(p.stat().st_size for p in out.rglob("*") if p.is_file()),
+            "last_line": (resumed.stdout + resumed.stderr).strip().splitlines()[-1:],
+        }  # fmt: skip
+
+
+def dask_vs_local(runs: int = 10_000, t_final: float = 1.0) -> dict:
+    """The same 10,000-run sweep (case 1, 1 s runs, shard layout) on the local pool and on a
+    Dask LocalCluster of 2 single-threaded worker processes."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        return {"skipped": "dask.distributed not installed (pip install 'robtrack[dask]')"}
+    out: dict = {"runs": runs, "t_final_s": t_final}
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep = _sweep_file(Path(tmp), runs, **{"simulation.t_final": t_final})
+        for name, flags in (("local", ()), ("dask", ("--executor", "dask"))):
+            out[f"{name}_s"] = _compare(sweep, Path(tmp) / name, "--workers", "2",
+                                        "--no-traces", *flags)  # fmt: skip
+        rows = read_csv(Path(tmp) / "local" / "summary.csv")
+        out["kernel_time_total_s"] = sum(float(r["wall_time_s"]) for r in rows)
+    out["dask_overhead"] = out["dask_s"] / out["local_s"] - 1.0
+    return out
