@@ -41,3 +41,8 @@ jit = nb.njit(cache=True, error_model="numpy")
 #: for the few non-leaf functions of the hot loop: inlined into their caller by numba itself, so
 #: their array arguments cost no reference-count updates per call
 inline_jit = nb.njit(cache=True, error_model="numpy", inline="always")
+#: for the closed loop's right-hand side, called four times per step and too large for LLVM to
+#: inline: compiled without numba's reference counting, it no longer increments and decrements
+#: its three array arguments atomically on every call (16 % of case 1's time in perf). It must
+#: not allocate: numba refuses to compile an allocation without the runtime
+borrowing_jit = nb.njit(cache=True, error_model="numpy", _nrt=False)

@@ -13,7 +13,7 @@ import numpy as np
 
 from robtrack import layout as L  # noqa: N812
 from robtrack._controller_dispatch import control_law
-from robtrack._jit import jit
+from robtrack._jit import borrowing_jit
 from robtrack._observer_dispatch import observer_rhs, observer_sample, velocity_estimate
 from robtrack._state import state_offsets
 from robtrack.dynamics import (
@@ -47,7 +47,7 @@ class Plant(NamedTuple):
     model_data: np.ndarray = np.full(MODEL_AUX_SIZE, np.nan)
 
 
-@jit
+@borrowing_jit
 def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind, io_mode):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
@@ -135,7 +135,7 @@ def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind
     return ok
 
 
-@jit
+@borrowing_jit
 def control_sample(t, load_index, lay, par, w, x, period, sample, n, m, model, obs_kind,
                    ctrl_kind):  # fmt: skip
     """Sampled control at t = sample · ``period`` [s]: the torque the plant gets until the next
