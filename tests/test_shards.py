@@ -188,3 +188,25 @@ def test_a_sigkilled_sharded_sweep_resumes_to_the_whole_result_in_few_files(tmp_
     assert len({r["run_id"] for r in rows}) == runs
     assert f"reused {done}" in result.stdout + result.stderr
     assert files_under(out) < 300
+
+
+@pytest.mark.parametrize("layout", ["folders", "shards"])
+def test_a_result_from_other_robtrack_code_is_a_failure(tmp_path, monkeypatch, layout):
+    from robtrack import batch
+
+    real = batch.execute_run
+
+    def other_install(task):
+        row = real(task)
+        if task.run_id.endswith("seed001"):
+            row["summary"]["provenance"]["code_hash"] = "0123456789abcdef"
+        return row
+
+    monkeypatch.setattr(batch, "execute_run", other_install)
+    sweep, runs = sweep_of(tmp_path, seeds=2)
+    outcome = run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False,
+                        figures=False, layout=layout)  # fmt: skip
+    failed = [row for row in outcome.rows if row["status"] == "error"]
+    assert [row["run_id"] for row in failed] == [r.run_id for r in runs if r.seed == 1]
+    assert "ran robtrack code 0123456789abcdef" in failed[0]["error"]
+    assert "install the same robtrack on every worker" in failed[0]["error"]

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from robtrack import provenance
 from robtrack.io import atomic_path, write_text
 from robtrack.shards import SHARD_THRESHOLD, ShardRecord, ShardStore, shard_size
 from robtrack.sweep import RunSpec, SweepFile, build_run_scenario
@@ -130,6 +131,16 @@ def _curve(trace: Any, stride: int) -> np.ndarray:
     return np.column_stack([trace.time[::stride], np.linalg.norm(trace.e[::stride], axis=1)])
 
 
+def _refuse_other_code(row: dict[str, Any], expected: str) -> None:
+    """A result computed by other robtrack code (a cluster worker with another install) is
+    not this sweep's: it becomes a failure that says so, and ``--resume`` runs it again."""
+    ran = ((row.get("summary") or {}).get("provenance") or {}).get("code_hash")
+    if row["status"] in ("ok", "diverged") and ran != expected:
+        row.update(status="error", summary=None, summary_json=None, curve=None,
+                   error=f"the worker ran robtrack code {ran}, this sweep's is {expected}: "
+                   "install the same robtrack on every worker")  # fmt: skip
+
+
 def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
     path = run_dir / "summary.json"
     if not path.is_file():
@@ -143,6 +154,8 @@ def _finished_summary(run: RunSpec, run_dir: Path) -> dict[str, Any] | None:
         "diverged",
     ):
         return None
+    if (summary.get("provenance") or {}).get("code_hash") != provenance.code_hash():
+        return None  # written by a worker with other code
     return summary
 
 
@@ -355,7 +368,11 @@ def run_sweep(
     pending = pending[:stop_after] if stop_after is not None else pending
     bar = Progress(len(pending), progress)
 
+    expected_code = provenance.code_hash()
+
     def on_done(batch_rows: list[dict[str, Any]]) -> None:
+        for row in batch_rows:
+            _refuse_other_code(row, expected_code)
         if store is not None:
             for record in store.write(batch_rows, sweep.name):
                 records[record.run_id] = record
