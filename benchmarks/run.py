@@ -452,9 +452,13 @@ def main() -> None:
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in mc["per_run"].items()))  # fmt: skip
     d = results["dask"]
     if "skipped" not in d:
+        rc = d["running_cluster"]
         print(
             f"Dask: {d['runs']} runs of {d['t_final_s']:g} s: local pool {d['local_s']:.1f} s, "
-            f"Dask LocalCluster {d['dask_s']:.1f} s ({d['dask_overhead'] * 100:+.1f} %)"
+            f"--executor dask {d['dask_s']:.1f} s ({d['dask_overhead'] * 100:+.1f} %, with "
+            f"starting its LocalCluster); on a running cluster {rc['wall_s']:.1f} s, workers "
+            f"busy {rc['worker_busy_s']:.1f} s ({rc['idle_share'] * 100:.1f} % idle, "
+            f"{rc['tasks']} tasks); starting the cluster {rc['cluster_start_s']:.1f} s"
         )
     sh = results["shards_100k"]
     print(f"Shards: {sh['runs']} runs of {sh['t_final_s']:g} s, killed after "

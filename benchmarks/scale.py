@@ -191,5 +191,44 @@ def dask_vs_local(runs: int = 10_000, t_final: float = 1.0) -> dict:
                                         "--no-traces", *flags)  # fmt: skip
         rows = read_csv(Path(tmp) / "local" / "summary.csv")
         out["kernel_time_total_s"] = sum(float(r["wall_time_s"]) for r in rows)
+        out["running_cluster"] = _on_running_cluster(sweep, Path(tmp) / "running")
     out["dask_overhead"] = out["dask_s"] / out["local_s"] - 1.0
     return out
+
+
+def _on_running_cluster(sweep: Path, folder: Path) -> dict:
+    """The sweep on a LocalCluster started beforehand (as a cluster's is), with Dask's task
+    stream: how much of the sweep's time the workers spent computing, and what the scheduler
+    left idle between the tasks (batches)."""
+    from dask.distributed import Client, LocalCluster, get_task_stream
+
+    from robtrack.batch import run_sweep
+    from robtrack.sweep import load_sweep
+
+    start = time.perf_counter()
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None)  # fmt: skip
+    client = Client(cluster)
+    cluster_start = time.perf_counter() - start
+    try:
+        spec, runs = load_sweep(sweep)
+        begin = time.time()
+        with get_task_stream(client) as stream:
+            run_sweep(spec, runs, folder, workers=2, keep_traces=False, executor="dask",
+                      scheduler=cluster.scheduler_address, progress=False,
+                      figures=False)  # fmt: skip
+        wall = time.time() - begin
+        busy: dict[str, float] = {}
+        for task in stream.data:
+            for part in task["startstops"]:
+                busy[task["worker"]] = busy.get(task["worker"], 0.0) + part["stop"] - part["start"]
+        # from the first task's start to the last one's end: the time the scheduler hands out
+        span = max(p["stop"] for t in stream.data for p in t["startstops"]) - min(
+            p["start"] for t in stream.data for p in t["startstops"])  # fmt: skip
+    finally:
+        client.close()
+        cluster.close()
+    computing = statistics.fmean(busy.values())
+    return {"cluster_start_s": cluster_start, "wall_s": wall, "tasks": len(stream.data),
+            "tasks_span_s": span, "worker_busy_s": computing,
+            "idle_share": 1.0 - computing / span}  # fmt: skip
