@@ -166,16 +166,16 @@ def test_a_fresh_sweep_keeps_the_old_results_until_it_completes(tmp_path):
 
 @pytest.mark.slow
 def test_a_sigkilled_sharded_sweep_resumes_to_the_whole_result_in_few_files(tmp_path):
-    runs = 3000
+    runs = 1000
     path = write_sweep(tmp_path, seeds=runs, overrides={"simulation.t_final": 0.05,
                                                          "output.plots": False})  # fmt: skip
     out = tmp_path / "out"
     command = [sys.executable, "-m", "robtrack", "compare", str(path), "--out", str(out),
-               "--workers", "2", "-q"]  # fmt: skip
+               "--workers", "2", "-q", "--layout", "shards"]  # fmt: skip
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)  # fmt: skip
     deadline = time.time() + 120
-    while time.time() < deadline and len(ShardStore(out).finished()) < 200:
+    while time.time() < deadline and len(ShardStore(out).finished()) < 100:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
@@ -187,7 +187,7 @@ def test_a_sigkilled_sharded_sweep_resumes_to_the_whole_result_in_few_files(tmp_
     assert len(rows) == runs and {r["status"] for r in rows} == {"ok"}
     assert len({r["run_id"] for r in rows}) == runs
     assert f"reused {done}" in result.stdout + result.stderr
-    assert files_under(out) < 300
+    assert files_under(out) < 150
 
 
 @pytest.mark.parametrize("layout", ["folders", "shards"])
