@@ -48,7 +48,7 @@ def control_law(kind, lay, par, w, t, n, m, model, load_index, x, dx):
     CONTROL_LAW[kind](lay, par, w, t, n, m, model, load_index, x, dx)
 
 
-@overload(control_law, prefer_literal=True, inline="always")
+@overload(control_law, prefer_literal=True, jit_options={"_nrt": False})
 def _control_law_overload(kind, lay, par, w, t, n, m, model, load_index, x, dx):
     if isinstance(kind, types.IntegerLiteral):
         if kind.literal_value not in CONTROL_LAW:

@@ -46,6 +46,10 @@ class Function(NamedTuple):
     fallback: str | None = None
     #: inlined into its caller by numba (so n and m stay compile-time constants in its loops)
     inline: bool = False
+    #: the literal overload compiled as a function of its own, without numba's reference
+    #: counting, and called; otherwise it is inlined into the caller, which types its body a
+    #: second time there (a control law: 19 → 12 s of case 1's first compile, 3 % slower)
+    called: bool = False
 
 
 #: the model interface's compiled functions
@@ -81,7 +85,8 @@ OBSERVER_FUNCTIONS = (
 )  # fmt: skip
 CONTROLLER_FUNCTIONS = (
     Function("control_law", "lay, par, w, t, n, m, model, load_index, x, dx",
-             "τ [N·m] into the scratch's TAU and the law's state derivative into w[dx]", "*"),
+             "τ [N·m] into the scratch's TAU and the law's state derivative into w[dx]", "*",
+             called=True),
 )  # fmt: skip
 
 
@@ -106,6 +111,7 @@ def literal_dispatch_lines(
     it, a typing error. An unregistered id raises instead of running another entry's code.
     """
     name, arguments = function.name, function.arguments
+    how = 'jit_options={"_nrt": False}' if function.called else 'inline="always"'
     table = name.upper()
     unknown = f'UNKNOWN_ID.format("{what}")'
     lines = ["", "", f"#: {name}'s implementation for each id", f"{table} = {{",
@@ -126,7 +132,7 @@ def literal_dispatch_lines(
               f"    if {kind_name} not in {table}:",
               f"        raise ValueError({unknown})",
               f"    {table}[{kind_name}]({arguments})",
-              "", "", f'@overload({name}, prefer_literal=True, inline="always")',
+              "", "", f"@overload({name}, prefer_literal=True, {how})",
               f"def _{name}_overload({kind_name}, {arguments}):",
               f"    if isinstance({kind_name}, types.IntegerLiteral):",
               f"        if {kind_name}.literal_value not in {table}:",
@@ -255,8 +261,9 @@ def controller_dispatch_source() -> str:
     """The text of :mod:`robtrack._controller_dispatch`.
 
     The law is chosen when the kernel is compiled, not at run time: an ``if``/``elif`` dispatch
-    typed every registered law into every variant (twice the compile time) and a non-inlined
-    one ran 10 % slower.
+    typed every registered law into every variant (twice the compile time). The chosen law is
+    compiled as a function of its own, without reference counting, and called (see
+    :attr:`Function.called`).
     """
     from robtrack.controllers import CONTROLLERS
 
