@@ -111,7 +111,7 @@ def run_scenario(
 
             if not is_compiled_on_disk(kernel_variant(system)):
                 message = (
-                    "compiling the simulation kernel for this model and controller (once, 15–30 s)"
+                    "compiling the simulation kernel for this model and controller (once, 10–30 s)"
                 )
                 print(f"robtrack: {message}...", file=sys.stderr, flush=True)
         result, summary = simulate_summarized(scenario, system, overrides, command, extra)
