@@ -158,9 +158,13 @@ def test_a_fresh_sweep_keeps_the_old_results_until_it_completes(tmp_path):
               layout="shards")  # fmt: skip
     assert before <= set((out / SHARD_DIR).glob("*.h5"))  # nothing old deleted yet
     # and a resume after that continues the fresh sweep, not the old one
+    # a resume that does not complete keeps them too
+    partly = run_sweep(sweep, runs, out, workers=1, resume=True, stop_after=1, progress=False,
+                       figures=False, layout="shards")  # fmt: skip
+    assert partly.interrupted and before <= set((out / SHARD_DIR).glob("*.h5"))
     resumed = run_sweep(sweep, runs, out, workers=1, resume=True, progress=False, figures=False,
                         layout="shards")  # fmt: skip
-    assert (resumed.executed, resumed.reused) == (3, 1)
+    assert (resumed.executed, resumed.reused) == (2, 2)
     assert not before & set((out / SHARD_DIR).glob("*.h5"))
 
 

@@ -37,8 +37,8 @@ from robtrack.io import atomic_path
 SHARD_THRESHOLD = 2000
 #: at most this many shards per invocation (so a 100,000-run sweep leaves a few hundred files)
 MAX_SHARDS = 250
-#: and at most this many runs per shard (so an interruption loses little)
-MAX_SHARD_RUNS = 1000
+#: a shard's runs where MAX_SHARDS does not ask for more: a batch a worker finishes in seconds
+BATCH_RUNS = 200
 SHARD_DIR = "shards"
 MANIFEST = "manifest.jsonl"
 FORMAT = "robtrack-shard/1"
@@ -57,11 +57,11 @@ class ShardRecord:
 
 
 def shard_size(pending: int, workers: int) -> int:
-    """Runs per shard: at most :data:`MAX_SHARDS` shards, at most :data:`MAX_SHARD_RUNS` runs
-    each, and a few shards per worker so that the work stays balanced."""
+    """Runs per shard: at most :data:`MAX_SHARDS` shards, otherwise at most :data:`BATCH_RUNS`
+    runs each and a few shards per worker so that the work stays balanced."""
     balanced = -(-pending // (4 * max(1, workers)))
     fewest = -(-pending // MAX_SHARDS)
-    return max(1, fewest, min(balanced, 200, MAX_SHARD_RUNS))
+    return max(1, fewest, min(balanced, BATCH_RUNS))
 
 
 def file_sha256(path: Path) -> str:
@@ -85,10 +85,11 @@ class ShardStore:
     # -- writing -----------------------------------------------------------------------------
     def start(self, resume: bool) -> None:
         """Begin an invocation: without ``resume`` a fresh generation (older shards stay until
-        this one completes); with it, shards the manifest never listed are removed."""
+        this one completes); with it, shards the manifest never listed are removed (those of an
+        older generation stay until the current one completes)."""
         self.folder.mkdir(parents=True, exist_ok=True)
         if resume:
-            listed = {entry["shard"] for entry in self._entries()}
+            listed = {entry["shard"] for entry in self._entries(every_generation=True)}
             for path in self._shard_files():
                 if path.name not in listed:
                     path.unlink(missing_ok=True)
@@ -150,8 +151,9 @@ class ShardStore:
             return []
         return [p for p in self.folder.iterdir() if _SHARD_NAME.match(p.name)]
 
-    def _entries(self) -> list[dict[str, Any]]:
-        """The manifest's shard entries after its last fresh start (cut lines skipped)."""
+    def _entries(self, every_generation: bool = False) -> list[dict[str, Any]]:
+        """The manifest's shard entries after its last fresh start, or all of them (cut lines
+        skipped)."""
         entries: list[dict[str, Any]] = []
         if not self.manifest.is_file():
             return entries
@@ -164,7 +166,7 @@ class ShardStore:
                 if not isinstance(entry, dict):
                     continue
                 if "fresh" in entry:
-                    entries = []
+                    entries = entries if every_generation else []
                 elif isinstance(entry.get("shard"), str) and isinstance(entry.get("runs"), list):
                     entries.append(entry)
         return entries
@@ -183,8 +185,8 @@ class ShardStore:
                 records[run_id] = ShardRecord(run_id, run_hash, status, entry["shard"], index)
         return records
 
-    def summaries(self, records: Sequence[ShardRecord]) -> Iterator[tuple[ShardRecord, dict]]:
-        """(record, summary) for each record, reading each shard once."""
+    def _by_shard(self, records: Sequence[ShardRecord]) -> Iterator[tuple[Any, list]]:
+        """(open shard file, its records) for the shards the records are in, each opened once."""
         import h5py
 
         by_shard: dict[str, list[ShardRecord]] = {}
@@ -192,21 +194,20 @@ class ShardStore:
             by_shard.setdefault(record.shard, []).append(record)
         for shard, group in by_shard.items():
             with h5py.File(self.folder / shard, "r") as f:
-                texts = f["summary"].asstr()[...]
+                yield f, group
+
+    def summaries(self, records: Sequence[ShardRecord]) -> Iterator[tuple[ShardRecord, dict]]:
+        """(record, summary) for each record."""
+        for f, group in self._by_shard(records):
+            texts = f["summary"].asstr()[...]
             for record in group:
                 yield record, json.loads(texts[record.index])
 
     def curves(self, records: Sequence[ShardRecord]) -> Iterator[tuple[ShardRecord, np.ndarray]]:
         """(record, curve of (time, ‖e‖) rows) for each record that has one."""
-        import h5py
-
-        by_shard: dict[str, list[ShardRecord]] = {}
-        for record in records:
-            by_shard.setdefault(record.shard, []).append(record)
-        for shard, group in by_shard.items():
-            with h5py.File(self.folder / shard, "r") as f:
-                offsets, curve = f["curve_offsets"][...], f["curve"][...]
-                for record in group:
-                    start, end = offsets[record.index], offsets[record.index + 1]
-                    if end > start:
-                        yield record, curve[start:end]
+        for f, group in self._by_shard(records):
+            offsets, curve = f["curve_offsets"][...], f["curve"][...]
+            for record in group:
+                start, end = offsets[record.index], offsets[record.index + 1]
+                if end > start:
+                    yield record, curve[start:end]
