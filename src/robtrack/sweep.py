@@ -227,7 +227,6 @@ def expand_sweep(sweep: SweepFile, folder: str | Path, where: str) -> list[RunSp
     if not base_path.is_file():
         raise InputError(f"{where}: base: scenario file not found: {sweep.base}")
     base = read_yaml(base_path)
-    base.setdefault("name", base_path.stem)
     variants = sweep.variants or {"base": {}}
     grid_paths = list(sweep.grid)
     seeds = sweep.seed_list
