@@ -6,6 +6,7 @@ whatever machine runs it; medians over repetitions. Long horizons live here, not
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -254,17 +255,28 @@ def serial_chains() -> dict:
     """The 6-joint PUMA and 7-joint Panda closed loops (Theorem 1, observer): robtrack's kernel,
     the same loop with pinocchio from Python (benchmarks/chain_loop.py) side by side, and the
     first compile of the n-joint kernel variants with an empty cache."""
+    from chain_evaluations import per_evaluation_us
     from chain_loop import PinocchioLoop
+    from robtrack import chain_code
 
     out: dict = {}
     for name in ("puma560", "panda"):
         config = ROOT / "configs" / f"{name}.yaml"
         sc = robtrack.load_scenario(config)
-        robtrack.simulate(sc)
-        walls = [robtrack.simulate(sc).wall_time_s for _ in range(3)]
-        wall = statistics.median(walls)
+        walls: dict[str, list[float]] = {"c": [], "numba": []}
+        for code in ("c", "numba"):  # compile both before timing
+            with _environment(chain_code.ENVIRONMENT, code):
+                robtrack.simulate(sc)
+        for _ in range(3):  # the generated C and the generic model alternating
+            for code in walls:
+                with _environment(chain_code.ENVIRONMENT, code):
+                    walls[code].append(robtrack.simulate(sc).wall_time_s)
+        wall, generic = statistics.median(walls["c"]), statistics.median(walls["numba"])
         out[name] = {"steps": sc.simulation.n_steps, "wall_s": wall,
-                     "steps_per_s": sc.simulation.n_steps / wall}  # fmt: skip
+                     "steps_per_s": sc.simulation.n_steps / wall,
+                     "generic_steps_per_s": sc.simulation.n_steps / generic,
+                     "speedup_vs_generic": generic / wall,
+                     "evaluation_us": per_evaluation_us(sc.robot.chain)}  # fmt: skip
     horizon = CHAIN_COMPARE_HORIZON
     sc = robtrack.load_scenario(ROOT / "configs" / "puma560.yaml",
                                 [f"simulation.t_final={horizon}"])  # fmt: skip
@@ -287,6 +299,20 @@ def serial_chains() -> dict:
                        env={**os.environ, "ROBTRACK_CACHE_DIR": cache})  # fmt: skip
         out["first_run_compiling_s"] = time.perf_counter() - start
     return out
+
+
+@contextlib.contextmanager
+def _environment(name: str, value: str):
+    """The environment variable ``name`` set to ``value`` for a while."""
+    saved = os.environ.get(name)
+    os.environ[name] = value
+    try:
+        yield
+    finally:
+        if saved is None:
+            del os.environ[name]
+        else:
+            os.environ[name] = saved
 
 
 def cli_time_python(code: str) -> float:
@@ -414,8 +440,10 @@ def main() -> None:
     pin_loop = c["pinocchio_python_loop"]
     print(
         "\nSerial chains (Theorem 1, observer): PUMA 560 "
-        f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s, "
-        f"Panda {c['panda']['steps_per_s'] / 1e3:.0f} k steps/s; the PUMA loop with "
+        f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s "
+        f"(generic model {c['puma560']['generic_steps_per_s'] / 1e3:.0f} k), "
+        f"Panda {c['panda']['steps_per_s'] / 1e3:.0f} k steps/s "
+        f"(generic {c['panda']['generic_steps_per_s'] / 1e3:.0f} k); the PUMA loop with "
         f"pinocchio from Python {pin_loop['steps_per_s']:.0f} steps/s "
         f"(robtrack {pin_loop['robtrack_speedup']:.0f}x, max |e - e_pin| = "
         f"{pin_loop['max_dev_rad']:.1e} rad over {pin_loop['horizon_s']:g} s); first PUMA run "

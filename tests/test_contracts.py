@@ -16,8 +16,8 @@ from hypothesis import strategies as st
 from tests.conftest import CHEN_LOADS, TABLE1, chen1994_numpy, planar2_numpy
 from tests.test_controllers import reference_law
 
+from robtrack import chain_code, dynamics
 from robtrack import controllers as ctl
-from robtrack import dynamics
 from robtrack.errors import InputError
 from robtrack.lmi import PAPER_P
 from robtrack.models import MODELS, parameter_table
@@ -100,7 +100,10 @@ def test_model_contract(name, data):
     k = data.draw(st.integers(0, len(loads) - 1))
     load = loads[k]
     n = chain.n if spec.described else spec.joints(load)
-    md = None if chain is None else chain.model_data()
+    md = None
+    if chain is not None:  # either code of a serial chain: the generic model or generated C
+        generated = data.draw(st.booleans(), label="generated C")
+        md = chain.model_data(chain_code.addresses(chain) if generated else None)
     q, dq, ddq = (np.array(data.draw(st.lists(state, min_size=n, max_size=n))) for _ in range(3))
     theta, alpha = parameter_table(name, loads, chain)
     theta, alpha = theta[k], alpha[k]

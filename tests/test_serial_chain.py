@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from tests.conftest import TABLE1
 
-from robtrack import dynamics
+from robtrack import chain_code, dynamics
 from robtrack.chain import (
     Payload,
     chain_from_dh,
@@ -84,15 +84,16 @@ def pinocchio_reference(chain, theta, q, dq, ddq):
 vector = st.floats(-2.5, 2.5, allow_nan=False)
 
 
+@pytest.mark.parametrize("code", ["generic", "generated C"])
 @pytest.mark.parametrize("name", sorted(CHAINS))
 @settings(max_examples=25, deadline=None)
 @given(data=st.data())
-def test_the_compiled_chain_agrees_with_pinocchio(name, data):
+def test_the_compiled_chain_agrees_with_pinocchio(name, code, data):
     chain = CHAINS[name]
     n = chain.n
     q, dq, ddq = (np.array(data.draw(st.lists(vector, min_size=n, max_size=n))) for _ in range(3))
     theta = chain.theta(FLANGE_LOAD if data.draw(st.booleans()) else None)
-    md = chain.model_data()
+    md = chain.model_data(chain_code.load(chain).addresses if code == "generated C" else None)
     M_ref, C_ref, G_ref, tau_ref, Y_ref = pinocchio_reference(chain, theta, q, dq, ddq)
     scale = max(1.0, np.abs(tau_ref).max(), np.abs(M_ref).max())
     M = dynamics.mass_matrix(CHAIN_ID, q, theta, md)
@@ -109,6 +110,11 @@ def test_the_compiled_chain_agrees_with_pinocchio(name, data):
     np.testing.assert_allclose(Y[:, :, :10].reshape(n, 10 * n), Y_ref, atol=1e-10 * scale)
     np.testing.assert_allclose(Y[:, :, 10], np.diag(ddq))  # the armature's columns
     np.testing.assert_allclose(W[:, : chain.n_theta] @ theta, tau_ref, atol=1e-10 * scale)
+    # the adaptive laws' products Wᵀ y and W Wᵀ y (the generated code computes them apart)
+    y = np.array(data.draw(st.lists(vector, min_size=n, max_size=n)))
+    g, u = dynamics.regressor_products(CHAIN_ID, q, dq, ddq, y, chain.n_theta, md)
+    np.testing.assert_allclose(g, W.T @ y, atol=1e-10 * scale)
+    np.testing.assert_allclose(u, W @ (W.T @ y), atol=1e-10 * scale**2)
 
 
 def dh_matrix(theta, d, a, alpha, convention):

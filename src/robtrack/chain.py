@@ -137,13 +137,19 @@ class Chain:
             energy -= float(self.gravity @ (mass * position + rotation @ first_moment))
         return energy
 
-    def model_data(self) -> np.ndarray:
+    def model_data(self, code: Sequence[int] | None = None) -> np.ndarray:
         """The compiled model's ``aux`` at the start of a run: the q its kinematics were
-        computed at (NaN: none), each joint's constants, gravity, then room to work (zeros)."""
-        from robtrack.models.serial_chain import aux_size
+        computed at (NaN: none), each joint's constants, gravity, room to work (zeros), then the
+        addresses of the chain's generated functions in this process (``code``, from
+        :func:`robtrack.chain_code.addresses`; None: zeros, the generic model runs)."""
+        from robtrack.models.serial_chain import aux_size, code_start
 
         data = np.zeros(aux_size(self.n))
         data[: self.n] = np.nan
+        start = code_start(self.n)
+        if code is not None:
+            data[start : start + 4] = code
+        data[start + 4 : start + 4 + self.n] = np.nan  # no trigonometry cached yet
         at = self.n
         for joint in self.joints:
             data[at : at + 9] = joint.rotation.ravel()

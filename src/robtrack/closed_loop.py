@@ -7,7 +7,7 @@ switched model (4), M_σ(q) q̈ + C_σ(q, q̇) q̇ + G_σ(q) + F_σ(q̇) = τ + 
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -45,6 +45,9 @@ class Plant(NamedTuple):
     alpha: np.ndarray  # (N, 3n)
     #: the model's scratch at the start of a run (a chain's kinematics; NaN: nothing cached)
     model_data: np.ndarray = np.full(MODEL_AUX_SIZE, np.nan)
+    #: a serial chain's description (robtrack.chain.Chain), whose generated code a run packed
+    #: in this process calls (robtrack.chain_code); None for the hand-written models
+    chain: Any = None
 
 
 @borrowing_jit

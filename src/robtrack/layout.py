@@ -142,8 +142,13 @@ def pack(
     # Nothing is cached yet: NaN equals no time or angle, and no load row is -1.
     work[scratch.SIGNAL_TIME] = work[scratch.BOUNDARY_TIME] = np.nan
     work[scratch.LOAD_ROW] = -1.0
+    model_data = plant.model_data
+    if plant.chain is not None:  # the generated code's addresses are this process's
+        from robtrack.chain_code import addresses
+
+        model_data = plant.chain.model_data(addresses(plant.chain))
     room = scratch.END - scratch.MODEL_AUX
-    if plant.model_data.size > room:  # pragma: no cover - a model's bug, caught by the contracts
-        raise ValueError(f"model data of {plant.model_data.size} doubles, room for {room}")
-    work[scratch.MODEL_AUX : scratch.MODEL_AUX + plant.model_data.size] = plant.model_data
+    if model_data.size > room:  # pragma: no cover - a model's bug, caught by the contracts
+        raise ValueError(f"model data of {model_data.size} doubles, room for {room}")
+    work[scratch.MODEL_AUX : scratch.MODEL_AUX + model_data.size] = model_data
     return lay, packer.array(), work

@@ -87,9 +87,13 @@ def host_facts() -> dict[str, str]:
     return facts
 
 
-def run_provenance(overrides: Sequence[str] = (), command: Sequence[str] | None = None) -> dict:
+def run_provenance(
+    overrides: Sequence[str] = (), command: Sequence[str] | None = None,
+    model_code: str | None = None,
+) -> dict:  # fmt: skip
     """What produced a run: the overrides applied to its scenario file, the command line, the
-    version and code hashes, the git commit (from a checkout), the time and the host's facts."""
+    version and code hashes, the git commit (from a checkout), the time and the host's facts;
+    for a serial chain also which code computed its dynamics (``model_code``)."""
     from datetime import UTC, datetime
 
     from robtrack import __version__
@@ -103,4 +107,5 @@ def run_provenance(overrides: Sequence[str] = (), command: Sequence[str] | None 
         **git_state(),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "host": host_facts(),
+        **({} if model_code is None else {"model_code": model_code}),
     }

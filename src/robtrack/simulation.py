@@ -211,7 +211,7 @@ def build_plant(scenario: Scenario) -> Plant:
         loads = [{"payload": payload, "alpha": load.alpha}
                  for payload, load in zip(robot.payloads(), robot.loads, strict=True)]  # fmt: skip
         theta, alpha = parameter_table(robot.model, loads, chain)
-        return Plant(spec.model_id, theta.shape[1], theta, alpha, chain.model_data())
+        return Plant(spec.model_id, theta.shape[1], theta, alpha, chain.model_data(), chain)
     loads = [{**(load.model_extra or {}), "alpha": load.alpha} for load in robot.loads]
     theta, alpha = parameter_table(robot.model, loads)
     return Plant(spec.model_id, theta.shape[1], theta, alpha)
@@ -325,6 +325,15 @@ def controller_states(
     return (np.column_stack(columns) if columns else None), labels
 
 
+def _model_code(plant: Plant) -> str | None:
+    """What computes a serial chain's dynamics (robtrack.chain_code.describe); None otherwise."""
+    if plant.chain is None:
+        return None
+    from robtrack.chain_code import describe
+
+    return describe(plant.chain)
+
+
 def simulate(
     scenario: Scenario, system: System | None = None, scenario_yaml: bool = True
 ) -> SimulationResult:
@@ -396,7 +405,7 @@ def simulate(
         non_realizable=non_realizable_labels(scenario),
         notes=run_notes(scenario, system.p_check),
         diverged=diverged,
-        provenance=run_provenance(),
+        provenance=run_provenance(model_code=_model_code(system.plant)),
         controller_state=own,
         controller_state_names=labels,
     )

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 
+from robtrack._ccall import call3, call4, call6
 from robtrack._jit import jit
 from robtrack.models._shared import sign
 
@@ -40,14 +41,23 @@ _KINEMATICS = 12  # per joint: R (9), p (3)
 _WORK = 18  # per joint: velocity (6), acceleration (6), force (6)
 _V, _A, _F = 0, 6, 12
 _VECTORS = 4  # n-vectors: a rate, the torques, a second rate, a third rate
-#: aux doubles per joint and fixed (see :func:`aux_size`): gravity, the base's motion, a 6-vector
-AUX_PER_JOINT = 1 + CONSTANTS_PER_JOINT + _KINEMATICS + _WORK + _VECTORS
-AUX_FIXED = 3 + 12 + 6
+_TRIG = 3  # per joint, for generated code: the q its trigonometry is of, sin q and cos q
+#: the generated functions' addresses in aux (robtrack.chain_code.FUNCTIONS; 0: none)
+CODE_INERTIA, CODE_GRAVITY, CODE_BIAS_SUBTRACT, CODE_PROJECTION = range(4)
+#: aux doubles per joint and fixed (see :func:`aux_size`): gravity, the base's motion, a 6-vector,
+#: the generated code's addresses
+AUX_PER_JOINT = 1 + CONSTANTS_PER_JOINT + _KINEMATICS + _WORK + _VECTORS + _TRIG
+AUX_FIXED = 3 + 12 + 6 + 4
 
 
 def aux_size(n: int) -> int:
     """Doubles of ``aux`` the chain uses for n joints."""
     return AUX_PER_JOINT * n + AUX_FIXED
+
+
+def code_start(n: int) -> int:
+    """Where the generated code's part of aux starts (:func:`code_offsets`): its last doubles."""
+    return aux_size(n) - 4 - _TRIG * n
 
 
 @jit
@@ -67,6 +77,48 @@ def _vectors(aux, n):
     _, _, _, _, base = _offsets(aux, n)
     rate = base + 12 + 6
     return rate, rate + n, rate + 2 * n, rate + 3 * n
+
+
+@jit
+def code_offsets(aux, n):
+    """Offsets in aux of the generated code's addresses (4), the q its trigonometry was
+    computed at (n; NaN: none) and the trigonometry (2n: sin q_j, cos q_j, or q_j, 0)."""
+    _, _, _, last = _vectors(aux, n)
+    addresses = last + n
+    return addresses, addresses + 4, addresses + 4 + n
+
+
+@jit
+def _code(w, n, aux, function):
+    """The address of the generated ``function`` (0.0: none; NaN in a hand-written model's
+    scratch fails the test too)."""
+    addresses, _, _ = code_offsets(aux, n)
+    address = w[addresses + function]
+    return address if address > 0.0 else 0.0
+
+
+@jit
+def _trigonometry(w, q, n, aux):
+    """The offset of [sin q_j, cos q_j] (revolute) or [q_j, 0] (prismatic) per joint, the
+    generated code's view of q, recomputed only when q changes."""
+    constants = aux + n
+    _, cached, trig = code_offsets(aux, n)
+    same = True
+    for j in range(n):
+        if w[cached + j] != w[q + j]:
+            same = False
+    if same:
+        return trig
+    for j in range(n):
+        qj = w[q + j]
+        w[cached + j] = qj
+        if w[constants + CONSTANTS_PER_JOINT * j + 15] == 0.0:
+            w[trig + 2 * j] = math.sin(qj)
+            w[trig + 2 * j + 1] = math.cos(qj)
+        else:
+            w[trig + 2 * j] = qj
+            w[trig + 2 * j + 1] = 0.0
+    return trig
 
 
 @jit
@@ -333,6 +385,10 @@ def inertia(w, q, theta, out, n, aux):
     """M(q) into w[out : out + n²] by the composite-rigid-body algorithm: body j's composite
     inertia I^c_j (it and every body after it, as one rigid body) gives M_jj = S_jᵀ I^c_j S_j,
     and the force I^c_j S_j carried towards the base gives M_ij = S_iᵀ X* (I^c_j S_j), i < j."""
+    address = _code(w, n, aux, CODE_INERTIA)
+    if address != 0.0:
+        call3(address, w, _trigonometry(w, q, n, aux), theta, out)
+        return
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
     force = base + 12
@@ -381,6 +437,10 @@ def gravity(w, q, theta, out, n, aux):
     """G(q) into w[out : out + n], from the composite first moments: the bodies from j on weigh
     as one of mass m^c_j with first moment h^c_j (in B_j), so joint j carries
     S_jᵀ [h^c_j × (−g_j); −m^c_j g_j], g_j gravity in B_j."""
+    address = _code(w, n, aux, CODE_GRAVITY)
+    if address != 0.0:
+        call3(address, w, _trigonometry(w, q, n, aux), theta, out)
+        return
     constants, gravity_at, kinematics, work, _ = _offsets(aux, n)
     _kinematics(w, q, n, aux)
     # gravity in every body frame, from the base outwards: g_j = R_jᵀ g_{j−1}
@@ -420,6 +480,10 @@ def gravity(w, q, theta, out, n, aux):
 def coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux):
     """w[rhs : rhs + n] −= C(q, q̇) q̇, by one Newton–Euler pass (q̈ = 0, no gravity); ``cor``
     is not used."""
+    address = _code(w, n, aux, CODE_BIAS_SUBTRACT)
+    if address != 0.0:
+        call4(address, w, _trigonometry(w, q, n, aux), dq, theta, rhs)
+        return
     rate, torque, _, _ = _vectors(aux, n)
     for i in range(n):
         w[rate + i] = 0.0
@@ -522,6 +586,12 @@ def regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
     built outwards as λ_j = X_j λ_{j−1} + y_j S_j; Y g is Newton–Euler with g's rigid-body part
     as the parameters (one forward pass serves both). Friction: g_α = f(q̇)ᵀ y, u += f(q̇) g_α.
     """
+    address = _code(w, n, aux, CODE_PROJECTION)
+    if address != 0.0:
+        _friction_projection(w, dq, y, g, u, n, m, False)
+        call6(address, w, _trigonometry(w, q, n, aux), dq, ddq, y, g, u)
+        _friction_projection(w, dq, y, g, u, n, m, True)
+        return
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
     _forward(w, dq, ddq, n, aux, True, True, 0)
@@ -545,18 +615,26 @@ def regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
         out = g + PARAMETERS_PER_JOINT * j
         _block(w, lam, v, f, out)
         w[out + 10] = w[y + j] * w[ddq + j]
-    for j in range(n):  # f(q̇)ᵀ y: joint j's row of f is sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|]
-        rate = w[dq + j]
-        k = g + m + 3 * j
-        w[k] = w[y + j] * sign(rate)
-        w[k + 1] = -w[k] * math.sqrt(abs(rate))
-        w[k + 2] = w[k] * abs(rate)
+    _friction_projection(w, dq, y, g, u, n, m, False)
     _body_forces(w, g, n, aux, True, 0)
     _backward(w, ddq, g, n, aux)
     _, torque, _, _ = _vectors(aux, n)
-    for j in range(n):  # u = Y g_θ + f(q̇) g_α
+    for j in range(n):
+        w[u + j] = w[torque + j]
+    _friction_projection(w, dq, y, g, u, n, m, True)
+
+
+@jit
+def _friction_projection(w, dq, y, g, u, n, m, add):
+    """The friction part of :func:`regressor_projection`: g_α = f(q̇)ᵀ y (joint j's row of f is
+    sgn(q̇_j) [1, −|q̇_j|^½, |q̇_j|]) without ``add``; with it, u += f(q̇) g_α."""
+    for j in range(n):
         rate = w[dq + j]
         k = g + m + 3 * j
-        w[u + j] = w[torque + j] + sign(rate) * (
-            w[k] - math.sqrt(abs(rate)) * w[k + 1] + abs(rate) * w[k + 2]
-        )
+        if add:
+            w[u + j] += sign(rate) * (w[k] - math.sqrt(abs(rate)) * w[k + 1]
+                                      + abs(rate) * w[k + 2])  # fmt: skip
+        else:
+            w[k] = w[y + j] * sign(rate)
+            w[k + 1] = -w[k] * math.sqrt(abs(rate))
+            w[k + 2] = w[k] * abs(rate)
