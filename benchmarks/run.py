@@ -267,15 +267,19 @@ def serial_chains() -> dict:
         for code in ("c", "numba"):  # compile both before timing
             with _environment(chain_code.ENVIRONMENT, code):
                 robtrack.simulate(sc)
+        errors = {}
         for _ in range(3):  # the generated C and the generic model alternating
             for code in walls:
                 with _environment(chain_code.ENVIRONMENT, code):
-                    walls[code].append(robtrack.simulate(sc).wall_time_s)
+                    result = robtrack.simulate(sc)
+                walls[code].append(result.wall_time_s)
+                errors[code] = result.trace.e
         wall, generic = statistics.median(walls["c"]), statistics.median(walls["numba"])
         out[name] = {"steps": sc.simulation.n_steps, "wall_s": wall,
                      "steps_per_s": sc.simulation.n_steps / wall,
                      "generic_steps_per_s": sc.simulation.n_steps / generic,
                      "speedup_vs_generic": generic / wall,
+                     "max_dev_vs_generic_rad": float(np.abs(errors["c"] - errors["numba"]).max()),
                      "evaluation_us": per_evaluation_us(sc.robot.chain)}  # fmt: skip
     horizon = CHAIN_COMPARE_HORIZON
     sc = robtrack.load_scenario(ROOT / "configs" / "puma560.yaml",

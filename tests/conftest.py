@@ -103,3 +103,27 @@ def chen1994_numpy(q, dq, load):
     C = a * s * np.array([[0.0, dq[1]], [-dq[0], 0.0]])
     G = np.array([-(m1 + m2) * l1 * g * np.sin(q[0]), -m2 * l2 * g * np.sin(q[1])])
     return M, C, G
+
+
+def free_motion_energies(model_id, theta, q, dq, energy, h, steps, model_data=None):
+    """The energy (``energy(q, q̇)``) along a free motion M q̈ + C q̇ + G = 0 of a model from
+    (q, q̇), integrated by RK4 in Python over the model's own M, C q̇ and G (a kernel variant of
+    its own would cost seconds of compiling), and the final q̇."""
+    from robtrack import dynamics
+
+    def acceleration(q, dq):
+        rhs = -dynamics.velocity_torque(model_id, q, dq, theta, model_data)
+        rhs -= dynamics.gravity_vector(model_id, q, theta, model_data)
+        return dynamics.solve_spd_system(dynamics.mass_matrix(model_id, q, theta, model_data), rhs)
+
+    q, dq = np.asarray(q, dtype=float), np.asarray(dq, dtype=float)
+    energies = [energy(q, dq)]
+    for _ in range(steps):
+        k1q, k1v = dq, acceleration(q, dq)
+        k2q, k2v = dq + h / 2 * k1v, acceleration(q + h / 2 * k1q, dq + h / 2 * k1v)
+        k3q, k3v = dq + h / 2 * k2v, acceleration(q + h / 2 * k2q, dq + h / 2 * k2v)
+        k4q, k4v = dq + h * k3v, acceleration(q + h * k3q, dq + h * k3v)
+        q = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        dq = dq + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        energies.append(energy(q, dq))
+    return np.array(energies), dq

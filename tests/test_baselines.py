@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from tests.conftest import CHEN_LOADS, CONFIGS, TABLE1, chen1994_numpy, planar2_numpy
+from tests.conftest import (
+    CHEN_LOADS,
+    CONFIGS,
+    TABLE1,
+    chen1994_numpy,
+    free_motion_energies,
+    planar2_numpy,
+)
 from tests.test_cli import robtrack
 
 from robtrack import controllers as ctl
@@ -107,30 +114,18 @@ def test_chen1994_model_identities(q, dq, ddq, k):
 
 
 def test_chen1994_energy_with_gravity_is_conserved():
-    tree = read_yaml(CONFIGS / "chen1994.yaml")
-    tree.update(
-        {
-            # near the stable equilibrium q = [π, π] (V = … cos q), so the swing stays gentle
-            "initial": {"q": [np.pi - 0.4, np.pi + 0.3], "dq": [0.5, -0.5]},
-            "trajectory": {"joints": [{"constant": 0.0}, {"constant": 0.0}]},
-            "disturbance": [],
-            "switching": {"type": "none"},
-            "controller": {"type": "pd", "kp": [0, 0], "kv": [0, 0]},  # τ = M0 q̈_d = 0
-            "simulation": {"t_final": 3.0, "dt": 2e-4, "record_dt": 1e-2, "error_bound": 10.0},
-        }
-    )
-    tr = simulate(scenario_from_dict(tree)).trace
     m1, m2, l1, l2, g = 1.0, 10.0, 1.0, 1.0, 9.8
-    kinetic = np.array(
-        [
-            0.5 * dq @ dynamics.mass_matrix(CHEN_ID, q, THETA[0]) @ dq
-            for q, dq in zip(tr.q, tr.dq, strict=True)
-        ]
-    )
-    # G = ∂V/∂q for V = (m1+m2) l1 g cos q1 + m2 l2 g cos q2
-    potential = (m1 + m2) * l1 * g * np.cos(tr.q[:, 0]) + m2 * l2 * g * np.cos(tr.q[:, 1])
-    energy = kinetic + potential
-    assert np.abs(energy - energy[0]).max() < 1e-8 * np.abs(energy).max()
+    theta = THETA[0]
+
+    def energy(q, dq):
+        # G = ∂V/∂q for V = (m1+m2) l1 g cos q1 + m2 l2 g cos q2
+        potential = (m1 + m2) * l1 * g * np.cos(q[0]) + m2 * l2 * g * np.cos(q[1])
+        return 0.5 * dq @ dynamics.mass_matrix(CHEN_ID, q, theta) @ dq + potential
+
+    # near the stable equilibrium q = [π, π] (V = … cos q), so the swing stays gentle
+    energies, _ = free_motion_energies(CHEN_ID, theta, [np.pi - 0.4, np.pi + 0.3], [0.5, -0.5],
+                                       energy, 1e-3, 3000)  # 3 s  # fmt: skip
+    assert np.abs(energies - energies[0]).max() < 1e-8 * np.abs(energies).max()
 
 
 @pytest.mark.parametrize("model", ["planar2", "chen1994"])

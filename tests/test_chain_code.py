@@ -20,6 +20,7 @@ from tests.test_serial_chain import CHAIN_ID, CHAINS, FLANGE_LOAD
 from robtrack import chain_code, dynamics
 from robtrack.chain import load_chain, resolve_description
 from robtrack.errors import InputError
+from robtrack.models import MODELS
 
 
 def _unaligned(chain):
@@ -131,17 +132,20 @@ def test_the_compiled_library_is_cached_by_its_source(monkeypatch, tmp_path):
     assert not os.access(tmp_path / "chains" / "chain.c", os.F_OK)
 
 
-def test_a_closed_loop_runs_the_same_both_ways(monkeypatch):
+def test_the_kernel_compiles_the_generated_code_unless_it_is_off(monkeypatch):
+    """The PUMA's variant holds the calls into its generated code (model id 103); with the code
+    off it is the generic model's (id 3), and the run's provenance says which ran. (The generic
+    variant's closed loop is compared with the generated one's in make bench: compiling it
+    here would cost about 25 s.)"""
     from tests.conftest import ROOT
 
     from robtrack.scenario import load_scenario
-    from robtrack.simulation import simulate
+    from robtrack.simulation import build_system, kernel_variant, simulate
 
-    sc = load_scenario(ROOT / "configs" / "puma560.yaml", ["simulation.t_final=0.3"])
-    fast = simulate(sc)
-    assert fast.trace.provenance["model_code"].startswith("generated C")
+    sc = load_scenario(ROOT / "configs" / "puma560.yaml", ["simulation.t_final=0.01"])
+    system = build_system(sc)
+    assert kernel_variant(system)[2] == MODELS["serial_chain"].generated_id
+    assert simulate(sc, system).trace.provenance["model_code"].startswith("generated C")
     monkeypatch.setenv(chain_code.ENVIRONMENT, "numba")
-    generic = simulate(sc)
-    assert "numba" in generic.trace.provenance["model_code"]
-    np.testing.assert_allclose(fast.trace.e, generic.trace.e, rtol=0, atol=1e-10)
-    np.testing.assert_allclose(fast.trace.tau, generic.trace.tau, rtol=1e-9, atol=1e-8)
+    assert kernel_variant(system)[2] == MODELS["serial_chain"].model_id
+    assert "ROBTRACK_CHAIN_CODE=numba" in chain_code.describe(system.plant.chain)

@@ -77,7 +77,11 @@ def test_every_registered_model_has_a_reference_and_a_compiled_branch():
     assert set(MODELS) == set(MODEL_REFERENCES)
     ids = [spec.model_id for spec in MODELS.values()]
     assert len(set(ids)) == len(ids)
-    assert dynamics.COMPILED_MODELS == {spec.model_id: name for name, spec in MODELS.items()}
+    registered = {spec.model_id: name for name, spec in MODELS.items()}
+    for name, spec in MODELS.items():
+        if spec.generated_id is not None:
+            registered[spec.generated_id] = f"{name}, generated code"
+    assert dynamics.COMPILED_MODELS == registered
     for spec in MODELS.values():
         if not spec.described:
             assert spec.module.theta_from_load is spec.theta_from_load, spec.name

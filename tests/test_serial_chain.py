@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from tests.conftest import TABLE1
+from tests.conftest import TABLE1, free_motion_energies
 
 from robtrack import chain_code, dynamics
 from robtrack.chain import (
@@ -197,25 +197,25 @@ def chain_scenario(description: str, **changes) -> dict:
     return tree
 
 
-# The Panda only: each robot is a kernel variant of its own to compile (about 17 s); the PUMA's
-# plant is integrated against pinocchio's in test_the_closed_loop_equals_one_written_with_pinocchio
-@pytest.mark.parametrize("description", ["panda"])
-def test_energy_is_conserved_without_input_or_friction(description):
-    from robtrack.simulation import simulate
+# Integrated here by RK4 over the model's own M, C q̇ and G (a kernel variant per robot would cost
+# about 17 s of compiling each); the kernel integrates a chain's plant against pinocchio's in
+# test_the_closed_loop_equals_one_written_with_pinocchio
+@pytest.mark.parametrize("code", ["generic", "generated C"])
+@pytest.mark.parametrize("description", ["puma560", "panda"])
+def test_energy_is_conserved_without_input_or_friction(description, code):
+    chain = load_chain(resolve_description(description))
+    theta = chain.theta(FLANGE_LOAD)
+    md = chain.model_data(chain_code.load(chain).addresses if code == "generated C" else None)
 
-    sc = scenario_from_dict(chain_scenario(description))
-    result = simulate(sc)
-    tr = result.trace
-    assert not result.diverged and np.abs(tr.tau).max() == 0.0
-    chain = sc.robot.chain
-    theta = result.system.plant.theta[0]
-    md = chain.model_data()
-    energy = np.array([
-        0.5 * dq @ dynamics.mass_matrix(CHAIN_ID, q, theta, md) @ dq
-        + chain.potential_energy(theta, q)
-        for q, dq in zip(tr.q, tr.dq, strict=True)
-    ])  # fmt: skip
-    assert np.ptp(energy) < 1e-8 * max(1.0, np.abs(energy).max())
+    def energy(q, dq):
+        kinetic = 0.5 * dq @ dynamics.mass_matrix(CHAIN_ID, q, theta, md) @ dq
+        return kinetic + chain.potential_energy(theta, q)
+
+    start = np.array([0.5, -0.4, 0.3, -0.2, 0.6, -0.5, 0.4][: chain.n])
+    energies, dq = free_motion_energies(CHAIN_ID, theta, np.full(chain.n, 0.2), start, energy,
+                                        5e-4, 1000, md)  # 0.5 s  # fmt: skip
+    assert np.abs(dq).max() > 0.5  # it moved: gravity did work against the kinetic energy
+    assert np.ptp(energies) < 1e-8 * max(1.0, np.abs(energies).max())
 
 
 def test_gravity_is_the_gradient_of_the_potential():

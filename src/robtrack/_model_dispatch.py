@@ -27,6 +27,7 @@ COMPILED_IDS = {
     1: "point_masses",
     2: "chen1994",
     3: "serial_chain",
+    103: "serial_chain, generated code",
 }
 
 
@@ -36,6 +37,7 @@ INERTIA = {
     1: point_masses.inertia,  # point_masses
     2: chen1994.inertia,  # chen1994
     3: serial_chain.inertia,  # serial_chain
+    103: serial_chain.inertia_generated,  # serial_chain, generated code
 }
 
 
@@ -50,6 +52,8 @@ def _inertia_any(model_id, w, q, theta, out, n, aux):
         chen1994.inertia(w, q, theta, out, n, aux)
     elif model_id == 3:  # serial_chain
         serial_chain.inertia(w, q, theta, out, n, aux)
+    elif model_id == 103:  # serial_chain, generated code
+        serial_chain.inertia_generated(w, q, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -86,6 +90,7 @@ CORIOLIS = {
     1: point_masses.coriolis,  # point_masses
     2: chen1994.coriolis,  # chen1994
     3: serial_chain.coriolis,  # serial_chain
+    103: serial_chain.coriolis,  # serial_chain, generated code
 }
 
 
@@ -99,6 +104,8 @@ def _coriolis_any(model_id, w, q, dq, theta, out, n, aux):
     elif model_id == 2:  # chen1994
         chen1994.coriolis(w, q, dq, theta, out, n, aux)
     elif model_id == 3:  # serial_chain
+        serial_chain.coriolis(w, q, dq, theta, out, n, aux)
+    elif model_id == 103:  # serial_chain, generated code
         serial_chain.coriolis(w, q, dq, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
@@ -136,6 +143,7 @@ GRAVITY = {
     1: point_masses.gravity,  # point_masses
     2: chen1994.gravity,  # chen1994
     3: serial_chain.gravity,  # serial_chain
+    103: serial_chain.gravity_generated,  # serial_chain, generated code
 }
 
 
@@ -150,6 +158,8 @@ def _gravity_any(model_id, w, q, theta, out, n, aux):
         chen1994.gravity(w, q, theta, out, n, aux)
     elif model_id == 3:  # serial_chain
         serial_chain.gravity(w, q, theta, out, n, aux)
+    elif model_id == 103:  # serial_chain, generated code
+        serial_chain.gravity_generated(w, q, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -186,6 +196,7 @@ REGRESSOR = {
     1: point_masses.regressor,  # point_masses
     2: chen1994.regressor,  # chen1994
     3: serial_chain.regressor,  # serial_chain
+    103: serial_chain.regressor,  # serial_chain, generated code
 }
 
 
@@ -199,6 +210,8 @@ def _regressor_any(model_id, w, q, dq, ddq, out, n, row_stride, aux):
     elif model_id == 2:  # chen1994
         chen1994.regressor(w, q, dq, ddq, out, n, row_stride, aux)
     elif model_id == 3:  # serial_chain
+        serial_chain.regressor(w, q, dq, ddq, out, n, row_stride, aux)
+    elif model_id == 103:  # serial_chain, generated code
         serial_chain.regressor(w, q, dq, ddq, out, n, row_stride, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
@@ -257,6 +270,7 @@ CORIOLIS_SUBTRACT = {
     1: _point_masses_coriolis_subtract,  # point_masses
     2: _chen1994_coriolis_subtract,  # chen1994
     3: serial_chain.coriolis_subtract,  # serial_chain
+    103: serial_chain.coriolis_subtract_generated,  # serial_chain, generated code
 }
 
 
@@ -271,6 +285,8 @@ def _coriolis_subtract_any(model_id, w, q, dq, theta, cor, rhs, n, aux):
         _chen1994_coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)
     elif model_id == 3:  # serial_chain
         serial_chain.coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)
+    elif model_id == 103:  # serial_chain, generated code
+        serial_chain.coriolis_subtract_generated(w, q, dq, theta, cor, rhs, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -331,6 +347,7 @@ REGRESSOR_PROJECTION = {
     1: _point_masses_regressor_projection,  # point_masses
     2: _chen1994_regressor_projection,  # chen1994
     3: serial_chain.regressor_projection,  # serial_chain
+    103: serial_chain.regressor_projection_generated,  # serial_chain, generated code
 }
 
 
@@ -345,6 +362,8 @@ def _regressor_projection_any(model_id, w, q, dq, ddq, y, g, u, W, n, m, aux):
         _chen1994_regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux)
     elif model_id == 3:  # serial_chain
         serial_chain.regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux)
+    elif model_id == 103:  # serial_chain, generated code
+        serial_chain.regressor_projection_generated(w, q, dq, ddq, y, g, u, W, n, m, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 

@@ -174,9 +174,13 @@ def model_dispatch_source() -> str:
     from robtrack.models import MODELS
 
     specs = sorted(MODELS.values(), key=lambda s: s.model_id)
-    check_unique_ids("robtrack.models.MODELS", [(s.name, s.model_id) for s in specs])
+    generated = [s for s in specs if s.generated_id is not None]
+    entries = [(s.name, s.model_id) for s in specs]
+    entries += [(f"{s.name} (generated code)", s.generated_id) for s in generated]
+    check_unique_ids("robtrack.models.MODELS", entries)
     short = {s.model_id: _short(s.module.__name__) for s in specs}
     names = {s.model_id: s.name for s in specs}
+    names.update({s.generated_id: f"{s.name}, generated code" for s in generated})
     modules = sorted(set(short.values()))
     header = module_header(
         ["The compiled dispatch over robtrack.models.MODELS.", "",
@@ -191,7 +195,7 @@ def model_dispatch_source() -> str:
          "from robtrack.models._shared import (\n    friction_regressor,\n"
          "    project_through,\n    subtract_product,\n)"],
     )  # fmt: skip
-    ids = [f'    {s.model_id}: "{s.name}",' for s in specs]
+    ids = [f'    {kind}: "{name}",' for kind, name in sorted(names.items())]
     lines = [*header[:-1], "#: the registered ids and names this dispatch was generated for",
              "COMPILED_IDS = {", *ids, "}"]  # fmt: skip
     for function in MODEL_FUNCTIONS:
@@ -209,6 +213,12 @@ def model_dispatch_source() -> str:
                       f'    """The fallback {function.name} for {module}."""',
                       *[f"    {statement}" for statement in body]]  # fmt: skip
             implementations[spec.model_id] = name
+        for spec in generated:
+            own = f"{function.member}_generated"
+            implementations[spec.generated_id] = (
+                f"{short[spec.model_id]}.{own}" if hasattr(spec.module, own)
+                else implementations[spec.model_id]
+            )  # fmt: skip
         lines += literal_dispatch_lines(
             function, "model_id", "model", implementations, names, runtime_branches=True
         )

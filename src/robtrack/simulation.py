@@ -261,12 +261,28 @@ def build_system(scenario: Scenario) -> System:
     )
 
 
+def kernel_model_id(plant: Plant) -> int:
+    """The model id the kernel compiles for ``plant``: a serial chain whose generated code is
+    loaded in this process runs its model's generated id (the variant holds only the calls into
+    that code, robtrack.models.ModelSpec.generated_id), every other plant its own id."""
+    if plant.chain is None:
+        return plant.model_id
+    from robtrack.chain_code import addresses
+    from robtrack.models import MODELS
+
+    spec = next(s for s in MODELS.values() if s.model_id == plant.model_id)
+    if spec.generated_id is None or addresses(plant.chain) is None:
+        return plant.model_id
+    return spec.generated_id
+
+
 def kernel_variant(system: System) -> tuple[int, int, int, int, int, int]:
     """The compile-time constants of the kernel this system runs on (one compile each)."""
     plant = system.plant
     n = plant.alpha.shape[1] // 3
     mode = IDEAL if system.sensing is None else system.sensing.mode
-    return (n, plant.n_theta, plant.model_id, system.observer.kind, system.controller.kind, mode)
+    return (n, plant.n_theta, kernel_model_id(plant), system.observer.kind,
+            system.controller.kind, mode)  # fmt: skip
 
 
 def divergence_bounds(scenario: Scenario) -> np.ndarray:
@@ -357,6 +373,12 @@ def simulate(
     )  # fmt: skip
     sw = system.switching
     variant = kernel_variant(system)
+    if variant[2] != system.plant.model_id:  # generated code: its addresses must be in w
+        from robtrack.layout import scratch_offsets
+        from robtrack.models.serial_chain import code_start
+
+        if not w[scratch_offsets(n, m).MODEL_AUX + code_start(n)] > 0.0:  # pragma: no cover
+            raise RuntimeError("the kernel runs generated code whose address is not packed")
     kernel_args = (
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
         sw.switch_loads, lay, par, w, divergence_bounds(scenario),

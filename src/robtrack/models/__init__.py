@@ -63,6 +63,10 @@ class ModelSpec:
     described : bool
         True for a model built from ``robot.description`` (a :class:`robtrack.chain.Chain`):
         θ comes from the chain and the load's optional ``payload``, not from ``theta_from_load``.
+    generated_id : int or None
+        The id the kernel compiles for this model running its generated code (the module's
+        ``<function>_generated`` in place of ``<function>`` where it has one): a variant then
+        holds only the calls into that code, not the generic model as well.
     """
 
     name: str
@@ -74,6 +78,7 @@ class ModelSpec:
     vector_fields: frozenset[str] = frozenset()
     zero_allowed: frozenset[str] = frozenset()
     described: bool = False
+    generated_id: int | None = None
 
 
 MODELS: dict[str, ModelSpec] = {
@@ -106,6 +111,7 @@ MODELS: dict[str, ModelSpec] = {
         lambda load: 0,  # n comes from the chain
         serial_chain,
         described=True,
+        generated_id=103,
     ),
 }
 

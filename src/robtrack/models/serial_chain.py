@@ -97,6 +97,42 @@ def _code(w, n, aux, function):
     return address if address > 0.0 else 0.0
 
 
+# The chain's generated C (robtrack.chain_code), one function each: the kernel's variant for the
+# model's generated id calls these directly (robtrack.models.ModelSpec.generated_id), so it holds
+# no generic Newton–Euler code; the functions below them call them when aux holds an address.
+
+
+@jit
+def inertia_generated(w, q, theta, out, n, aux):
+    """:func:`inertia` by the chain's generated code, whose address aux must hold."""
+    addresses, _, _ = code_offsets(aux, n)
+    call3(w[addresses + CODE_INERTIA], w, _trigonometry(w, q, n, aux), theta, out)
+
+
+@jit
+def gravity_generated(w, q, theta, out, n, aux):
+    """:func:`gravity` by the chain's generated code."""
+    addresses, _, _ = code_offsets(aux, n)
+    call3(w[addresses + CODE_GRAVITY], w, _trigonometry(w, q, n, aux), theta, out)
+
+
+@jit
+def coriolis_subtract_generated(w, q, dq, theta, cor, rhs, n, aux):
+    """:func:`coriolis_subtract` by the chain's generated code."""
+    addresses, _, _ = code_offsets(aux, n)
+    call4(w[addresses + CODE_BIAS_SUBTRACT], w, _trigonometry(w, q, n, aux), dq, theta, rhs)
+
+
+@jit
+def regressor_projection_generated(w, q, dq, ddq, y, g, u, W, n, m, aux):
+    """:func:`regressor_projection` by the chain's generated code (its rigid-body part; the
+    friction part is added here)."""
+    addresses, _, _ = code_offsets(aux, n)
+    _friction_projection(w, dq, y, g, u, n, m, False)
+    call6(w[addresses + CODE_PROJECTION], w, _trigonometry(w, q, n, aux), dq, ddq, y, g, u)
+    _friction_projection(w, dq, y, g, u, n, m, True)
+
+
 @jit
 def _trigonometry(w, q, n, aux):
     """The offset of [sin q_j, cos q_j] (revolute) or [q_j, 0] (prismatic) per joint, the
@@ -385,9 +421,8 @@ def inertia(w, q, theta, out, n, aux):
     """M(q) into w[out : out + n²] by the composite-rigid-body algorithm: body j's composite
     inertia I^c_j (it and every body after it, as one rigid body) gives M_jj = S_jᵀ I^c_j S_j,
     and the force I^c_j S_j carried towards the base gives M_ij = S_iᵀ X* (I^c_j S_j), i < j."""
-    address = _code(w, n, aux, CODE_INERTIA)
-    if address != 0.0:
-        call3(address, w, _trigonometry(w, q, n, aux), theta, out)
+    if _code(w, n, aux, CODE_INERTIA) != 0.0:
+        inertia_generated(w, q, theta, out, n, aux)
         return
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
@@ -437,9 +472,8 @@ def gravity(w, q, theta, out, n, aux):
     """G(q) into w[out : out + n], from the composite first moments: the bodies from j on weigh
     as one of mass m^c_j with first moment h^c_j (in B_j), so joint j carries
     S_jᵀ [h^c_j × (−g_j); −m^c_j g_j], g_j gravity in B_j."""
-    address = _code(w, n, aux, CODE_GRAVITY)
-    if address != 0.0:
-        call3(address, w, _trigonometry(w, q, n, aux), theta, out)
+    if _code(w, n, aux, CODE_GRAVITY) != 0.0:
+        gravity_generated(w, q, theta, out, n, aux)
         return
     constants, gravity_at, kinematics, work, _ = _offsets(aux, n)
     _kinematics(w, q, n, aux)
@@ -480,9 +514,8 @@ def gravity(w, q, theta, out, n, aux):
 def coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux):
     """w[rhs : rhs + n] −= C(q, q̇) q̇, by one Newton–Euler pass (q̈ = 0, no gravity); ``cor``
     is not used."""
-    address = _code(w, n, aux, CODE_BIAS_SUBTRACT)
-    if address != 0.0:
-        call4(address, w, _trigonometry(w, q, n, aux), dq, theta, rhs)
+    if _code(w, n, aux, CODE_BIAS_SUBTRACT) != 0.0:
+        coriolis_subtract_generated(w, q, dq, theta, cor, rhs, n, aux)
         return
     rate, torque, _, _ = _vectors(aux, n)
     for i in range(n):
@@ -586,11 +619,8 @@ def regressor_projection(w, q, dq, ddq, y, g, u, W, n, m, aux):
     built outwards as λ_j = X_j λ_{j−1} + y_j S_j; Y g is Newton–Euler with g's rigid-body part
     as the parameters (one forward pass serves both). Friction: g_α = f(q̇)ᵀ y, u += f(q̇) g_α.
     """
-    address = _code(w, n, aux, CODE_PROJECTION)
-    if address != 0.0:
-        _friction_projection(w, dq, y, g, u, n, m, False)
-        call6(address, w, _trigonometry(w, q, n, aux), dq, ddq, y, g, u)
-        _friction_projection(w, dq, y, g, u, n, m, True)
+    if _code(w, n, aux, CODE_PROJECTION) != 0.0:
+        regressor_projection_generated(w, q, dq, ddq, y, g, u, W, n, m, aux)
         return
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
