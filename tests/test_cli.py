@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import re
 import subprocess
 import sys
 from pathlib import Path
+from unittest import mock
 
 import h5py
 import numpy as np
@@ -19,6 +22,31 @@ REFERENCE = ROOT / "results" / "reference"
 
 
 def robtrack(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """``robtrack ARGS`` in this process, as the console script runs it (robtrack.cli.main on
+    sys.argv, stdout and stderr captured, the exit status from its SystemExit): an interpreter
+    start-up per call cost about 0.8 s, and the tests that need a process of their own (the
+    entry point, signals, a closed pipe) start one with :func:`robtrack_process`."""
+    from robtrack.cli import main
+
+    argv = ["robtrack", *map(str, args)]
+    out, err = io.StringIO(), io.StringIO()
+    status: int | str | None = 0
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(mock.patch.object(sys, "argv", argv))
+        stack.enter_context(contextlib.redirect_stdout(out))
+        stack.enter_context(contextlib.redirect_stderr(err))
+        if cwd is not None:
+            stack.enter_context(contextlib.chdir(cwd))
+        try:
+            main()
+        except SystemExit as exc:
+            status = exc.code
+    code = status if isinstance(status, int) else (0 if status is None else 1)
+    return subprocess.CompletedProcess(argv, code, out.getvalue(), err.getvalue())
+
+
+def robtrack_process(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """``python -m robtrack ARGS`` in a process of its own."""
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     return subprocess.run(
         [sys.executable, "-m", "robtrack", *map(str, args)],
@@ -207,7 +235,7 @@ def test_plot_from_saved_trace(tmp_path):
 
 
 def test_help_and_version():
-    assert robtrack("--help").returncode == 0
+    assert robtrack_process("--help").returncode == 0  # the entry point, in a process
     proc = robtrack("--version")
     assert proc.returncode == 0 and proc.stdout.startswith("robtrack ")
 
