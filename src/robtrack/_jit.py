@@ -23,10 +23,14 @@ from numba.core.errors import NumbaIRAssumptionWarning
 from robtrack.provenance import kernel_code_hash
 
 
+def cache_base() -> Path:
+    """robtrack's cache folder: ``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack."""
+    return Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
+
+
 def cache_dir() -> Path:
-    """Where the compiled kernel is cached (``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack)."""
-    base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
-    return base / f"numba-{kernel_code_hash()}"
+    """Where the compiled kernel is cached (:func:`cache_base`/numba-<kernel code hash>)."""
+    return cache_base() / f"numba-{kernel_code_hash()}"
 
 
 # numba's "pedantic" IR check warns about loop variables of functions inlined into an inlined

@@ -44,8 +44,12 @@ from typing import Any
 
 import numpy as np
 
+from robtrack._jit import cache_base
 from robtrack.errors import InputError
+from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
 
+#: θ entries per joint: 10 inertial parameters and the armature
+_P = PARAMETERS_PER_JOINT
 #: the generated functions, in the order their addresses sit in the model's scratch
 FUNCTIONS = ("inertia", "gravity", "bias_subtract", "projection")
 #: gcc's flags: IEEE arithmetic (no fast-math), code any x86-64 or arm64 of the kind can run
@@ -233,7 +237,7 @@ def _constants(chain: Any) -> list[_JointConstants]:
         axis = tuple(_snap(v) for v in np.asarray(joint.axis))
         translation = tuple(float(v) for v in np.asarray(joint.translation))
         joints.append(_JointConstants(rotation, translation, axis, joint.kind == "revolute",
-                                      11 * j + 10))  # type: ignore[arg-type]  # fmt: skip
+                                      _P * j + 10))  # type: ignore[arg-type]  # fmt: skip
     return joints
 
 
@@ -321,7 +325,7 @@ def _forward(joints, placements, dq, ddq, gravity) -> tuple[list[Motion], list[M
 
 
 def _inertial(theta: Sequence[Num], j: int) -> tuple[Num, Vec, Mat]:
-    t = theta[11 * j : 11 * j + 10]
+    t = theta[_P * j : _P * j + 10]
     return t[0], (t[1], t[2], t[3]), ((t[4], t[5], t[7]), (t[5], t[6], t[8]), (t[7], t[8], t[9]))
 
 
@@ -397,7 +401,7 @@ def inertia_matrix(joints, trig, theta) -> list[list[Num]]:
     placements = _placements(joints, trig)
     composites: list[list[Num]] = [[] for _ in range(n)]
     for j in range(n - 1, -1, -1):
-        own = list(theta[11 * j : 11 * j + 10])
+        own = list(theta[_P * j : _P * j + 10])
         if j < n - 1:
             moved = _moved_composite(placements[j + 1], composites[j + 1])
             own = [a + b for a, b in zip(own, moved, strict=True)]
@@ -489,17 +493,17 @@ def generate_source(chain: Any) -> str:
         return [f"{target}[{i}] {op} {text(v)};" for i, v in enumerate(values)]
 
     def inertia(t: _Tracer) -> list[str]:
-        matrix = inertia_matrix(joints, inputs(t, "trig", 2 * n), inputs(t, "theta", 11 * n))
+        matrix = inertia_matrix(joints, inputs(t, "trig", 2 * n), inputs(t, "theta", _P * n))
         return assign("M", [v for row in matrix for v in row])
 
     def gravity_(t: _Tracer) -> list[str]:
-        values = gravity_vector(joints, inputs(t, "trig", 2 * n), inputs(t, "theta", 11 * n),
+        values = gravity_vector(joints, inputs(t, "trig", 2 * n), inputs(t, "theta", _P * n),
                                 gravity)  # fmt: skip
         return assign("G", values)
 
     def bias(t: _Tracer) -> list[str]:
         values = inverse_dynamics(joints, inputs(t, "trig", 2 * n), inputs(t, "dq", n), None,
-                                  inputs(t, "theta", 11 * n), (0.0, 0.0, 0.0))  # fmt: skip
+                                  inputs(t, "theta", _P * n), (0.0, 0.0, 0.0))  # fmt: skip
         return assign("rhs", values, "-=")
 
     def project(t: _Tracer) -> list[str]:
@@ -531,8 +535,7 @@ class CompiledChain:
 
 def library_dir() -> Path:
     """Where compiled chains are cached (``$ROBTRACK_CACHE_DIR/chains``)."""
-    base = Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
-    return base / "chains"
+    return cache_base() / "chains"
 
 
 @lru_cache(maxsize=1)
