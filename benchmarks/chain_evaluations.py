@@ -13,7 +13,7 @@ from robtrack import chain_code
 from robtrack.models import serial_chain as sc
 
 #: which function each loop times
-FUNCTIONS = ("inertia", "gravity", "bias_subtract", "projection")
+FUNCTIONS = ("inertia", "gravity", "bias_subtract", "projection", "coriolis", "regressor")
 
 
 @nb.njit(cache=False)
@@ -26,8 +26,12 @@ def _loop(w, which, calls, n, m, q, dq, ddq, y, theta, out, g, u, aux):
             sc.gravity(w, q, theta, out, n, aux)
         elif which == 2:
             sc.coriolis_subtract(w, q, dq, theta, out, out, n, aux)
-        else:
+        elif which == 3:
             sc.regressor_projection(w, q, dq, ddq, y, g, u, out, n, m, aux)
+        elif which == 4:
+            sc.coriolis(w, q, dq, theta, out, n, aux)
+        else:
+            sc.regressor(w, q, dq, ddq, out, n, m + 3 * n, aux)
 
 
 def per_evaluation_us(chain, calls: int = 200_000) -> dict:
@@ -39,7 +43,8 @@ def per_evaluation_us(chain, calls: int = 200_000) -> dict:
     for code in ("generic", "generated_c"):
         data = chain.model_data(chain_code.load(chain).addresses if code == "generated_c" else None)
         q, dq, ddq, y, theta = 0, n, 2 * n, 3 * n, 4 * n
-        result, g, u = theta + m, theta + m + n * n, theta + m + n * n + p
+        result = theta + m  # room for the regressor's n × p
+        g, u = result + n * p, result + n * p + p
         aux = u + n
         w = np.zeros(aux + data.size)
         w[: 4 * n] = rng.uniform(-1.0, 1.0, 4 * n)

@@ -259,28 +259,37 @@ def serial_chains() -> dict:
     from chain_loop import PinocchioLoop
     from robtrack import chain_code
 
-    out: dict = {}
-    for name in ("puma560", "panda"):
-        config = ROOT / "configs" / f"{name}.yaml"
-        sc = robtrack.load_scenario(config)
+    def both_codes(sc) -> dict:
+        """The run with the chain's generated C and with the generic model, alternating."""
         walls: dict[str, list[float]] = {"c": [], "numba": []}
-        for code in ("c", "numba"):  # compile both before timing
+        for code in walls:  # compile both before timing
             with _environment(chain_code.ENVIRONMENT, code):
                 robtrack.simulate(sc)
         errors = {}
-        for _ in range(3):  # the generated C and the generic model alternating
+        for _ in range(3):
             for code in walls:
                 with _environment(chain_code.ENVIRONMENT, code):
                     result = robtrack.simulate(sc)
                 walls[code].append(result.wall_time_s)
                 errors[code] = result.trace.e
         wall, generic = statistics.median(walls["c"]), statistics.median(walls["numba"])
-        out[name] = {"steps": sc.simulation.n_steps, "wall_s": wall,
-                     "steps_per_s": sc.simulation.n_steps / wall,
-                     "generic_steps_per_s": sc.simulation.n_steps / generic,
-                     "speedup_vs_generic": generic / wall,
-                     "max_dev_vs_generic_rad": float(np.abs(errors["c"] - errors["numba"]).max()),
-                     "evaluation_us": per_evaluation_us(sc.robot.chain)}  # fmt: skip
+        return {"steps": sc.simulation.n_steps, "wall_s": wall,
+                "steps_per_s": sc.simulation.n_steps / wall,
+                "generic_steps_per_s": sc.simulation.n_steps / generic,
+                "speedup_vs_generic": generic / wall,
+                "max_dev_vs_generic_rad":
+                    float(np.abs(errors["c"] - errors["numba"]).max())}  # fmt: skip
+
+    out: dict = {}
+    for name in ("puma560", "panda"):
+        sc = robtrack.load_scenario(ROOT / "configs" / f"{name}.yaml")
+        out[name] = {**both_codes(sc), "evaluation_us": per_evaluation_us(sc.robot.chain)}
+    # the baselines whose laws use C(q, q̇) or the full regressor W
+    out["puma560_baselines"] = {
+        law: both_codes(robtrack.load_scenario(ROOT / "configs" / "puma560.yaml",
+                                               [f"controller.type={law}"]))
+        for law in ("computed_torque", "slotine_li")
+    }  # fmt: skip
     horizon = CHAIN_COMPARE_HORIZON
     sc = robtrack.load_scenario(ROOT / "configs" / "puma560.yaml",
                                 [f"simulation.t_final={horizon}"])  # fmt: skip
@@ -447,7 +456,13 @@ def main() -> None:
         f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s "
         f"(generic model {c['puma560']['generic_steps_per_s'] / 1e3:.0f} k), "
         f"Panda {c['panda']['steps_per_s'] / 1e3:.0f} k steps/s "
-        f"(generic {c['panda']['generic_steps_per_s'] / 1e3:.0f} k); the PUMA loop with "
+        f"(generic {c['panda']['generic_steps_per_s'] / 1e3:.0f} k); PUMA baselines "
+        + ", ".join(
+            f"{law} {row['steps_per_s'] / 1e3:.0f} k (generic "
+            f"{row['generic_steps_per_s'] / 1e3:.0f} k)"
+            for law, row in c["puma560_baselines"].items()
+        )
+        + "; the PUMA loop with "
         f"pinocchio from Python {pin_loop['steps_per_s']:.0f} steps/s "
         f"(robtrack {pin_loop['robtrack_speedup']:.0f}x, max |e - e_pin| = "
         f"{pin_loop['max_dev_rad']:.1e} rad over {pin_loop['horizon_s']:g} s); first PUMA run "

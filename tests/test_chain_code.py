@@ -76,7 +76,9 @@ def test_generated_code_equals_the_generic_model(name, data):
 
     for function, args in [(dynamics.mass_matrix, (q, theta)),
                            (dynamics.gravity_vector, (q, theta)),
-                           (dynamics.velocity_torque, (q, dq, theta))]:  # fmt: skip
+                           (dynamics.velocity_torque, (q, dq, theta)),
+                           (dynamics.coriolis_matrix, (q, dq, theta)),
+                           (dynamics.regressor_matrix, (q, dq, ddq, chain.n_theta))]:  # fmt: skip
         close(function(CHAIN_ID, *args, model_data=generic),
               function(CHAIN_ID, *args, model_data=generated))  # fmt: skip
     for a, b in zip(dynamics.regressor_products(CHAIN_ID, q, dq, ddq, y, chain.n_theta, generic),
@@ -87,11 +89,20 @@ def test_generated_code_equals_the_generic_model(name, data):
     assert np.array_equal(M, M.T)
 
 
-def test_a_rotation_by_90_degrees_is_exact_in_the_generated_code():
-    # the PUMA's DH twists are ±90°: cos(π/2) = 6e-17 in floating point, taken as 0
+def test_a_rotation_by_90_degrees_is_exact_in_the_generated_code(monkeypatch):
+    # the PUMA's DH twists are ±90°: cos(π/2) = 6e-17 in floating point, taken as 0, which
+    # folds away a third of M's statements
     source = chain_code.generate_source(CHAINS["puma560"])
     assert "6.123233995736766e-17" not in source
-    assert source.count("\n") < 3000  # the folding keeps it small (about 2,000 lines)
+    monkeypatch.setattr(chain_code, "SNAP", -1.0)
+    unsnapped = chain_code.generate_source(CHAINS["puma560"])
+    assert "6.123233995736766e-17" in unsnapped
+
+    def inertia_lines(text):
+        start = text.index("void rt_inertia")
+        return text[start : text.index("void rt_", start + 1)].count("\n")
+
+    assert inertia_lines(source) < 0.8 * inertia_lines(unsnapped)
 
 
 def test_the_environment_turns_generated_code_off(monkeypatch):

@@ -90,7 +90,7 @@ CORIOLIS = {
     1: point_masses.coriolis,  # point_masses
     2: chen1994.coriolis,  # chen1994
     3: serial_chain.coriolis,  # serial_chain
-    103: serial_chain.coriolis,  # serial_chain, generated code
+    103: serial_chain.coriolis_generated,  # serial_chain, generated code
 }
 
 
@@ -106,7 +106,7 @@ def _coriolis_any(model_id, w, q, dq, theta, out, n, aux):
     elif model_id == 3:  # serial_chain
         serial_chain.coriolis(w, q, dq, theta, out, n, aux)
     elif model_id == 103:  # serial_chain, generated code
-        serial_chain.coriolis(w, q, dq, theta, out, n, aux)
+        serial_chain.coriolis_generated(w, q, dq, theta, out, n, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 
@@ -196,7 +196,7 @@ REGRESSOR = {
     1: point_masses.regressor,  # point_masses
     2: chen1994.regressor,  # chen1994
     3: serial_chain.regressor,  # serial_chain
-    103: serial_chain.regressor,  # serial_chain, generated code
+    103: serial_chain.regressor_generated,  # serial_chain, generated code
 }
 
 
@@ -212,7 +212,7 @@ def _regressor_any(model_id, w, q, dq, ddq, out, n, row_stride, aux):
     elif model_id == 3:  # serial_chain
         serial_chain.regressor(w, q, dq, ddq, out, n, row_stride, aux)
     elif model_id == 103:  # serial_chain, generated code
-        serial_chain.regressor(w, q, dq, ddq, out, n, row_stride, aux)
+        serial_chain.regressor_generated(w, q, dq, ddq, out, n, row_stride, aux)
     else:
         raise ValueError("unknown model id in the compiled dispatch")
 

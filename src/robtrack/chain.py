@@ -142,14 +142,14 @@ class Chain:
         computed at (NaN: none), each joint's constants, gravity, room to work (zeros), then the
         addresses of the chain's generated functions in this process (``code``, from
         :func:`robtrack.chain_code.addresses`; None: zeros, the generic model runs)."""
-        from robtrack.models.serial_chain import aux_size, code_start
+        from robtrack.models.serial_chain import CODE_SLOTS, aux_size, code_start
 
         data = np.zeros(aux_size(self.n))
         data[: self.n] = np.nan
         start = code_start(self.n)
         if code is not None:
-            data[start : start + 4] = code
-        data[start + 4 : start + 4 + self.n] = np.nan  # no trigonometry cached yet
+            data[start : start + CODE_SLOTS] = code
+        data[start + CODE_SLOTS : start + CODE_SLOTS + self.n] = np.nan  # no trigonometry yet
         at = self.n
         for joint in self.joints:
             data[at : at + 9] = joint.rotation.ravel()

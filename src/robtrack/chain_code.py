@@ -17,7 +17,10 @@ revolute joint, [q_j, 0] per prismatic one):
 - ``gravity(trig, theta, G)``: G(q);
 - ``bias_subtract(trig, dq, theta, rhs)``: rhs −= C(q, q̇) q̇ (Newton–Euler, q̈ = 0, no gravity);
 - ``projection(trig, dq, ddq, y, g, u)``: g = Y(q, q̇, q̈)ᵀ y (11 n) and u = Y g, the rigid-body
-  part of :func:`robtrack.models.serial_chain.regressor_projection` (friction is added there).
+  part of :func:`robtrack.models.serial_chain.regressor_projection` (friction is added there);
+- ``coriolis(trig, dq, theta, C)``: the Christoffel C(q, q̇) (n × n), column by column;
+- ``regressor(trig, dq, ddq, W)``: Y(q, q̇, q̈) into the first 11 n columns of rows of 14 n
+  (the full regressor's row, whose friction columns are written apart).
 
 Rounding: the folding assumes finite operands (0 · x = 0), and entries of a joint's rotation or
 axis within 1e-14 of 0 or ±1 are taken as exact (cos 90° is 6e-17 in floating point). The
@@ -51,7 +54,7 @@ from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
 #: θ entries per joint: 10 inertial parameters and the armature
 _P = PARAMETERS_PER_JOINT
 #: the generated functions, in the order their addresses sit in the model's scratch
-FUNCTIONS = ("inertia", "gravity", "bias_subtract", "projection")
+FUNCTIONS = ("inertia", "gravity", "bias_subtract", "projection", "coriolis", "regressor")
 #: gcc's flags: IEEE arithmetic (no fast-math), code any x86-64 or arm64 of the kind can run
 CFLAGS = ("-O2", "-std=c99", "-shared", "-fPIC", "-fno-math-errno")
 #: constants of a rotation or axis this close to 0 or ±1 are taken as exact
@@ -460,6 +463,88 @@ def projection(joints, trig, dq, ddq, y, gravity) -> tuple[list[Num], list[Num]]
     return g, _backward(joints, placements, forces, armature)
 
 
+def _velocities(joints, placements, rates) -> list[Motion]:
+    """Every body's spatial velocity for joint rates ``rates`` (linear in them)."""
+    velocity: Motion = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    out = []
+    for j, joint in enumerate(joints):
+        velocity = _add(_motion_to_child(placements[j], velocity), _joint_motion(joint, rates[j]))
+        out.append(velocity)
+    return out
+
+
+def _cross_motion(v: Motion, m: Motion) -> Motion:
+    """v × m of two motion vectors."""
+    omega, linear = v
+    return _cross(omega, m[0]), _plus(_cross(omega, m[1]), _cross(linear, m[0]))
+
+
+def _cross_force(v: Motion, f: Motion) -> Motion:
+    """v ×* f of a motion and a force."""
+    omega, linear = v
+    return _plus(_cross(omega, f[0]), _cross(linear, f[1])), _cross(omega, f[1])
+
+
+def _inertia_times(theta, j: int, m: Motion) -> Motion:
+    """I_j m: the spatial inertia of body j (about its frame's origin) times a motion."""
+    mass, h, inertia = _inertial(theta, j)
+    omega, linear = m
+    return _plus(_rotate(inertia, omega), _cross(h, linear)), _plus(_scaled(linear, mass),
+                                                                    _cross(omega, h))  # fmt: skip
+
+
+def _half(m: Motion) -> Motion:
+    return _scaled(m[0], 0.5), _scaled(m[1], 0.5)
+
+
+def coriolis_matrix(joints, trig, dq, theta) -> list[list[Num]]:
+    """C(q, q̇) column by column as B(q̇, e_j), where B(a, b) = C(q, a) b is the symmetric
+    bilinear form of c(v) = C(q, v) v (Christoffel C): Newton–Euler with the velocity products
+    split, a_j = X a + ½ (V(a) × S b_j + V(b) × S a_j) and f = I a + ½ (V(a) ×* I V(b) +
+    V(b) ×* I V(a)). V(q̇) is shared by the columns and V(e_j) vanishes before body j."""
+    n = len(joints)
+    placements = _placements(joints, trig)
+    va = _velocities(joints, placements, dq)
+    matrix: list[list[Num]] = [[0.0] * n for _ in range(n)]
+    for column in range(n):
+        unit = [1.0 if i == column else 0.0 for i in range(n)]
+        vb = _velocities(joints, placements, unit)
+        acceleration: Motion = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        forces = []
+        for k, joint in enumerate(joints):
+            products = _add(_cross_motion(va[k], _joint_motion(joint, unit[k])),
+                            _cross_motion(vb[k], _joint_motion(joint, dq[k])))  # fmt: skip
+            acceleration = _add(_motion_to_child(placements[k], acceleration), _half(products))
+            gyroscopic = _add(_cross_force(va[k], _inertia_times(theta, k, vb[k])),
+                              _cross_force(vb[k], _inertia_times(theta, k, va[k])))  # fmt: skip
+            forces.append(_add(_inertia_times(theta, k, acceleration), _half(gyroscopic)))
+        torques = _backward(joints, placements, forces, [0.0] * n)
+        for i in range(n):
+            matrix[i][column] = torques[i]
+    return matrix
+
+
+def regressor_rows(joints, trig, dq, ddq, gravity) -> list[list[Num]]:
+    """Y(q, q̇, q̈) (n × 11 n): row i, joint j's block is s_iᵀ Φ_j (s_i joint i's motion carried
+    into body j; zero for j < i), then the armature's column q̈_i (j = i)."""
+    n = len(joints)
+    placements = _placements(joints, trig)
+    velocities, accelerations = _forward(joints, placements, dq, ddq, gravity)
+    classical = [(a[0], _plus(a[1], _cross(v[0], v[1])))
+                 for v, a in zip(velocities, accelerations, strict=True)]  # fmt: skip
+    rows: list[list[Num]] = []
+    for i, joint in enumerate(joints):
+        row: list[Num] = [0.0] * (_P * i)
+        s = _joint_motion(joint, 1.0)
+        for j in range(i, n):
+            if j > i:
+                s = _motion_to_child(placements[j], s)
+            row.extend(_block(s, velocities[j], classical[j]))
+            row.append(ddq[i] if j == i else 0.0)
+        rows.append(row)
+    return rows
+
+
 def gravity_vector(joints, trig, theta, gravity) -> list[Num]:
     """G(q): Newton–Euler at rest with gravity."""
     return inverse_dynamics(joints, trig, None, None, theta, gravity)
@@ -511,6 +596,18 @@ def generate_source(chain: Any) -> str:
                           inputs(t, "ddq", n), inputs(t, "y", n), gravity)  # fmt: skip
         return assign("g", g) + assign("u", u)
 
+    def coriolis(t: _Tracer) -> list[str]:
+        matrix = coriolis_matrix(joints, inputs(t, "trig", 2 * n), inputs(t, "dq", n),
+                                 inputs(t, "theta", _P * n))  # fmt: skip
+        return assign("C", [v for row in matrix for v in row])
+
+    def regressor(t: _Tracer) -> list[str]:
+        rows = regressor_rows(joints, inputs(t, "trig", 2 * n), inputs(t, "dq", n),
+                              inputs(t, "ddq", n), gravity)  # fmt: skip
+        stride = (_P + 3) * n
+        return [line for i, row in enumerate(rows)
+                for line in assign(f"(W + {i * stride})", row)]  # fmt: skip
+
     header = (f"/* robtrack: the dynamics of the serial chain {chain.name!r} ({n} joints), "
               f"generated by robtrack.chain_code */\n")  # fmt: skip
     return header + "\n".join([
@@ -518,6 +615,8 @@ def generate_source(chain: Any) -> str:
         _function("gravity", ("trig", "theta", "*G"), gravity_),
         _function("bias_subtract", ("trig", "dq", "theta", "*rhs"), bias),
         _function("projection", ("trig", "dq", "ddq", "y", "*g", "*u"), project),
+        _function("coriolis", ("trig", "dq", "theta", "*C"), coriolis),
+        _function("regressor", ("trig", "dq", "ddq", "*W"), regressor),
     ])  # fmt: skip
 
 

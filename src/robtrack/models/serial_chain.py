@@ -43,11 +43,16 @@ _V, _A, _F = 0, 6, 12
 _VECTORS = 4  # n-vectors: a rate, the torques, a second rate, a third rate
 _TRIG = 3  # per joint, for generated code: the q its trigonometry is of, sin q and cos q
 #: the generated functions' addresses in aux (robtrack.chain_code.FUNCTIONS; 0: none)
-CODE_INERTIA, CODE_GRAVITY, CODE_BIAS_SUBTRACT, CODE_PROJECTION = range(4)
+CODE_INERTIA, CODE_GRAVITY, CODE_BIAS_SUBTRACT, CODE_PROJECTION, CODE_CORIOLIS, CODE_REGRESSOR = (
+    range(6)
+)
+CODE_SLOTS = 6
+#: the row length [doubles] the generated regressor writes (the full regressor's, W = [Y, f])
+_REGRESSOR_ROW = PARAMETERS_PER_JOINT + 3
 #: aux doubles per joint and fixed (see :func:`aux_size`): gravity, the base's motion, a 6-vector,
 #: the generated code's addresses
 AUX_PER_JOINT = 1 + CONSTANTS_PER_JOINT + _KINEMATICS + _WORK + _VECTORS + _TRIG
-AUX_FIXED = 3 + 12 + 6 + 4
+AUX_FIXED = 3 + 12 + 6 + CODE_SLOTS
 
 
 def aux_size(n: int) -> int:
@@ -57,7 +62,7 @@ def aux_size(n: int) -> int:
 
 def code_start(n: int) -> int:
     """Where the generated code's part of aux starts (:func:`code_offsets`): its last doubles."""
-    return aux_size(n) - 4 - _TRIG * n
+    return aux_size(n) - CODE_SLOTS - _TRIG * n
 
 
 @jit
@@ -81,11 +86,12 @@ def _vectors(aux, n):
 
 @jit
 def code_offsets(aux, n):
-    """Offsets in aux of the generated code's addresses (4), the q its trigonometry was
-    computed at (n; NaN: none) and the trigonometry (2n: sin q_j, cos q_j, or q_j, 0)."""
+    """Offsets in aux of the generated code's addresses (:data:`CODE_SLOTS`), the q its
+    trigonometry was computed at (n; NaN: none) and the trigonometry (2n: sin q_j, cos q_j, or
+    q_j, 0)."""
     _, _, _, last = _vectors(aux, n)
     addresses = last + n
-    return addresses, addresses + 4, addresses + 4 + n
+    return addresses, addresses + CODE_SLOTS, addresses + CODE_SLOTS + n
 
 
 @jit
@@ -131,6 +137,23 @@ def regressor_projection_generated(w, q, dq, ddq, y, g, u, W, n, m, aux):
     _friction_projection(w, dq, y, g, u, n, m, False)
     call6(w[addresses + CODE_PROJECTION], w, _trigonometry(w, q, n, aux), dq, ddq, y, g, u)
     _friction_projection(w, dq, y, g, u, n, m, True)
+
+
+@jit
+def coriolis_generated(w, q, dq, theta, out, n, aux):
+    """:func:`coriolis` by the chain's generated code."""
+    addresses, _, _ = code_offsets(aux, n)
+    call4(w[addresses + CODE_CORIOLIS], w, _trigonometry(w, q, n, aux), dq, theta, out)
+
+
+@jit
+def regressor_generated(w, q, dq, ddq, out, n, row_stride, aux):
+    """:func:`regressor` by the chain's generated code, which writes rows of the full
+    regressor's length (11 n + 3 n) only."""
+    if row_stride != _REGRESSOR_ROW * n:
+        raise ValueError("the generated regressor writes rows of the full regressor's length")
+    addresses, _, _ = code_offsets(aux, n)
+    call4(w[addresses + CODE_REGRESSOR], w, _trigonometry(w, q, n, aux), dq, ddq, out)
 
 
 @jit
@@ -529,6 +552,9 @@ def coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux):
 def coriolis(w, q, dq, theta, out, n, aux):
     """The Christoffel C(q, q̇) into w[out : out + n²], by polarization of c(v) = C(q, v) v:
     column j is C(q, q̇) e_j = [c(q̇ + e_j) − c(q̇ − e_j)] / 4 (2n Newton–Euler passes)."""
+    if _code(w, n, aux, CODE_CORIOLIS) != 0.0:
+        coriolis_generated(w, q, dq, theta, out, n, aux)
+        return
     zero, torque, shifted, _ = _vectors(aux, n)
     for i in range(n):
         w[zero + i] = 0.0
@@ -550,6 +576,9 @@ def regressor(w, q, dq, ddq, out, n, row_stride, aux):
     """Y(q, q̇, q̈) (11 columns per joint) into rows of ``row_stride`` from w[out]: row i,
     joint j's block is s_iᵀ Φ_j, with s_i joint i's motion axis carried into body j and
     Φ_j (a_j, v_j) the 6 × 10 map θ_j ↦ f_j (zero for j < i); the armature's column is q̈_i."""
+    if _code(w, n, aux, CODE_REGRESSOR) != 0.0 and row_stride == _REGRESSOR_ROW * n:
+        regressor_generated(w, q, dq, ddq, out, n, row_stride, aux)
+        return
     constants, _, kinematics, work, base = _offsets(aux, n)
     _kinematics(w, q, n, aux)
     _forward(w, dq, ddq, n, aux, True, True, 0)
