@@ -304,27 +304,25 @@ def _add(a: Motion, b: Motion) -> Motion:
 
 
 def _forward(joints, placements, dq, ddq, gravity) -> tuple[list[Motion], list[Motion]]:
-    """Every body's spatial velocity and acceleration (the base accelerating at −g)."""
-    zero = (0.0, 0.0, 0.0)
-    velocity: Motion = (zero, zero)
-    acceleration: Motion = (zero, tuple(-g for g in gravity))  # type: ignore[assignment]
-    velocities, accelerations = [], []
+    """Every body's spatial velocity and acceleration (the base accelerating at −g; dq None:
+    q̇ = 0, ddq None: q̈ = 0)."""
+    n = len(joints)
+    velocities = _velocities(joints, placements, dq if dq is not None else [0.0] * n)
+    acceleration: Motion = ((0.0, 0.0, 0.0), tuple(-g for g in gravity))  # type: ignore[assignment]
+    accelerations = []
     for j, joint in enumerate(joints):
-        velocity = _motion_to_child(placements[j], velocity)
         acceleration = _motion_to_child(placements[j], acceleration)
-        rate = dq[j] if dq is not None else 0.0
-        velocity = _add(velocity, _joint_motion(joint, rate))
         acceleration = _add(acceleration, _joint_motion(joint, ddq[j] if ddq is not None else 0.0))
         if dq is not None:  # a += v × S q̇
-            s = _joint_motion(joint, rate)
-            omega, linear = velocity
-            acceleration = _add(
-                acceleration,
-                (_cross(omega, s[0]), _plus(_cross(omega, s[1]), _cross(linear, s[0]))),
-            )
-        velocities.append(velocity)
+            product = _cross_motion(velocities[j], _joint_motion(joint, dq[j]))
+            acceleration = _add(acceleration, product)
         accelerations.append(acceleration)
     return velocities, accelerations
+
+
+def _classical(v: Motion, a: Motion) -> Motion:
+    """[ω̇; a_lin + ω × v_lin]: the classical acceleration of the frame's origin."""
+    return a[0], _plus(a[1], _cross(v[0], v[1]))
 
 
 def _inertial(theta: Sequence[Num], j: int) -> tuple[Num, Vec, Mat]:
@@ -455,8 +453,7 @@ def projection(joints, trig, dq, ddq, y, gravity) -> tuple[list[Num], list[Num]]
             lam = _motion_to_child(placements[j], lam)
         lam = _add(lam, _joint_motion(joint, y[j]))
         v, a = velocities[j], accelerations[j]
-        classical = (a[0], _plus(a[1], _cross(v[0], v[1])))
-        g.extend(_block(lam, v, classical))
+        g.extend(_block(lam, v, _classical(v, a)))
         g.append(y[j] * ddq[j])
     forces = [_body_force(g, j, velocities[j], accelerations[j], True) for j in range(len(joints))]
     armature = [g[joint.armature_column] * ddq[j] for j, joint in enumerate(joints)]
@@ -530,8 +527,7 @@ def regressor_rows(joints, trig, dq, ddq, gravity) -> list[list[Num]]:
     n = len(joints)
     placements = _placements(joints, trig)
     velocities, accelerations = _forward(joints, placements, dq, ddq, gravity)
-    classical = [(a[0], _plus(a[1], _cross(v[0], v[1])))
-                 for v, a in zip(velocities, accelerations, strict=True)]  # fmt: skip
+    classical = [_classical(v, a) for v, a in zip(velocities, accelerations, strict=True)]
     rows: list[list[Num]] = []
     for i, joint in enumerate(joints):
         row: list[Num] = [0.0] * (_P * i)
