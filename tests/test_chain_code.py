@@ -133,13 +133,21 @@ def test_without_a_compiler_the_generic_model_runs_with_a_warning(monkeypatch, t
 def test_the_compiled_library_is_cached_by_its_source(monkeypatch, tmp_path):
     monkeypatch.setenv("ROBTRACK_CACHE_DIR", str(tmp_path))
     source = chain_code.generate_source(CODE_CHAINS["planar2"])
-    first = chain_code.compile_source(source)
+
+    def compiled(text):
+        path, fd = chain_code.compile_source(text)
+        os.close(fd)
+        return path
+
+    first = compiled(source)
     assert first.parent == tmp_path / "chains" and first.is_file()
     stamp = first.stat().st_mtime_ns
-    assert chain_code.compile_source(source) == first and first.stat().st_mtime_ns == stamp
-    assert chain_code.compile_source(source + "\n") != first
-    # nothing but the libraries is left behind (the build folders are temporary)
-    assert sorted(p.suffix for p in (tmp_path / "chains").iterdir()) == [".so", ".so"]
+    assert compiled(source) == first and first.stat().st_mtime_ns == stamp
+    assert compiled(source + "\n") != first
+    # nothing but the libraries and their sidecars is left behind (the build folders are
+    # temporary)
+    suffixes = sorted(p.suffix for p in (tmp_path / "chains").iterdir())
+    assert suffixes == [".json", ".json", ".so", ".so"]
     assert not os.access(tmp_path / "chains" / "chain.c", os.F_OK)
 
 

@@ -20,17 +20,20 @@ from pathlib import Path
 import numba as nb
 from numba.core.errors import NumbaIRAssumptionWarning
 
+from robtrack.cache import cache_base, trusted_folder
 from robtrack.provenance import kernel_code_hash
-
-
-def cache_base() -> Path:
-    """robtrack's cache folder: ``$ROBTRACK_CACHE_DIR`` or ~/.cache/robtrack."""
-    return Path(os.environ.get("ROBTRACK_CACHE_DIR") or Path.home() / ".cache" / "robtrack")
 
 
 def cache_dir() -> Path:
     """Where the compiled kernel is cached (:func:`cache_base`/numba-<kernel code hash>)."""
     return cache_base() / f"numba-{kernel_code_hash()}"
+
+
+def check_kernel_cache() -> None:
+    """Refuse (InputError) a kernel cache folder another user could write: numba's cache holds
+    pickles and machine code it loads. Called before the kernel first runs in a process."""
+    if not os.environ.get("NUMBA_CACHE_DIR"):
+        trusted_folder(cache_dir().name)
 
 
 # numba's "pedantic" IR check warns about loop variables of functions inlined into an inlined

@@ -26,7 +26,7 @@ from numba import literally, types
 from numba.extending import overload
 
 from robtrack import layout as L  # noqa: N812
-from robtrack._jit import jit
+from robtrack._jit import check_kernel_cache, jit
 from robtrack._numba_compat import cached_on_disk, literal_entry_point
 from robtrack._state import state_offsets
 from robtrack.closed_loop import closed_loop_rhs, control_sample
@@ -269,6 +269,7 @@ def entry_point(args: tuple, variant: tuple[int, int, int, int, int, int]):
     used once to compile (or load) the overload.
     """
     if variant not in _ENTRY_POINTS:
+        check_kernel_cache()  # numba is about to load pickles and machine code from it
         x0, dt, _, _, *rest = args
         # a zero-step run on copies: the scratch's caches stay as pack() left them
         copies = [a.copy() if isinstance(a, np.ndarray) else a for a in rest]
