@@ -389,8 +389,14 @@ def test_dask_listens_on_loopback_only_without_a_dashboard(tmp_path, monkeypatch
 
     class Recorder(distributed.LocalCluster):
         def __init__(self, *args, **kwargs):
+            import socket
+
             seen.update(kwargs)
             super().__init__(*args, **kwargs)
+            # distributed starts an HTTP server even without a dashboard (on :8787 by default);
+            # robtrack's has no routes and an ephemeral loopback port
+            with socket.socket() as probe:
+                seen["default_port_answers"] = probe.connect_ex(("127.0.0.1", 8787)) == 0
 
     import dask.distributed
 
@@ -402,7 +408,8 @@ def test_dask_listens_on_loopback_only_without_a_dashboard(tmp_path, monkeypatch
 
     sweep, runs = load_sweep(write_sweep(tmp_path, seeds=1, overrides={"simulation.t_final": 0.2}))
     run_sweep(sweep, runs, tmp_path / "out", executor="dask", progress=False, figures=False)
-    assert seen["host"] == "127.0.0.1" and seen["dashboard_address"] is None
+    assert seen["host"] == "127.0.0.1" and seen["dashboard_address"] == "127.0.0.1:0"
+    assert not seen["default_port_answers"]
 
 
 def children_of(pid: int) -> set[int]:

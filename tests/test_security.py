@@ -160,3 +160,143 @@ def test_cc_with_arguments_is_split_as_a_shell_would(cache, monkeypatch):
 
 if sys.platform != "linux":  # pragma: no cover
     pytestmark = pytest.mark.skip("the loader checks are Linux's")
+
+
+# --- robot descriptions -------------------------------------------------------------------------
+
+URDF_LINK = """  <link name="link{i}"><inertial><origin xyz="0.5 0 0" rpy="0 0 0"/>
+    <mass value="{mass}"/>
+    <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+"""
+URDF_JOINT = """  <joint name="joint{i}" type="revolute">
+    <parent link="link{p}"/><child link="link{i}"/>
+    <origin xyz="1 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/></joint>
+"""
+
+
+def urdf(n: int = 2, mass="1", ixx="0.1", axis="0 0 1") -> str:
+    """A serial URDF of n revolute joints; the last body gets the given mass, ixx and axis."""
+    parts = ['<?xml version="1.0"?>\n<robot name="probe">\n  <link name="link0"/>\n']
+    for i in range(1, n + 1):
+        last = i == n
+        parts.append(URDF_LINK.format(i=i, mass=mass if last else "1", ixx=ixx if last else "0.1"))
+        parts.append(URDF_JOINT.format(i=i, p=i - 1, axis=axis if last else "0 0 1"))
+    return "".join([*parts, "</robot>\n"])
+
+
+def test_the_urdf_probe_itself_loads(tmp_path):
+    path = tmp_path / "ok.urdf"
+    path.write_text(urdf())
+    assert load_chain(path).n == 2
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        ({"mass": "nan"}, "line 10: <mass> value: needs finite numbers"),
+        ({"mass": "-1"}, "mass"),
+        ({"ixx": "-0.5"}, "not positive semi-definite"),
+        ({"ixx": "0.5"}, "triangle inequality"),
+        ({"axis": "0 0 0"}, "axis"),
+        ({"mass": "1e300"}, "mass"),
+    ],
+)
+def test_urdf_bodies_are_held_to_the_rules_of_dh_tables(tmp_path, change, needle):
+    path = tmp_path / "bad.urdf"
+    path.write_text(urdf(**change))
+    with pytest.raises(InputError, match=needle) as info:
+        load_chain(path)
+    assert str(info.value).startswith(f"{path}: joint 2" if "line" not in needle else str(path))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [
+        ("a", 1e300, "links.1.a: .* sane range"),
+        ("mass", 1e300, "links.1.mass: .* sane"),
+        ("inertia", {"xx": 1e300}, "links.1.inertia.xx: .* sane"),
+    ],
+)
+def test_absurd_dh_magnitudes_are_refused(tmp_path, field, value, needle):
+    from robtrack.scenario import read_yaml
+
+    table = read_yaml(resolve_description("puma560"))
+    table["links"][1][field] = value
+    with pytest.raises(InputError, match=needle):
+        from robtrack.chain import chain_from_dh
+
+        chain_from_dh(table, "probe.yaml")
+
+
+def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypatch):
+    import robtrack.chain as chain_module
+
+    def no_pinocchio():
+        raise AssertionError("pinocchio was asked to parse a file beyond the limits")
+
+    monkeypatch.setattr(chain_module, "import_pinocchio", no_pinocchio)
+    path = tmp_path / "long.urdf"
+    path.write_text(urdf(10_000))
+    with pytest.raises(InputError, match="more than 256 <link> and <joint> elements"):
+        load_chain(path)
+    deep = tmp_path / "deep.urdf"
+    deep.write_text("<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>")
+    with pytest.raises(InputError, match="nested deeper than 32"):
+        load_chain(deep)
+    big = tmp_path / "big.urdf"
+    big.write_text(urdf() + "<!--" + "x" * 5_000_000 + "-->")
+    with pytest.raises(InputError, match="over the limit of 4000000"):
+        load_chain(big)
+    entity = tmp_path / "entity.urdf"
+    entity.write_text('<!DOCTYPE r [<!ENTITY e SYSTEM "file:///etc/passwd">]><robot>&e;</robot>')
+    with pytest.raises(InputError, match="DOCTYPE"):
+        load_chain(entity)
+
+
+def test_the_limits_can_be_raised_from_the_scenario(tmp_path):
+    from robtrack.chain import DescriptionLimits
+
+    path = tmp_path / "two.urdf"
+    path.write_text(urdf(2))
+    with pytest.raises(InputError, match="more than 3"):
+        load_chain(path, DescriptionLimits(links=3))
+    assert load_chain(path, DescriptionLimits(links=5)).n == 2
+
+
+SECRET = "root:x:0:0:secret-first-line:/root:/bin/bash"
+
+
+@pytest.mark.parametrize("suffix", [".urdf", ".yaml"])
+def test_a_link_to_another_file_is_refused_without_quoting_it(tmp_path, suffix):
+    from robtrack.scenario import scenario_from_dict
+
+    secret = tmp_path / "passwd"
+    secret.write_text(f"{SECRET}\nsecond_key: 1\n")
+    (tmp_path / f"x{suffix}").symlink_to(secret)
+    tree = {"robot": {"model": "serial_chain", "description": f"x{suffix}",
+                      "loads": [{"alpha": [0.0] * 6}]},
+            "initial": {"q": [0.0, 0.0]},
+            "trajectory": {"joints": [{"constant": 0.0}, {"constant": 0.0}]}}  # fmt: skip
+    with pytest.raises(InputError) as info:
+        scenario_from_dict(tree, str(tmp_path / "s.yaml"), [], tmp_path)
+    assert "secret" not in str(info.value) and "/bin/bash" not in str(info.value)
+    assert "not a .urdf or .yaml file" in str(info.value)
+
+
+def test_a_yaml_that_is_not_a_dh_table_is_not_quoted(tmp_path):
+    path = tmp_path / "other.yaml"
+    path.write_text("api_token_hunter2: 1\nlinks_elsewhere: 2\n")
+    with pytest.raises(InputError, match="not a DH table") as info:
+        load_chain(path)
+    assert "hunter2" not in str(info.value)
+
+
+def test_a_newline_in_a_file_name_stays_on_one_line(tmp_path):
+    from tests.test_cli import robtrack
+
+    path = tmp_path / "two\nlines.yaml"
+    path.write_text("robot: [\n")
+    result = robtrack("validate", str(path))
+    code, err = result.returncode, result.stderr
+    assert code == 2 and err.count("\n") == 1 and "two\\nlines.yaml" in err

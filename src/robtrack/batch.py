@@ -243,8 +243,19 @@ def _run_local(batches: list[list], workers: int, on_done: Callable[[list], None
 
 def _die_with_parent(parent_pid: int) -> None:
     """Worker initializer: exit as soon as the sweep process is gone (even after its SIGKILL,
-    which no handler sees), so no orphan keeps writing runs behind a --resume."""
+    which no handler sees), so no orphan keeps writing runs behind a --resume.
+
+    On Linux the kernel itself kills the worker when its parent dies (prctl PR_SET_PDEATHSIG),
+    before a --resume can start; elsewhere a watcher thread polls the parent every 0.2 s."""
     import threading
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal as signals
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(1, signals.SIGKILL, 0, 0, 0) == 0 and os.getppid() != parent_pid:
+            os._exit(1)  # the parent died before the request took effect
 
     def watch() -> None:
         while True:
@@ -274,11 +285,15 @@ def _run_dask(
     if scheduler:
         client = Client(scheduler)
     else:
-        # loopback only, and no dashboard: nothing listens beyond this machine unless asked
-        cluster = LocalCluster(
-            n_workers=max(1, workers), threads_per_worker=1, processes=True,
-            host="127.0.0.1", dashboard_address=None,
-        )  # fmt: skip
+        # loopback only, and no dashboard: the scheduler's HTTP server (which distributed always
+        # starts, on :8787 by default) gets no routes and an ephemeral loopback port
+        import dask
+
+        with dask.config.set({"distributed.scheduler.http.routes": []}):
+            cluster = LocalCluster(
+                n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address="127.0.0.1:0",
+            )  # fmt: skip
         client = Client(cluster)
     try:
         futures = client.map(execute_batch, batches, pure=False)
@@ -328,8 +343,23 @@ def run_sweep(
     ``keep_traces``, its curve, not its whole trace) or ``auto`` (shards above
     :data:`robtrack.shards.SHARD_THRESHOLD` runs). summary.csv, the statistics, the table and
     the figures are the same from either.
+
+    The sweep holds the writer lock of ``out_dir`` (:func:`robtrack.io.writer_lock`) throughout:
+    a second sweep into the same folder fails at once (exit 2), in either layout.
     """
-    out = Path(out_dir)
+    from robtrack.io import writer_lock
+
+    with writer_lock(out_dir):
+        return _run_sweep_locked(sweep, runs, Path(out_dir), workers, resume, keep_traces,
+                                 executor, scheduler, stop_after, progress, figures, command,
+                                 layout)  # fmt: skip
+
+
+def _run_sweep_locked(
+    sweep: SweepFile, runs: list[RunSpec], out: Path, workers: int | None, resume: bool,
+    keep_traces: bool, executor: str, scheduler: str | None, stop_after: int | None,
+    progress: bool, figures: bool, command: Sequence[str] | None, layout: str,
+) -> SweepOutcome:  # fmt: skip
     layout = resolve_layout(layout, len(runs))
     workers = workers or os.cpu_count() or 1
     by_id = {run.run_id: run for run in runs}

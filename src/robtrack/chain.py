@@ -22,6 +22,7 @@ m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz, I_a] in the body frame B_j about its 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -41,8 +42,105 @@ from robtrack.errors import InputError
 ROBOTS_DIR = Path(__file__).resolve().parent / "robots"
 #: joint kinds the compiled model knows, with their code in the model's constants
 JOINT_KINDS = {"revolute": 0, "prismatic": 1}
-#: the largest chain robtrack builds (the scratch grows as n², the regressor as 11 n²)
+#: the largest chain robtrack builds (the scratch grows as n², the regressor as 11 n²); a limit
+#: of the compiled model, not of the file
 MAX_JOINTS = 12
+
+
+@dataclass(frozen=True)
+class DescriptionLimits:
+    """What robtrack reads of a robot description before refusing it (exit 2). Each can be
+    raised deliberately (``robot.description_limits`` in a scenario)."""
+
+    #: the file's size [bytes]
+    bytes: int = 4_000_000
+    #: URDF ``<link>`` and ``<joint>`` elements (fixed joints included), DH ``links``
+    links: int = 256
+    #: the XML elements' nesting depth
+    depth: int = 32
+
+
+#: the sane ranges of a description's numbers: a robot arm is not 1 km long or 10⁷ kg heavy
+MAX_LENGTH_M = 1e3
+MAX_MASS_KG = 1e6
+MAX_INERTIA = 1e6  # [kg·m²] (a prismatic joint's armature: [kg])
+MAX_GRAVITY = 1e3  # [m/s²]
+MAX_ANGLE = 1e3  # [rad]
+#: inertia round-off allowed in the positive-definiteness and triangle-inequality checks
+_INERTIA_TOLERANCE = 1e-9
+
+
+def safe_label(text: object, limit: int = 40) -> str:
+    """A name from a file as an error line may show it: letters, digits, space and ``_.-`` (any
+    other character becomes ``?``), at most ``limit`` characters."""
+    cleaned = "".join(c if c.isascii() and (c.isalnum() or c in " _.-") else "?" for c in str(text))
+    return cleaned if len(cleaned) <= limit else cleaned[:limit] + "…"
+
+
+def check_physics(chain: Chain, triangle: bool = True) -> Chain:
+    """Hold a chain, from whichever importer, to one set of physical rules (InputError naming the
+    joint and the quantity otherwise): every number finite and within the sane ranges above;
+    each body's mass ≥ 0 and its rotational inertia about the centre of mass positive
+    semi-definite with principal moments satisfying the triangle inequality (I_a + I_b ≥ I_c)
+    when it has mass; a massless body has no first moment (its inertia is a lumped one); unit
+    axes (normalised here when they are not); proper rotations; armature ≥ 0; lower < upper
+    limits. Returns the chain with normalised axes.
+
+    ``triangle=False`` (a DH table's ``physical_consistency: semidefinite``) skips the triangle
+    inequality only, for published measured data that breaks it (the PUMA 560's link 3 in
+    Armstrong, Khatib & Burdick (1986): 0.066 + 0.0125 < 0.086 kg·m²)."""
+    source = chain.source
+    if not np.all(np.isfinite(chain.gravity)) or np.linalg.norm(chain.gravity) > MAX_GRAVITY:
+        raise InputError(f"{source}: gravity: needs finite values of at most {MAX_GRAVITY:g} m/s²")
+    joints = []
+    for i, joint in enumerate(chain.joints):
+        where = f"{source}: joint {i + 1}"
+        numbers = (joint.rotation, joint.translation, joint.axis, joint.inertial, joint.armature)
+        if not all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers):
+            raise InputError(
+                f"{where}: a placement, axis, inertial or armature value is not finite"
+            )
+        if np.abs(joint.translation).max() > MAX_LENGTH_M:
+            raise InputError(f"{where}: origin: over {MAX_LENGTH_M:g} m from the previous link")
+        rotation = joint.rotation
+        if (np.abs(rotation @ rotation.T - np.eye(3)).max() > 1e-6
+                or np.linalg.det(rotation) < 0):  # fmt: skip
+            raise InputError(f"{where}: origin: the rotation is not a proper rotation")
+        norm = float(np.linalg.norm(joint.axis))
+        if not norm > 1e-9:
+            raise InputError(f"{where}: axis: the zero vector has no direction")
+        mass, first_moment = float(joint.inertial[0]), np.asarray(joint.inertial[1:4])
+        if not 0.0 <= mass <= MAX_MASS_KG:
+            raise InputError(f"{where}: mass: needs 0 … {MAX_MASS_KG:g} kg, got {mass:g}")
+        xx, xy, yy, xz, yz, zz = joint.inertial[4:10]
+        at_origin = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        if mass > 0.0:
+            com = first_moment / mass
+            if np.abs(com).max() > MAX_LENGTH_M:
+                raise InputError(f"{where}: centre of mass: over {MAX_LENGTH_M:g} m from the link")
+            at_com = at_origin - mass * (com @ com * np.eye(3) - np.outer(com, com))
+        elif np.abs(first_moment).max() > 0.0:
+            raise InputError(f"{where}: mass: a massless body cannot have a first moment")
+        else:
+            at_com = at_origin
+        if np.abs(at_origin).max() > MAX_INERTIA or not 0.0 <= joint.armature <= MAX_INERTIA:
+            raise InputError(f"{where}: inertia or armature: needs 0 … {MAX_INERTIA:g} kg·m²")
+        moments = np.linalg.eigvalsh(0.5 * (at_com + at_com.T))
+        slack = _INERTIA_TOLERANCE * max(1.0, float(np.abs(at_com).max()))
+        if moments.min() < -slack:
+            raise InputError(f"{where}: inertia: not positive semi-definite about the centre of "
+                             "mass")  # fmt: skip
+        # a massless body's inertia is a lumped rotor inertia (the PUMA's link 1 in Corke's and
+        # Armstrong's tables: I_zz alone), not a rigid body's, so the inequality is not asked
+        if triangle and mass > 0.0 and moments[0] + moments[1] < moments[2] - slack:
+            raise InputError(f"{where}: inertia: its principal moments break the triangle "
+                             "inequality (I_a + I_b ≥ I_c); measured data that does may be "
+                             "declared physical_consistency: semidefinite")  # fmt: skip
+        if not joint.lower < joint.upper:
+            raise InputError(f"{where}: limits: the lower limit is not below the upper")
+        joints.append(joint if abs(norm - 1.0) < 1e-12 else
+                      dataclasses.replace(joint, axis=np.asarray(joint.axis) / norm))  # fmt: skip
+    return dataclasses.replace(chain, joints=tuple(joints))
 
 
 @dataclass(frozen=True)
@@ -281,18 +379,32 @@ def body_parameters(
 # --- DH tables --------------------------------------------------------------------------------
 
 
-def _number(source: str, where: str, value: Any, *, positive: bool = False) -> float:
+def _shown(value: Any) -> str:
+    """A value of a file as an error line shows it: a number as it is, anything else by type."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return f"{value!r}"
+    return f"a {type(value).__name__}"
+
+
+def _number(source: str, where: str, value: Any, *, positive: bool = False,
+            maximum: float = MAX_INERTIA) -> float:  # fmt: skip
+    """A finite number of magnitude at most ``maximum`` (the sane ranges above), ≥ 0 with
+    ``positive``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InputError(f"{source}: {where}: needs a finite number, got {value!r}")
+        raise InputError(f"{source}: {where}: needs a finite number, got {_shown(value)}")
     if positive and value < 0:
         raise InputError(f"{source}: {where}: must be ≥ 0, got {value}")
+    if abs(value) > maximum:
+        raise InputError(f"{source}: {where}: {value:g} is over the sane range of ±{maximum:g}")
     return float(value)
 
 
-def _vector(source: str, where: str, value: Any, size: int) -> np.ndarray:
+def _vector(source: str, where: str, value: Any, size: int,
+            maximum: float = MAX_LENGTH_M) -> np.ndarray:  # fmt: skip
     if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != size:
-        raise InputError(f"{source}: {where}: needs a list of {size} numbers, got {value!r}")
-    return np.array([_number(source, f"{where}.{i}", v) for i, v in enumerate(value)])
+        raise InputError(f"{source}: {where}: needs a list of {size} numbers")
+    return np.array([_number(source, f"{where}.{i}", v, maximum=maximum)
+                     for i, v in enumerate(value)])  # fmt: skip
 
 
 def _inertia(source: str, where: str, value: Any) -> np.ndarray:
@@ -302,7 +414,7 @@ def _inertia(source: str, where: str, value: Any) -> np.ndarray:
     unknown = sorted(set(value) - set(names))
     if unknown:
         raise InputError(
-            f"{source}: {where}.{unknown[0]}: unknown field; known: {', '.join(names)}"
+            f"{source}: {where}.{safe_label(unknown[0])}: unknown field; known: {', '.join(names)}"
         )
     matrix = inertia_matrix({k: _number(source, f"{where}.{k}", value.get(k, 0.0)) for k in names})
     if not is_positive_semidefinite(matrix):
@@ -312,7 +424,8 @@ def _inertia(source: str, where: str, value: Any) -> np.ndarray:
 
 _DH_LINK_FIELDS = {"name", "type", "a", "d", "alpha", "offset", "limits", "mass", "com", "inertia",
                    "armature"}  # fmt: skip
-_DH_FIELDS = {"name", "source", "convention", "gravity", "flange", "links", "notes"}
+_DH_FIELDS = {"name", "source", "convention", "gravity", "flange", "links", "notes",
+              "physical_consistency"}  # fmt: skip
 
 
 def chain_from_dh(table: Mapping[str, Any], source: str = "<dh>") -> Chain:
@@ -324,16 +437,16 @@ def chain_from_dh(table: Mapping[str, Any], source: str = "<dh>") -> Chain:
     Rz(θ_i) Tz(d_i), which is B_i itself. θ_i = q_i + offset_i (revolute), d_i = d + q_i
     (prismatic).
     """
-    unknown = sorted(set(table) - _DH_FIELDS)
+    if "links" not in table or "convention" not in table:
+        # not a DH table at all: say so without echoing what the file holds instead
+        raise InputError(f"{source}: not a DH table (it needs 'convention' and 'links')")
+    unknown = sorted(map(str, set(table) - _DH_FIELDS))
     if unknown:
-        raise InputError(
-            f"{source}: {unknown[0]}: unknown field; known: {', '.join(sorted(_DH_FIELDS))}"
-        )
+        raise InputError(f"{source}: {safe_label(unknown[0])}: unknown field; known: "
+                         f"{', '.join(sorted(_DH_FIELDS))}")  # fmt: skip
     convention = table.get("convention")
     if convention not in ("standard", "modified"):
-        raise InputError(
-            f"{source}: convention: needs 'standard' or 'modified', got {convention!r}"
-        )
+        raise InputError(f"{source}: convention: needs 'standard' or 'modified'")
     links = table.get("links")
     if not isinstance(links, Sequence) or isinstance(links, str) or not links:
         raise InputError(f"{source}: links: needs a non-empty list of links")
@@ -341,12 +454,14 @@ def chain_from_dh(table: Mapping[str, Any], source: str = "<dh>") -> Chain:
         raise InputError(
             f"{source}: links: {len(links)} links, robtrack builds at most {MAX_JOINTS}"
         )
-    gravity = _vector(source, "gravity", table.get("gravity", [0.0, 0.0, -9.81]), 3)
+    gravity = _vector(source, "gravity", table.get("gravity", [0.0, 0.0, -9.81]), 3, MAX_GRAVITY)
     flange = table.get("flange", {}) or {}
     if not isinstance(flange, Mapping) or set(flange) - {"xyz", "rpy"}:
         raise InputError(f"{source}: flange: needs a mapping with xyz and rpy")
     flange_placement = (
-        rpy_matrix(*_vector(source, "flange.rpy", flange.get("rpy", [0.0, 0.0, 0.0]), 3)),
+        rpy_matrix(
+            *_vector(source, "flange.rpy", flange.get("rpy", [0.0, 0.0, 0.0]), 3, MAX_ANGLE)
+        ),
         _vector(source, "flange.xyz", flange.get("xyz", [0.0, 0.0, 0.0]), 3),
     )
     joints, frames = [], []
@@ -355,29 +470,29 @@ def chain_from_dh(table: Mapping[str, Any], source: str = "<dh>") -> Chain:
         where = f"links.{i}"
         if not isinstance(link, Mapping):
             raise InputError(f"{source}: {where}: needs a mapping")
-        bad = sorted(set(link) - _DH_LINK_FIELDS)
+        bad = sorted(map(str, set(link) - _DH_LINK_FIELDS))
         if bad:
             raise InputError(
-                f"{source}: {where}.{bad[0]}: unknown field; known: "
+                f"{source}: {where}.{safe_label(bad[0])}: unknown field; known: "
                 + ", ".join(sorted(_DH_LINK_FIELDS))
             )
         kind = link.get("type", "revolute")
         if kind not in JOINT_KINDS:
             raise InputError(
-                f"{source}: {where}.type: unsupported joint type {kind!r}; "
-                "known: revolute, prismatic"
+                f"{source}: {where}.type: unsupported joint type; known: revolute, prismatic"
             )
-        a = _number(source, f"{where}.a", link.get("a", 0.0))
-        d = _number(source, f"{where}.d", link.get("d", 0.0))
-        alpha = _number(source, f"{where}.alpha", link.get("alpha", 0.0))
-        offset = _number(source, f"{where}.offset", link.get("offset", 0.0))
+        a = _number(source, f"{where}.a", link.get("a", 0.0), maximum=MAX_LENGTH_M)
+        d = _number(source, f"{where}.d", link.get("d", 0.0), maximum=MAX_LENGTH_M)
+        alpha = _number(source, f"{where}.alpha", link.get("alpha", 0.0), maximum=MAX_ANGLE)
+        offset = _number(source, f"{where}.offset", link.get("offset", 0.0), maximum=MAX_ANGLE)
         limits = link.get("limits", [-math.inf, math.inf])
-        if not isinstance(limits, Sequence) or len(limits) != 2:
+        if not isinstance(limits, Sequence) or isinstance(limits, str) or len(limits) != 2:
             raise InputError(f"{source}: {where}.limits: needs [lower, upper]")
-        lower, upper = (float(v) for v in limits)
+        lower, upper = (_limit(source, f"{where}.limits.{k}", v) for k, v in enumerate(limits))
         if not lower < upper:
             raise InputError(f"{source}: {where}.limits: lower {lower} is not below upper {upper}")
-        mass = _number(source, f"{where}.mass", link.get("mass", 0.0), positive=True)
+        mass = _number(source, f"{where}.mass", link.get("mass", 0.0), positive=True,
+                       maximum=MAX_MASS_KG)  # fmt: skip
         com = _vector(source, f"{where}.com", link.get("com", [0.0, 0.0, 0.0]), 3)
         inertia = _inertia(source, f"{where}.inertia", link.get("inertia", {}))
         armature = _number(source, f"{where}.armature", link.get("armature", 0.0), positive=True)
@@ -393,12 +508,23 @@ def chain_from_dh(table: Mapping[str, Any], source: str = "<dh>") -> Chain:
             link_frame = (np.eye(3), np.zeros(3))
         inertial = body_parameters(mass, com, inertia, *link_frame)
         joints.append(Joint(
-            str(link.get("name", f"joint{i + 1}")), kind, placement[0], placement[1],
+            safe_label(link.get("name", f"joint{i + 1}")), kind, placement[0], placement[1],
             np.array([0.0, 0.0, 1.0]), lower, upper, inertial, armature,
         ))  # fmt: skip
         frames.append(link_frame)
-    return Chain(str(table.get("name", source)), tuple(joints), gravity, source, tuple(frames),
-                 flange_placement)  # fmt: skip
+    chain = Chain(safe_label(table.get("name", Path(source).stem), 64), tuple(joints), gravity,
+                  source, tuple(frames), flange_placement)  # fmt: skip
+    consistency = table.get("physical_consistency", "full")
+    if consistency not in ("full", "semidefinite"):
+        raise InputError(f"{source}: physical_consistency: needs 'full' or 'semidefinite'")
+    return check_physics(chain, triangle=consistency == "full")
+
+
+def _limit(source: str, where: str, value: Any) -> float:
+    """A joint limit: a finite number, or ±∞ (``.inf``) for none."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isinf(value):
+        return float(value)
+    return _number(source, where, value)
 
 
 # --- URDF (through pinocchio) -----------------------------------------------------------------
@@ -428,14 +554,15 @@ def import_pinocchio() -> Any:
 
 
 def chain_from_pinocchio(model: Any, source: str) -> Chain:
-    """A :class:`Chain` from a pinocchio ``Model`` of a serial chain (InputError otherwise)."""
+    """A :class:`Chain` from a pinocchio ``Model`` of a serial chain (InputError otherwise),
+    held to :func:`check_physics` like a DH table."""
     joints = []
     if model.njoints - 1 > MAX_JOINTS:
         raise InputError(
             f"{source}: {model.njoints - 1} joints, robtrack builds at most {MAX_JOINTS}"
         )
     for j in range(1, model.njoints):
-        name = model.names[j]
+        name = safe_label(model.names[j])
         shortname = model.joints[j].shortname()
         if shortname not in _PINOCCHIO_JOINTS:
             raise InputError(
@@ -446,7 +573,7 @@ def chain_from_pinocchio(model: Any, source: str) -> Chain:
         if model.parents[j] != j - 1:
             raise InputError(
                 f"{source}: joint {name!r}: not a serial chain (its parent is "
-                f"{model.names[model.parents[j]]!r}, not the previous joint)"
+                f"{safe_label(model.names[model.parents[j]])!r}, not the previous joint)"
             )
         kind, axis = _PINOCCHIO_JOINTS[shortname]
         if axis is None:
@@ -463,8 +590,9 @@ def chain_from_pinocchio(model: Any, source: str) -> Chain:
     if not joints:
         raise InputError(f"{source}: no movable joints")
     frames = tuple((np.eye(3), np.zeros(3)) for _ in joints)
-    return Chain(str(model.name or Path(source).stem), tuple(joints),
-                 np.array(model.gravity.linear), source, frames)  # fmt: skip
+    chain = Chain(safe_label(model.name or Path(source).stem, 64), tuple(joints),
+                  np.array(model.gravity.linear), source, frames)  # fmt: skip
+    return check_physics(chain)
 
 
 @contextmanager
@@ -482,21 +610,96 @@ def _native_stderr_silenced() -> Iterator[None]:
         os.close(saved)
 
 
-def chain_from_urdf(path: str | Path) -> Chain:
-    """A :class:`Chain` from a URDF file, parsed by pinocchio."""
-    pin = import_pinocchio()
-    path = Path(path)
+#: the numeric attributes of URDF elements robtrack reads (each must hold finite numbers)
+_URDF_NUMBERS = {
+    "mass": ("value",),
+    "inertia": ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"),
+    "origin": ("xyz", "rpy"),
+    "axis": ("xyz",),
+    "limit": ("lower", "upper"),
+    "dynamics": ("damping", "friction"),
+}
+
+
+def _finite_numbers(text: str) -> bool:
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read ({exc})") from None
+        return all(math.isfinite(float(word)) for word in text.split()) and bool(text.split())
+    except ValueError:
+        return False
+
+
+class _ScanRefusalError(Exception):
+    """Raised from the XML scan's handlers to stop it at the first limit passed."""
+
+
+def scan_urdf(text: str, source: str, limits: DescriptionLimits) -> None:
+    """Check a URDF's XML before pinocchio sees it (InputError, naming the line): well-formed,
+    no DOCTYPE or entity declarations (no external or expanding entities), a ``<robot>`` root,
+    nesting and the number of ``<link>``/``<joint>`` elements within ``limits``. expat streams
+    the text, so a huge or deep file is refused at the element that passes the limit."""
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate()
+    depth, counted = 0, 0
+
+    def start(tag: str, attributes: Any) -> None:
+        nonlocal depth, counted
+        depth += 1
+        if depth == 1 and tag != "robot":
+            raise _ScanRefusalError("the root element is not <robot>")
+        if depth > limits.depth:
+            raise _ScanRefusalError(f"elements nested deeper than {limits.depth} "
+                            "(robot.description_limits.depth)")  # fmt: skip
+        for name in _URDF_NUMBERS.get(tag, ()):
+            if name in attributes and not _finite_numbers(attributes[name]):
+                # urdfdom would drop the element with a message and build a massless body
+                raise _ScanRefusalError(f"<{tag}> {name}: needs finite numbers")
+        if depth == 2 and tag in ("link", "joint"):
+            counted += 1
+            if counted > limits.links:
+                raise _ScanRefusalError(f"more than {limits.links} <link> and <joint> elements "
+                                "(robot.description_limits.links)")  # fmt: skip
+
+    def end(tag: str) -> None:
+        nonlocal depth
+        depth -= 1
+
+    def refuse_doctype(*_: Any) -> None:
+        raise _ScanRefusalError("a DOCTYPE or entity declaration (robtrack reads plain URDF only)")
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    parser.StartDoctypeDeclHandler = refuse_doctype
+    parser.EntityDeclHandler = refuse_doctype
+    try:
+        parser.Parse(text, True)
+    except _ScanRefusalError as exc:
+        raise InputError(f"{source}: line {parser.CurrentLineNumber}: {exc}") from None
+    except expat.ExpatError as exc:
+        # expat's own words (e.g. "not well-formed (invalid token)"), never the file's text
+        reason = expat.ErrorString(exc.code)
+        raise InputError(f"{source}: line {exc.lineno}: not well-formed XML ({reason})") from None
+
+
+def chain_from_urdf(path: str | Path, limits: DescriptionLimits | None = None) -> Chain:
+    """A :class:`Chain` from a URDF file, scanned (:func:`scan_urdf`) and parsed by pinocchio."""
+    limits = limits or DescriptionLimits()
+    path = Path(path)
+    text = _read_description(path, limits)
+    scan_urdf(text, str(path), limits)
+    pin = import_pinocchio()
     try:
         with _native_stderr_silenced():
             model = pin.buildModelFromXML(text)
-    except Exception as exc:  # pinocchio raises ValueError or RuntimeError with a long text
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise InputError(f"{path}: not a URDF pinocchio can read ({first})") from None
+    except Exception:  # pinocchio's text quotes the file: say only that it failed
+        raise InputError(f"{path}: not a URDF pinocchio can read") from None
     return chain_from_pinocchio(model, str(path))
+
+
+def _read_description(path: Path, limits: DescriptionLimits) -> str:
+    from robtrack.files import read_regular_file
+
+    return read_regular_file(path, limits.bytes, "robot.description_limits.bytes")
 
 
 def pinocchio_inertia(parameters: np.ndarray) -> Any:
@@ -539,7 +742,9 @@ def shipped_robots() -> list[str]:
 
 def resolve_description(description: str, base_dir: Path | None = None) -> Path:
     """The file a ``robot.description`` names: a shipped robot or a path (relative paths from
-    ``base_dir``, the scenario file's folder)."""
+    ``base_dir``, the scenario file's folder), with symbolic links resolved. The file itself
+    must be a regular .urdf, .yaml or .yml file: a link named ``x.urdf`` that points at any
+    other file is refused before it is read, so no error can quote that file."""
     for suffix in (".yaml", ".urdf"):
         shipped = ROBOTS_DIR / f"{description}{suffix}"
         if "/" not in description and shipped.is_file():
@@ -547,25 +752,37 @@ def resolve_description(description: str, base_dir: Path | None = None) -> Path:
     path = Path(description).expanduser()
     if not path.is_absolute() and base_dir is not None:
         path = base_dir / path
-    if path.suffix not in (".yaml", ".yml", ".urdf"):
-        raise InputError(f"{description!r} is neither a shipped robot "
+    shown = safe_label(description, 80)
+    if path.suffix not in DESCRIPTION_SUFFIXES:
+        raise InputError(f"{shown!r} is neither a shipped robot "
                          f"({', '.join(shipped_robots())}) nor a .urdf/.yaml file")  # fmt: skip
-    if not path.is_file():
-        raise InputError(f"{path}: file not found")
-    return path
+    try:
+        resolved = path.resolve(strict=True)
+    except (OSError, RuntimeError):
+        raise InputError(f"{path}: file not found") from None
+    if resolved.suffix not in DESCRIPTION_SUFFIXES:
+        raise InputError(f"{path}: a link to a file that is not a .urdf or .yaml file")
+    if not resolved.is_file():
+        raise InputError(f"{path}: not a regular file")
+    return resolved
 
 
-def load_chain(path: str | Path) -> Chain:
-    """The chain of a description file (.urdf or DH .yaml), cached by path and modification."""
+#: the file kinds a robot description may be
+DESCRIPTION_SUFFIXES = (".yaml", ".yml", ".urdf")
+
+
+def load_chain(path: str | Path, limits: DescriptionLimits | None = None) -> Chain:
+    """The chain of a description file (.urdf or DH .yaml), cached by path, modification and
+    limits."""
     path = Path(path).resolve()
     stat = path.stat()
-    return _load_chain(str(path), stat.st_mtime_ns, stat.st_size)
+    return _load_chain(str(path), stat.st_mtime_ns, stat.st_size, limits or DescriptionLimits())
 
 
 @lru_cache(maxsize=32)
-def _load_chain(path: str, mtime: int, size: int) -> Chain:
+def _load_chain(path: str, mtime: int, size: int, limits: DescriptionLimits) -> Chain:
     if path.endswith(".urdf"):
-        return chain_from_urdf(path)
+        return chain_from_urdf(path, limits)
     from robtrack.scenario import read_yaml
 
-    return chain_from_dh(read_yaml(path), path)
+    return chain_from_dh(read_yaml(path, max_bytes=limits.bytes), path)

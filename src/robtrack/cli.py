@@ -36,15 +36,22 @@ SetOption = Annotated[
 
 
 def _fail(message: str, status: int) -> None:
-    typer.echo(f"robtrack: error: {message}", err=True)
+    typer.echo(_error_line(message), err=True)
     raise typer.Exit(status)
+
+
+def _error_line(message: object) -> str:
+    """The one line an error prints: control characters of paths or values shown escaped."""
+    from robtrack.errors import one_line
+
+    return f"robtrack: error: {one_line(message)}"
 
 
 def _guard(action: Callable[[], int | None]) -> None:
     """Run a command body, mapping robtrack's errors to one-line messages and exit statuses."""
     import warnings
 
-    from robtrack.errors import InputError
+    from robtrack.errors import InputError, one_line
 
     try:
         # Library warnings (numpy's RuntimeWarnings, a solver's "may be inaccurate") are held
@@ -70,7 +77,7 @@ def _guard(action: Callable[[], int | None]) -> None:
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
         for message in dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught):
-            typer.echo(f"robtrack: warning: {message}", err=True)
+            typer.echo(f"robtrack: warning: {one_line(message)}", err=True)
         raise typer.Exit(status or EXIT_OK)
 
 
@@ -345,7 +352,7 @@ def validate(
             try:
                 kind = _in_file(path, lambda p=path: check(p))
             except InputError as exc:
-                typer.echo(f"robtrack: error: {exc}", err=True)
+                typer.echo(_error_line(exc), err=True)
                 failed += 1
             else:
                 typer.echo(f"{path}: ok ({kind})")
@@ -401,7 +408,7 @@ def main() -> None:
         sys.exit(EXIT_INVALID)
     except click_exceptions.UsageError as exc:
         command = exc.ctx.command_path if exc.ctx else "robtrack"
-        typer.echo(f"robtrack: error: {exc.format_message()} (see '{command} --help')", err=True)
+        typer.echo(_error_line(f"{exc.format_message()} (see '{command} --help')"), err=True)
         sys.exit(EXIT_INVALID)
     except SystemExit as exc:
         code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)

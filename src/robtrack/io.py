@@ -46,20 +46,34 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
-@contextmanager
-def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
-    """Yield an empty staging folder; when the block succeeds it replaces ``target`` whole.
+#: how long a writer waits for a lock whose holder is gone but whose workers are still exiting
+#: (they inherit the lock and die with their parent) [s]
+ORPHAN_WAIT_S = 10.0
 
-    The staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
-    siblings of ``target``: a reader sees the old run or the new one, never a mix. If the process
-    dies between the two renames of the swap, the next writer puts the old run back before
-    anything else; leftovers of killed writers are removed. With ``lock`` the writer holds an
-    exclusive lock on ``.<name>.lock`` (flock, released by the kernel even on SIGKILL), so a
-    second writer into the same folder fails at once with an InputError.
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@contextmanager
+def writer_lock(target: str | Path) -> Iterator[None]:
+    """Hold the exclusive writer lock of the output folder ``target`` (flock on the sibling
+    ``.<name>.lock``, released by the kernel even on SIGKILL; the file records the holder's
+    pid). A second writer fails at once with an InputError naming the folder and the holder.
+
+    Worker processes forked while the lock is held share it, so a sweep killed with SIGKILL
+    keeps its folder locked until its last worker has stopped writing: a writer that finds the
+    recorded holder dead waits up to :data:`ORPHAN_WAIT_S` for those workers instead of racing
+    them.
     """
     import fcntl
-    import shutil
-    import uuid
+    import time
 
     from robtrack.errors import InputError
 
@@ -67,17 +81,60 @@ def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
     parent = target.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(parent / f".{target.name}.lock", os.O_RDWR | os.O_CREAT, 0o666) if lock else -1
+        fd = os.open(parent / f".{target.name}.lock", os.O_RDWR | os.O_CREAT, 0o666)
     except OSError as exc:
         raise InputError(f"{target}: cannot write the output folder ({exc.strerror})") from None
     try:
-        if lock:
+        deadline = None
+        while True:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
             except BlockingIOError:
+                holder = _recorded_pid(fd)
+                if holder is not None and not _pid_alive(holder):
+                    deadline = deadline or time.monotonic() + ORPHAN_WAIT_S
+                    if time.monotonic() < deadline:
+                        time.sleep(0.05)
+                        continue
+                who = f" (pid {holder})" if holder is not None else ""
                 raise InputError(
-                    f"{target}: another robtrack process is writing this folder now"
+                    f"{target}: another robtrack process{who} is writing this folder now"
                 ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+def _recorded_pid(fd: int) -> int | None:
+    try:
+        text = os.pread(fd, 32, 0).decode("ascii").strip()
+        return int(text) if text.isdigit() else None
+    except (OSError, UnicodeDecodeError):
+        return None
+
+
+@contextmanager
+def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
+    """Yield an empty staging folder; when the block succeeds it replaces ``target`` whole.
+
+    The staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
+    siblings of ``target``: a reader sees the old run or the new one, never a mix. If the process
+    dies between the two renames of the swap, the next writer puts the old run back before
+    anything else; leftovers of killed writers are removed. With ``lock`` the writer holds
+    :func:`writer_lock`, so a second writer into the same folder fails at once with an
+    InputError.
+    """
+    import shutil
+    import uuid
+
+    from robtrack.errors import InputError
+
+    target = Path(target)
+    parent = target.parent
+    with writer_lock(target) if lock else _no_lock(parent):
         olds = sorted(parent.glob(f".{target.name}.old-*"), key=lambda p: p.stat().st_mtime)
         if olds and not target.exists():
             os.rename(olds.pop(), target)  # a swap was cut short: the old run comes back
@@ -100,9 +157,17 @@ def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(staging, target)
-    finally:
-        if lock:
-            os.close(fd)
+
+
+@contextmanager
+def _no_lock(parent: Path) -> Iterator[None]:
+    from robtrack.errors import InputError
+
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{parent}: cannot write the output folder ({exc.strerror})") from None
+    yield
 
 
 def write_text(path: str | Path, text: str) -> None:

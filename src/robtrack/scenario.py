@@ -93,6 +93,19 @@ class Payload(Strict):
         return ChainPayload(self.mass, np.array(self.com, dtype=float), self.inertia, self.link)
 
 
+class DescriptionLimits(Strict):
+    """Limits on a robot description file (:class:`robtrack.chain.DescriptionLimits`)."""
+
+    bytes: int = Field(4_000_000, gt=0, le=1_000_000_000, description="file size [bytes]")
+    links: int = Field(256, gt=0, le=1_000_000, description="URDF <link> and <joint> elements")
+    depth: int = Field(32, gt=0, le=10_000, description="XML nesting depth")
+
+    def as_chain_limits(self) -> Any:
+        from robtrack.chain import DescriptionLimits as ChainLimits
+
+        return ChainLimits(self.bytes, self.links, self.depth)
+
+
 class Robot(Strict):
     """The robot model and its loads: Table 1 as the list of subsystems σ = 1..N."""
 
@@ -101,6 +114,10 @@ class Robot(Strict):
         None,
         description="serial_chain only: a shipped robot (puma560, panda, planar2) or a .urdf or "
         "DH .yaml file (relative to the scenario file)",
+    )
+    description_limits: DescriptionLimits = Field(
+        default_factory=lambda: DescriptionLimits(),
+        description="what robtrack reads of a robot description before refusing it",
     )
     loads: list[Load] = Field(min_length=1)
 
@@ -174,7 +191,8 @@ class Robot(Strict):
         if self.description is None:
             raise ValueError(f"the {self.model} model has no robot description")
         try:
-            return load_chain(resolve_description(self.description))
+            return load_chain(resolve_description(self.description),
+                              self.description_limits.as_chain_limits())  # fmt: skip
         except InputError as exc:
             raise ValueError(f"description: {exc}") from None
 
@@ -906,33 +924,16 @@ def parse_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_NoAliasLoader)
 
 
-def read_yaml(path: str | Path) -> dict[str, Any]:
+def read_yaml(path: str | Path, max_bytes: int = MAX_FILE_BYTES) -> dict[str, Any]:
     """Read a YAML mapping, with one-line errors naming the file.
 
-    Only regular files of at most :data:`MAX_FILE_BYTES` are read (not a FIFO, a device or
-    /dev/zero); undecodable text, aliases and pathological nesting are input errors.
+    Only regular files of at most ``max_bytes`` (:data:`MAX_FILE_BYTES`) are read (not a FIFO,
+    a device or /dev/zero); undecodable text, aliases and pathological nesting are input errors.
     """
-    import stat
+    from robtrack.files import read_regular_file
 
     path = Path(path)
-    try:
-        info = path.stat()
-    except FileNotFoundError:
-        raise InputError(f"{path}: file not found") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise InputError(f"{path}: not a regular file")
-    if info.st_size > MAX_FILE_BYTES:
-        raise InputError(f"{path}: {info.st_size} bytes, over the limit of {MAX_FILE_BYTES}")
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    text = read_regular_file(path, max_bytes)
     try:
         tree = parse_yaml(text)
     except InputError as exc:
@@ -970,7 +971,9 @@ def _resolve_description(tree: dict[str, Any], base_dir: Path | None) -> None:
         return
     path = Path(description).expanduser()
     if not path.is_absolute():
-        robot["description"] = str((base_dir / path).resolve())
+        # absolute, links not followed: robtrack.chain.resolve_description checks where a link
+        # points before anything is read
+        robot["description"] = str((base_dir / path).absolute())
 
 
 def copy_tree(tree: Any) -> Any:

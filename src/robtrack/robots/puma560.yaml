@@ -14,7 +14,12 @@
 # is taken about its axis). Inertias are about each link's centre of mass in its DH frame [kg·m²].
 # Motor friction is not here: it is per load in the scenario (the paper's friction form), see
 # configs/puma560.yaml for the values derived from the same source.
+#
+# The measured inertias break the triangle inequality of a rigid body's principal moments on
+# link 3 (0.066 + 0.0125 < 0.086 kg·m²), as the consensus table has them; robtrack checks them
+# as positive semi-definite only (docs/robots.md).
 name: PUMA 560
+physical_consistency: semidefinite
 convention: standard
 gravity: [0.0, 0.0, -9.81]
 links:
