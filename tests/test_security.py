@@ -194,7 +194,7 @@ def test_the_urdf_probe_itself_loads(tmp_path):
 @pytest.mark.parametrize(
     ("change", "needle"),
     [
-        ({"mass": "nan"}, "line 10: <mass> value: needs finite numbers"),
+        ({"mass": "nan"}, "line 12: <mass> value: needs finite numbers"),
         ({"mass": "-1"}, "mass"),
         ({"ixx": "-0.5"}, "not positive semi-definite"),
         ({"ixx": "0.5"}, "triangle inequality"),
@@ -237,7 +237,7 @@ def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypa
 
     monkeypatch.setattr(chain_module, "import_pinocchio", no_pinocchio)
     path = tmp_path / "long.urdf"
-    path.write_text(urdf(10_000))
+    path.write_text(urdf(1_000))
     with pytest.raises(InputError, match="more than 256 <link> and <joint> elements"):
         load_chain(path)
     deep = tmp_path / "deep.urdf"
