@@ -300,3 +300,105 @@ def test_a_newline_in_a_file_name_stays_on_one_line(tmp_path):
     result = robtrack("validate", str(path))
     code, err = result.returncode, result.stderr
     assert code == 2 and err.count("\n") == 1 and "two\\nlines.yaml" in err
+
+
+# --- sweep outputs --------------------------------------------------------------------------------
+
+
+def _sharded(tmp_path, name="t", seeds=3):
+    import yaml
+    from tests.conftest import CONFIGS
+
+    from robtrack.sweep import load_sweep
+
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": name, "base": str(CONFIGS / "case1.yaml"), "seeds": seeds,
+        "overrides": {"simulation.t_final": 0.2, "output.plots": False},
+        "variants": {"thm1": {}, "pd": {"controller.type": "pd"}},
+    }))  # fmt: skip
+    return load_sweep(path)
+
+
+def _manifest_lines(out):
+    import json
+
+    return [json.loads(line) for line in (out / "manifest.jsonl").read_text().splitlines()]
+
+
+def _write_manifest(out, entries):
+    import json
+
+    (out / "manifest.jsonl").write_text("".join(json.dumps(e) + "\n" for e in entries))
+
+
+def test_a_tampered_manifest_or_a_foreign_shard_is_never_reused(tmp_path):
+    from robtrack.batch import read_csv, run_sweep
+
+    quiet = {"progress": False, "figures": False, "layout": "shards", "workers": 1}
+    sweep, runs = _sharded(tmp_path)
+    out = tmp_path / "out"
+    run_sweep(sweep, runs, out, **quiet)
+    truth = {row["run_id"]: row for row in read_csv(out / "summary.csv")}
+    entries = _manifest_lines(out)
+    shard_entries = [e for e in entries if "shard" in e]
+    # 1. two run ids swapped inside one manifest line (hashes and digests travel with them)
+    first = shard_entries[0]
+    assert len(first["runs"]) >= 2
+    first["runs"][0], first["runs"][1] = first["runs"][1], first["runs"][0]
+    _write_manifest(out, entries)
+    with pytest.warns(RuntimeWarning, match="2 run"):
+        again = run_sweep(sweep, runs, out, resume=True, **quiet)
+    assert again.executed == 2 and again.reused == len(runs) - 2
+    assert {r["run_id"]: r["max_abs_error_final_1"] for r in read_csv(out / "summary.csv")} == {
+        k: v["max_abs_error_final_1"] for k, v in truth.items()}  # fmt: skip
+    # 2. another sweep's shard dropped in, its digest updated, listed for this sweep's runs
+    other_sweep, other_runs = _sharded(tmp_path, name="other")
+    other = tmp_path / "other"
+    run_sweep(other_sweep, other_runs, other, **quiet)
+    foreign = next(e for e in _manifest_lines(other) if "shard" in e)
+    (out / "shards" / foreign["shard"]).write_bytes((other / "shards" / foreign["shard"])
+                                                    .read_bytes())  # fmt: skip
+    entries = _manifest_lines(out)
+    mine = next(e for e in reversed(entries) if "shard" in e)
+    mine.update(shard=foreign["shard"], sha256=foreign["sha256"])
+    _write_manifest(out, entries)
+    with pytest.warns(RuntimeWarning, match="does not match"):
+        again = run_sweep(sweep, runs, out, resume=True, **quiet)
+    assert again.executed == len(mine["runs"])
+    assert {r["run_id"]: r["max_abs_error_final_1"] for r in read_csv(out / "summary.csv")} == {
+        k: v["max_abs_error_final_1"] for k, v in truth.items()}  # fmt: skip
+
+
+def test_malformed_manifest_lines_are_skipped_and_counted_never_a_crash(tmp_path):
+    from robtrack.batch import run_sweep
+
+    quiet = {"progress": False, "figures": False, "layout": "shards", "workers": 1}
+    sweep, runs = _sharded(tmp_path, seeds=1)
+    out = tmp_path / "out"
+    run_sweep(sweep, runs, out, **quiet)
+    with open(out / "manifest.jsonl", "a") as f:
+        f.write(
+            '[1, 2]\n{"shard": 7}\n{"shard": "shard-0-00001.h5", "sha256": "x", '
+            '"runs": [[1, 2]]}\n{"shard": "s", "sha256": "x", "runs": "abc"}\nnull\n'
+        )
+    with pytest.warns(RuntimeWarning, match="5 malformed line"):
+        again = run_sweep(sweep, runs, out, resume=True, **quiet)
+    assert (again.executed, again.reused) == (0, len(runs))
+
+
+def test_two_concurrent_compares_into_one_folder_the_second_exits_2(tmp_path):
+    from tests.test_cli import robtrack
+
+    from robtrack.io import writer_lock
+
+    sweep_file = tmp_path / "t.yaml"
+    _sharded(tmp_path)
+    out = tmp_path / "out"
+    for layout in ("folders", "shards"):
+        with writer_lock(out):  # another compare (this process stands for it) holds the folder
+            result = robtrack("compare", str(sweep_file), "--out", str(out), "--layout", layout,
+                              "-q")  # fmt: skip
+        assert result.returncode == 2, result.stderr
+        assert f"{out}: another robtrack process (pid {os.getpid()}) is writing" in result.stderr
+        assert not (out / "summary.csv").exists()

@@ -710,7 +710,7 @@ def _sha256(data: bytes) -> str:
 def _verified(target: Path, source_digest: str) -> int | None:
     """An open descriptor of ``target`` whose bytes match the SHA-256 its sidecar records for
     this source, or None (missing, foreign, truncated or not built from this source). The
-    descriptor is what gets loaded, so the bytes checked are the bytes run."""
+    descriptor stays open until the library is loaded."""
     try:
         record = json.loads(target.with_suffix(SIDECAR_SUFFIX).read_text(encoding="utf-8"))
         expected = record["library_sha256"], record["source_sha256"]
@@ -791,12 +791,15 @@ def compile_source(source: str) -> tuple[Path, int]:
     return target, fd
 
 
-def _load_descriptor(path: Path, fd: int) -> ctypes.CDLL:
-    """dlopen the verified descriptor itself (``/proc/self/fd``), so that nothing swapped in
-    under the name after the check is what runs; the path where /proc is missing."""
+def _load_verified(path: Path, fd: int) -> ctypes.CDLL:
+    """dlopen a library whose bytes :func:`compile_source` just verified through ``fd``.
+
+    It is loaded by its path in the cache, a folder no other user can write
+    (:func:`library_dir`), and the descriptor stays open until the loader has mapped the file.
+    (Loading ``/proc/self/fd/N`` instead would close even the user's own window, but the loader
+    takes two libraries of one name for the same one, and descriptor numbers repeat.)"""
     try:
-        by_descriptor = Path(f"/proc/self/fd/{fd}")
-        return ctypes.CDLL(str(by_descriptor) if by_descriptor.exists() else str(path))
+        return ctypes.CDLL(str(path))
     finally:
         os.close(fd)
 
@@ -819,7 +822,7 @@ def load(chain: Any) -> CompiledChain:
     key = chain.digest()
     if key not in _LOADED:
         path, fd = compile_source(generate_source(chain))
-        library = _load_descriptor(path, fd)
+        library = _load_verified(path, fd)
         addresses = tuple(ctypes.cast(getattr(library, f"rt_{name}"), ctypes.c_void_p).value
                           for name in FUNCTIONS)  # fmt: skip
         _LOADED[key] = CompiledChain(path, library, addresses)  # type: ignore[arg-type]

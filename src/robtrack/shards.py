@@ -56,6 +56,47 @@ class ShardRecord:
     index: int
 
 
+def row_digest(row: dict[str, Any]) -> str:
+    """SHA-256 binding a run's result to its identity: run id, scenario hash, status, error and
+    the summary's text, as the shard stores them."""
+    parts = [str(row["run_id"]), str(row["scenario_hash"]), str(row["status"]),
+             str(row["error"]), row["summary_json"] or ""]  # fmt: skip
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
+
+
+def _well_formed(entry: Any) -> bool:
+    """A manifest shard entry: a shard name, a digest and runs of four strings each."""
+    if not isinstance(entry, dict):
+        return False
+    fields = (entry.get("shard"), entry.get("sha256"), entry.get("runs"))
+    if not (isinstance(fields[0], str) and isinstance(fields[1], str)
+            and isinstance(fields[2], list)):  # fmt: skip
+        return False
+    return all(isinstance(item, list) and len(item) == 4 and all(isinstance(v, str) for v in item)
+               for item in entry["runs"])  # fmt: skip
+
+
+def _shard_rows(path: Path) -> list[tuple[str, str, str, str]] | None:
+    """(run id, scenario hash, status, content digest) of every row of a shard, recomputed from
+    its contents; None if it is not a readable shard of this format."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("format") != FORMAT:
+                return None
+            columns = [f[key].asstr()[...] for key in ("run_id", "scenario_hash", "status",
+                                                       "error", "summary")]  # fmt: skip
+    except (OSError, KeyError, TypeError, ValueError):
+        return None
+    rows = []
+    for run_id, run_hash, status, error, summary in zip(*columns, strict=True):
+        row = {"run_id": run_id, "scenario_hash": run_hash, "status": status, "error": error,
+               "summary_json": summary}  # fmt: skip
+        rows.append((str(run_id), str(run_hash), str(status), row_digest(row)))
+    return rows
+
+
 def shard_size(pending: int, workers: int) -> int:
     """Runs per shard: at most :data:`MAX_SHARDS` shards, otherwise at most :data:`BATCH_RUNS`
     runs each and a few shards per worker so that the work stays balanced."""
@@ -74,6 +115,9 @@ def file_sha256(path: Path) -> str:
 
 class ShardStore:
     """The shards and manifest of one sweep output folder (written by one process)."""
+
+    #: manifest lines the last read skipped (malformed or of another shape)
+    skipped_lines: int = 0
 
     def __init__(self, out_dir: str | Path) -> None:
         self.out = Path(out_dir)
@@ -120,7 +164,7 @@ class ShardStore:
             dataset = f.create_dataset("curve", data=curve, compression="gzip")
             dataset.attrs["columns"] = "time [s], ||e|| [rad]"
         digest = file_sha256(self.folder / name)
-        listed = [[r["run_id"], r["scenario_hash"], r["status"]] for r in rows]
+        listed = [[r["run_id"], r["scenario_hash"], r["status"], row_digest(r)] for r in rows]
         self._append({"shard": name, "sha256": digest, "runs": listed})
         return [ShardRecord(r["run_id"], r["scenario_hash"], r["status"], name, index)
                 for index, r in enumerate(rows)]  # fmt: skip
@@ -152,37 +196,62 @@ class ShardStore:
         return [p for p in self.folder.iterdir() if _SHARD_NAME.match(p.name)]
 
     def _entries(self, every_generation: bool = False) -> list[dict[str, Any]]:
-        """The manifest's shard entries after its last fresh start, or all of them (cut lines
-        skipped)."""
+        """The manifest's shard entries after its last fresh start, or all of them. Lines that
+        do not parse or do not have an entry's shape (cut by a kill, or edited) are skipped and
+        counted in :attr:`skipped_lines`."""
         entries: list[dict[str, Any]] = []
+        self.skipped_lines = 0
         if not self.manifest.is_file():
             return entries
         with open(self.manifest, encoding="utf-8", errors="replace") as f:
             for line in f:
+                if not line.strip():
+                    continue
                 try:
                     entry = json.loads(line)
                 except ValueError:
-                    continue
-                if not isinstance(entry, dict):
-                    continue
-                if "fresh" in entry:
+                    entry = None
+                if isinstance(entry, dict) and "fresh" in entry:
                     entries = entries if every_generation else []
-                elif isinstance(entry.get("shard"), str) and isinstance(entry.get("runs"), list):
+                elif _well_formed(entry):
                     entries.append(entry)
+                else:
+                    self.skipped_lines += 1
         return entries
 
     def finished(self) -> dict[str, ShardRecord]:
-        """Run id → record of its latest result in an intact shard of the current generation."""
+        """Run id → record of its latest result in an intact shard of the current generation.
+
+        A result counts only while its binding holds: the shard's SHA-256 is the one its line
+        records, and the shard's own row at the listed index carries the same run id, scenario
+        hash and status, with the content digest the line records. Anything else (a shard from
+        another sweep, swapped ids, a damaged row) is not reused: its runs run again. Skipped
+        lines and unbound rows are counted in a warning."""
+        import warnings
+
         records: dict[str, ShardRecord] = {}
+        unbound = 0
         for entry in self._entries():
             path = self.folder / entry["shard"]
             if not _SHARD_NAME.match(entry["shard"]) or not path.is_file():
                 continue
             if file_sha256(path) != entry.get("sha256"):
                 continue  # a damaged shard: its runs run again
+            rows = _shard_rows(path)
             for index, item in enumerate(entry["runs"]):
-                run_id, run_hash, status = (str(v) for v in item)
+                run_id, run_hash, status, digest = item
+                if (
+                    rows is None
+                    or index >= len(rows)
+                    or rows[index] != (run_id, run_hash, status, digest)
+                ):
+                    unbound += 1
+                    continue
                 records[run_id] = ShardRecord(run_id, run_hash, status, entry["shard"], index)
+        if self.skipped_lines or unbound:
+            warnings.warn(f"{self.manifest}: {self.skipped_lines} malformed line(s) skipped, "
+                          f"{unbound} run(s) whose shard row does not match its manifest entry "
+                          "will run again", RuntimeWarning, stacklevel=2)  # fmt: skip
         return records
 
     def _by_shard(self, records: Sequence[ShardRecord]) -> Iterator[tuple[Any, list]]:
