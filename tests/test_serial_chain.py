@@ -247,7 +247,7 @@ URDF_HEAD = '<?xml version="1.0"?>\n<robot name="bad"><link name="base"/><link n
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ("<robot name='x'><link", "not a URDF pinocchio can read"),
+        ("<robot name='x'><link", "not well-formed XML"),
         (URDF_HEAD + '<joint name="j" type="floating"><parent link="base"/><child link="a"/>'
          "</joint></robot>", "unsupported joint type"),
         (URDF_HEAD + '<joint name="j" type="planar"><parent link="base"/><child link="a"/>'
@@ -410,7 +410,7 @@ def test_a_bad_urdf_in_a_scenario_is_one_line_on_stderr_and_exit_2(tmp_path):
     proc = subprocess.run(command, capture_output=True, text=True)
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1, proc.stderr
-    assert f"{tmp_path / 'bad.urdf'}: not a URDF" in proc.stderr
+    assert f"{tmp_path / 'bad.urdf'}: line 1: not well-formed XML" in proc.stderr
     assert not (tmp_path / "out").exists()
 
 
