@@ -355,7 +355,9 @@ def test_validate_shows_progress_over_a_sweeps_runs_unless_quiet(tmp_path):
                                      "seeds": 3}))  # fmt: skip
     loud = robtrack("validate", sweep)
     assert loud.returncode == 0, loud.stderr
-    assert "robtrack: done 3/3" in loud.stderr and "ok (sweep of 3 runs)" in loud.stdout
+    # a sweep's cells are checked, not its runs: its three seeds share one scenario
+    assert "ok (sweep of 3 runs, 1 distinct scenarios checked)" in loud.stdout
+    assert "done" not in loud.stderr
     quiet = robtrack("validate", "-q", sweep)
     assert quiet.returncode == 0 and quiet.stderr == ""
 

@@ -76,10 +76,8 @@ def refused(tmp: Path, tree) -> str:
     """The one-line error of validating ``tree`` as a file (fails the test if it validates)."""
     path = tmp / "fuzz.yaml"
     path.write_text(yaml.safe_dump(tree))
-    start = time.perf_counter()
     with pytest.raises(InputError) as info:
         build_system(load_scenario(path))
-    assert time.perf_counter() - start < 1.0
     message = str(info.value)
     assert "\n" not in message and message.startswith(str(path)), message
     return message
@@ -191,10 +189,9 @@ def test_hostile_files_exit_2_with_one_line(tmp_path):
     cases["/dev/zero"] = (b"", "not a regular file")
     for name, (_, needle) in cases.items():
         path = name if name.startswith("/") else tmp_path / name
+        # how fast: tests/test_security.py proves this path imports nothing heavy
         for command in ("validate", "run", "solve-p", "compare"):
-            start = time.perf_counter()
             code, output = invoke(command, path)
-            assert time.perf_counter() - start < 1.0, (command, name)
             assert code == 2, (command, name, output)
             lines = output.strip().splitlines()
             assert len(lines) == 1 and needle in lines[0] and str(path) in lines[0], output
@@ -229,9 +226,8 @@ def write_sweep(tmp_path, **content) -> Path:
 
 def test_sweep_budgets_collisions_and_duplicates_exit_2(tmp_path):
     path = write_sweep(tmp_path, seeds=1_000_000_000)
-    start = time.perf_counter()
-    code, output = invoke("compare", path)
-    assert code == 2 and "over the budget max_runs" in output and time.perf_counter() - start < 1
+    code, output = invoke("compare", path)  # refused from the count, before any expansion
+    assert code == 2 and "over the budget max_runs" in output
     path = write_sweep(tmp_path, seeds=2, grid={"controller.gamma": [0.7, 0.7]})
     code, output = invoke("compare", path)
     assert code == 2 and "grid: controller.gamma: the value 0.7 is given twice" in output
@@ -326,13 +322,17 @@ def test_a_second_writer_into_the_same_folder_is_refused(tmp_path):
     assert not out.exists()
 
 
-def test_an_unwritable_out_fails_before_simulating(tmp_path):
+def test_an_unwritable_out_fails_before_simulating(tmp_path, monkeypatch):
+    import robtrack.experiment
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated before the output folder was checked")
+
+    monkeypatch.setattr(robtrack.experiment, "simulate", no_simulation)
     blocker = tmp_path / "file"
     blocker.write_text("")
-    start = time.perf_counter()
     code, output = invoke("run", CONFIGS / "case1.yaml", "--out", blocker / "sub")
     assert code == 2 and "cannot write the output folder" in output
-    assert time.perf_counter() - start < 5
 
 
 def test_rerunning_without_plots_leaves_no_old_figures(tmp_path):

@@ -402,3 +402,78 @@ def test_two_concurrent_compares_into_one_folder_the_second_exits_2(tmp_path):
         assert result.returncode == 2, result.stderr
         assert f"{out}: another robtrack process (pid {os.getpid()}) is writing" in result.stderr
         assert not (out / "summary.csv").exists()
+
+
+# --- refusing fast: what the invalid-input path imports -------------------------------------------
+
+HEAVY = ("numba", "llvmlite", "cvxpy", "h5py", "matplotlib", "pinocchio", "scipy")
+
+PROBE = """
+import sys
+from robtrack.cli import main
+for argv in ARGVS:
+    sys.argv = ["robtrack", *argv]
+    try:
+        main()
+    except SystemExit as exc:
+        assert exc.code == 2, (argv, exc.code)
+    else:
+        raise AssertionError(argv)
+print(",".join(sorted(m for m in HEAVY if m in sys.modules)))
+"""
+
+
+def test_invalid_input_is_refused_before_anything_heavy_is_imported(tmp_path):
+    """The structural form of "exit 2 within a fraction of a second": the refusal path of every
+    command loads neither numba nor the solver, HDF5, plotting or pinocchio (importing numba
+    alone costs about a second of CPU; benchmarks/run.py measures the refusal's CPU time)."""
+    import json
+
+    import yaml
+    from tests.conftest import CONFIGS
+
+    case1 = yaml.safe_load((CONFIGS / "case1.yaml").read_text())
+    bad = {
+        "syntax.yaml": "robot: [\n",
+        "unknown.yaml": yaml.safe_dump({**case1, "robto": 1}),
+        "negative.yaml": yaml.safe_dump({**case1, "simulation": {"dt": -1.0}}),
+        "seed.yaml": yaml.safe_dump({**case1, "switching": {"seed": -3}}),
+        "urdf.yaml": yaml.safe_dump({**case1, "robot": {"model": "serial_chain",
+                                     "description": "robot.urdf", "loads": [{"alpha": [0] * 6}]}}),
+        "sweep.yaml": yaml.safe_dump({"name": "s", "base": str(CONFIGS / "case1.yaml"),
+                                      "seeds": [-1, 2]}),
+    }  # fmt: skip
+    (tmp_path / "robot.urdf").write_text(urdf(2, mass="nan"))
+    for name, text in bad.items():
+        (tmp_path / name).write_text(text)
+    argvs = [[command, str(tmp_path / name)] for name in bad if name != "sweep.yaml"
+             for command in ("validate", "run", "solve-p")]  # fmt: skip
+    argvs += [["compare", str(tmp_path / "sweep.yaml")], ["validate", str(tmp_path / "sweep.yaml")]]
+    code = f"ARGVS = {json.dumps(argvs)}\nHEAVY = {HEAVY!r}\n{PROBE}"
+    probe = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           cwd=tmp_path, timeout=300)  # fmt: skip
+    assert probe.returncode == 0, probe.stderr
+    assert probe.stdout.strip() == "", f"imported on the refusal path: {probe.stdout}"
+
+
+def test_validate_builds_a_sweep_per_cell_not_per_seed(tmp_path, monkeypatch):
+    """100,000 runs of two scenarios: two validated and built, not 100,000."""
+    import yaml
+    from tests.conftest import CONFIGS
+    from tests.test_cli import robtrack as cli
+
+    from robtrack import simulation, sweep
+
+    built, validated = [], []
+    real_build, real_validate = simulation.build_system, sweep.build_run_scenario
+    monkeypatch.setattr(simulation, "build_system",
+                        lambda sc: built.append(sc) or real_build(sc))  # fmt: skip
+    monkeypatch.setattr(sweep, "build_run_scenario",
+                        lambda *a: validated.append(a) or real_validate(*a))  # fmt: skip
+    path = tmp_path / "many.yaml"
+    path.write_text(yaml.safe_dump({"name": "many", "base": str(CONFIGS / "case1.yaml"),
+                                    "seeds": 50_000, "variants": {"a": {}, "b": {}}}))  # fmt: skip
+    result = cli("validate", "-q", str(path))
+    assert result.returncode == 0, result.stderr
+    assert "ok (sweep of 100000 runs, 2 distinct scenarios checked)" in result.stdout
+    assert len(built) == 2 and len(validated) == 2

@@ -169,8 +169,10 @@ class Progress:
     the runs) otherwise. The time left is estimated from the rate since the first batch came
     back, so worker start-up and compilation do not skew it."""
 
-    def __init__(self, total: int, enabled: bool = True) -> None:
+    def __init__(self, total: int, enabled: bool = True, verb: str = "done") -> None:
         self.total, self.done, self.failed = total, 0, 0
+        #: what the count says was done (``validate`` checks scenarios, it runs nothing)
+        self.verb = verb
         self.enabled = enabled and total > 0
         self.terminal = sys.stderr.isatty()
         self.first: tuple[float, int] | None = None
@@ -194,7 +196,7 @@ class Progress:
             return
         left = self.time_left()
         eta = "?" if math.isnan(left) else f"{left:5.1f} s"
-        text = (f"done {self.done}/{self.total}, failed {self.failed}, "
+        text = (f"{self.verb} {self.done}/{self.total}, failed {self.failed}, "
                 f"remaining {self.total - self.done}, left {eta}")  # fmt: skip
         if self.terminal:
             width = 30

@@ -42,6 +42,8 @@ from robtrack.errors import InputError
 ROBOTS_DIR = Path(__file__).resolve().parent / "robots"
 #: joint kinds the compiled model knows, with their code in the model's constants
 JOINT_KINDS = {"revolute": 0, "prismatic": 1}
+#: θ entries per joint (10 inertial parameters and the armature)
+PARAMETERS_PER_JOINT = 11
 #: the largest chain robtrack builds (the scratch grows as n², the regressor as 11 n²); a limit
 #: of the compiled model, not of the file
 MAX_JOINTS = 12
@@ -199,8 +201,6 @@ class Chain:
     @property
     def n_theta(self) -> int:
         """Number of rigid-body parameters m = 11 n."""
-        from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
-
         return PARAMETERS_PER_JOINT * self.n
 
     @property
@@ -226,8 +226,6 @@ class Chain:
     def potential_energy(self, theta: np.ndarray, q: np.ndarray) -> float:
         """V(q) = −Σ_j g · (m_j p_j + R_j h_j) [J] of the chain with parameters θ, whose
         gradient is G(q)."""
-        from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
-
         energy = 0.0
         for j, (rotation, position) in enumerate(self.body_placements(q)):
             mass = theta[PARAMETERS_PER_JOINT * j]
@@ -260,8 +258,6 @@ class Chain:
 
     def theta(self, payload: Payload | None = None) -> np.ndarray:
         """θ (11 n) of the chain carrying ``payload`` (none: the bare robot)."""
-        from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
-
         theta = np.zeros(self.n_theta)
         for j, joint in enumerate(self.joints):
             base = PARAMETERS_PER_JOINT * j

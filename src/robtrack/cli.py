@@ -120,10 +120,13 @@ def run(
     """Run one simulation and write trace.h5, summary.json, scenario.yaml and figures."""
 
     def body() -> int:
-        from robtrack.experiment import run_scenario
         from robtrack.scenario import load_scenario
 
+        # the scenario is validated before the simulator (numba) is imported: an invalid input
+        # costs a fraction of a second
         sc = _in_file(scenario, lambda: load_scenario(scenario, set_ or []))
+        from robtrack.experiment import run_scenario
+
         outcome = _in_file(
             scenario,
             lambda: run_scenario(
@@ -247,7 +250,6 @@ def compare(
     """
 
     def body() -> int:
-        from robtrack.batch import run_sweep
         from robtrack.errors import InputError
         from robtrack.sweep import load_sweep, slug
 
@@ -255,9 +257,10 @@ def compare(
             raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
         if workers is not None and workers < 1:
             raise InputError("--workers: needs a positive number")
-        from robtrack.batch import resolve_layout
-
+        # the sweep is validated before the simulator (numba) is imported
         sweep, runs = _in_file(sweep_file, lambda: load_sweep(sweep_file, set_ or []))
+        from robtrack.batch import resolve_layout, run_sweep
+
         resolve_layout(layout, len(runs))  # a bad --layout fails before anything runs
         target = out or Path("results") / slug(sweep.name)
         if not quiet:
@@ -330,21 +333,27 @@ def validate(
     """Check scenarios without running them (a sweep: every run's scenario and P)."""
 
     def body() -> int:
-        from robtrack.batch import Progress
         from robtrack.errors import InputError
         from robtrack.scenario import load_scenario, read_yaml
-        from robtrack.simulation import build_system
         from robtrack.sweep import load_sweep
 
         def check(path: Path) -> str:
             if "base" in read_yaml(path):
-                _, runs = load_sweep(path, set_ or [])
-                bar = Progress(len(runs), enabled=not quiet and len(runs) > 1)
-                for run in runs:
-                    build_system(run.scenario)
+                _, runs = load_sweep(path, set_ or [])  # every cell's scenario validated
+                # a cell's runs differ only in their seed, so each cell is built once
+                cells = list({id(run.cell): run.cell for run in runs}.values())
+                from robtrack.batch import Progress
+                from robtrack.simulation import build_system
+
+                bar = Progress(len(cells), enabled=not quiet and len(cells) > 1, verb="checked")
+                for cell in cells:
+                    build_system(cell)
                     bar.update([{"status": "ok"}])
-                return f"sweep of {len(runs)} runs"
-            build_system(load_scenario(path, set_ or []))
+                return f"sweep of {len(runs)} runs, {len(cells)} distinct scenarios checked"
+            scenario = load_scenario(path, set_ or [])
+            from robtrack.simulation import build_system
+
+            build_system(scenario)
             return "scenario"
 
         failed = 0

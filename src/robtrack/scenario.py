@@ -228,7 +228,7 @@ class TrajectoryTerm(Strict):
 
     @model_validator(mode="after")
     def _check_kind(self) -> TrajectoryTerm:
-        from robtrack.signals import TRAJECTORY_KINDS
+        from robtrack.signal_kinds import TRAJECTORY_KINDS
 
         _check_registered("kind", "trajectory kind", self.kind, TRAJECTORY_KINDS)
         return self
@@ -263,7 +263,7 @@ class DisturbanceTerm(Strict):
 
     @model_validator(mode="after")
     def _check_kind(self) -> DisturbanceTerm:
-        from robtrack.signals import DISTURBANCE_KINDS
+        from robtrack.signal_kinds import DISTURBANCE_KINDS
 
         _check_registered("kind", "disturbance kind", self.kind, DISTURBANCE_KINDS)
         need = DISTURBANCE_KINDS[self.kind].needs
@@ -282,7 +282,7 @@ class Switching(Strict):
 
     type: Literal["random", "schedule", "none"] = "random"
     mean_dwell: Positive = Field(0.5, description="mean dwell time [s]")
-    seed: int = 0
+    seed: int = Field(0, ge=0, lt=2**63, description="the draws' key: 0 ≤ seed < 2⁶³")
     order: Literal["alternate", "uniform"] = "alternate"
     initial_load: int = Field(1, ge=1)
     times: list[float] | None = Field(None, description="switch instants [s] (schedule)")
@@ -491,7 +491,10 @@ class Sensing(Strict):
     noise_std: NonNegative = Field(0.0, description="std of ν [rad]")
     bias: float | Vector = Field(0.0, description="b [rad]: one value, or one per joint")
     seed: int | None = Field(
-        None, ge=0, description="the noise's key (None: switching.seed), so runs differ per seed"
+        None,
+        ge=0,
+        lt=2**63,
+        description="the noise's key (None: switching.seed), so runs differ per seed",
     )
 
     @model_validator(mode="after")
@@ -590,6 +593,11 @@ class Scenario(Strict):
             _check_square_or_diag("controller.P", self.controller.P, 2 * n, square_only=True)
         for name, size in (("Q", 2 * n), ("H", 2 * n)):
             _check_weight(f"controller.lmi.{name}", getattr(self.controller.lmi, name), size)
+        # the LMI solver and the Cholesky checks of P overflow long before 1e300: every matrix
+        # the solver or the law reads has entries of a sane size
+        for field in ("kp", "kv", "M0", "P", "lmi.Q", "lmi.H"):
+            owner = self.controller.lmi if field.startswith("lmi.") else self.controller
+            _check_magnitude(f"controller.{field}", getattr(owner, field.removeprefix("lmi.")))
         for i, term in enumerate(self.disturbance):
             if term.joints != "all":
                 bad = [j for j in term.joints if not 1 <= j <= n]
@@ -648,7 +656,7 @@ class Scenario(Strict):
         samples = sim.t_final / sim.record_dt + 2
         # time, σ, the state, q_d, τ, ω: float64 per sample; the state's size with m ≤ 11n
         # rigid-body parameters (a serial chain's 10 per link and its armature)
-        from robtrack.models.serial_chain import PARAMETERS_PER_JOINT
+        from robtrack.chain import PARAMETERS_PER_JOINT
         from robtrack.segments import state_size
 
         m = PARAMETERS_PER_JOINT * n
@@ -690,6 +698,23 @@ def _check_physical(where: str, value: Any, vector: bool, zero_ok: bool) -> None
             raise ValueError(f"{where}: needs a value {'≥' if zero_ok else '>'} 0, got {v!r}")
     if not values:
         raise ValueError(f"{where}: needs at least one value")
+
+
+#: the largest magnitude of an entry of a gain, weight or P matrix
+MAX_MATRIX_ENTRY = 1e12
+
+
+def _check_magnitude(where: str, value: Any) -> None:
+    """Every number of a scalar, vector or matrix (strings: a named choice) within
+    ±:data:`MAX_MATRIX_ENTRY`."""
+    if isinstance(value, str):
+        return
+    values = value if isinstance(value, list) else [value]
+    for item in values:
+        for entry in item if isinstance(item, list) else [item]:
+            if abs(entry) > MAX_MATRIX_ENTRY:
+                raise ValueError(f"{where}: an entry of {entry:g} is over the sane range of "
+                                 f"±{MAX_MATRIX_ENTRY:g}")  # fmt: skip
 
 
 def _check_weight(where: str, value: Any, n: int) -> None:

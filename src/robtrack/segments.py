@@ -25,6 +25,7 @@ kernel records besides the state), ``cache`` (cache keys: a time, a load row) an
 
 from __future__ import annotations
 
+import functools
 import re
 from typing import Any, NamedTuple
 
@@ -101,6 +102,7 @@ SCRATCH: tuple[Segment, ...] = (
 )
 
 
+@functools.lru_cache(maxsize=1024)
 def _size(expression: str, n: int, m: int) -> int:
     names = {"n": n, "m": m, "p": m + 3 * n}
     if "MODEL_AUX" in expression:  # the only size that needs the compiled models

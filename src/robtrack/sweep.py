@@ -90,6 +90,8 @@ class SweepFile(BaseModel):
             raise ValueError("seeds must be a positive count or a list")
         if isinstance(value, list) and (not value or len(set(value)) != len(value)):
             raise ValueError("seeds must be a non-empty list without repeats")
+        if isinstance(value, list) and not all(0 <= seed < MAX_SEED for seed in value):
+            raise ValueError("seeds: each seed must be an integer with 0 ≤ seed < 2**63")
         return value
 
     @field_validator("grid")
@@ -162,9 +164,26 @@ def build_run_scenario(
         raise InputError(message if message.startswith(where) else f"{where}: {message}") from None
 
 
+#: seeds are 0 ≤ seed < 2⁶³ (the counter-based generators' key is a signed 64-bit integer)
+MAX_SEED = 2**63
+
+
 def slug(value: Any) -> str:
     """A value as a file-name-safe token (letters, digits, '.', '+', '-'; the rest '_'; no
     leading dot), so a name can never become a path that leaves its folder."""
+    try:
+        return _slug_of_scalar(value)
+    except TypeError:  # a list or mapping: not hashable, not cached
+        return _slug(value)
+
+
+@functools.lru_cache(maxsize=4096, typed=True)
+def _slug_of_scalar(value: Any) -> str:
+    # a grid's values repeat in every cell of the other axes: YAML dumps them once each
+    return _slug(value)
+
+
+def _slug(value: Any) -> str:
     text = (
         value if isinstance(value, str) else yaml.safe_dump(value, default_flow_style=True).strip()
     )

@@ -28,6 +28,7 @@ simulator and the controllers never name a model.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from types import ModuleType
@@ -35,7 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from robtrack.models import chen1994, planar2, point_masses, serial_chain
+# This module imports no model: they are compiled (numba), and validating a scenario must not
+# load numba (an invalid input is refused before anything heavy is imported). Each entry names
+# its module, imported on first use of ``ModelSpec.module``.
 
 
 @dataclass(frozen=True)
@@ -50,12 +53,11 @@ class ModelSpec:
         The integer the compiled dispatch in :mod:`robtrack.dynamics` switches on.
     load_fields : tuple of str
         The per-load fields a scenario gives (besides the friction ``alpha``).
-    theta_from_load : callable
-        Load mapping → rigid-body parameter vector θ.
     joints : callable
         Load mapping → number of joints n.
-    module : module
-        The module with the compiled ``inertia``, ``coriolis``, ``gravity`` and ``regressor``.
+    module_name : str
+        The module with ``theta_from_load`` and the compiled ``inertia``, ``coriolis``,
+        ``gravity`` and ``regressor`` (imported by :attr:`module` on first use).
     vector_fields : frozenset of str
         The load fields that are lists (one value per joint); the others are single numbers.
     zero_allowed : frozenset of str
@@ -72,44 +74,53 @@ class ModelSpec:
     name: str
     model_id: int
     load_fields: tuple[str, ...]
-    theta_from_load: Callable[[Mapping[str, object]], np.ndarray]
     joints: Callable[[Mapping[str, object]], int]
-    module: ModuleType
+    module_name: str
     vector_fields: frozenset[str] = frozenset()
     zero_allowed: frozenset[str] = frozenset()
     described: bool = False
     generated_id: int | None = None
 
+    @property
+    def module(self) -> ModuleType:
+        """The model's module (importing it loads numba)."""
+        return importlib.import_module(self.module_name)
+
+    def theta_from_load(self, load: Mapping[str, object]) -> np.ndarray:
+        """Load mapping → rigid-body parameter vector θ (the module's ``theta_from_load``)."""
+        return self.module.theta_from_load(load)
+
 
 MODELS: dict[str, ModelSpec] = {
     "planar2": ModelSpec(
-        "planar2", 0, planar2.LOAD_FIELDS, planar2.theta_from_load, lambda load: 2, planar2
+        name="planar2",
+        model_id=0,
+        load_fields=("m1", "r1", "l1", "m2", "r2"),
+        joints=lambda load: 2,
+        module_name="robtrack.models.planar2",
     ),
     "point_masses": ModelSpec(
-        "point_masses",
-        1,
-        point_masses.LOAD_FIELDS,
-        point_masses.theta_from_load,
-        lambda load: len(load["masses"]),  # type: ignore[arg-type]
-        point_masses,
+        name="point_masses",
+        model_id=1,
+        load_fields=("masses",),
+        joints=lambda load: len(load["masses"]),  # type: ignore[arg-type]
+        module_name="robtrack.models.point_masses",
         vector_fields=frozenset({"masses"}),
     ),
     "chen1994": ModelSpec(
-        "chen1994",
-        2,
-        chen1994.LOAD_FIELDS,
-        chen1994.theta_from_load,
-        lambda load: 2,
-        chen1994,
+        name="chen1994",
+        model_id=2,
+        load_fields=("m1", "m2", "l1", "l2", "g"),
+        joints=lambda load: 2,
+        module_name="robtrack.models.chen1994",
         zero_allowed=frozenset({"g"}),
     ),
     "serial_chain": ModelSpec(
-        "serial_chain",
-        3,
-        (),
-        lambda load: np.zeros(0),  # θ comes from the chain (robtrack.chain.Chain.theta)
-        lambda load: 0,  # n comes from the chain
-        serial_chain,
+        name="serial_chain",
+        model_id=3,
+        load_fields=(),
+        joints=lambda load: 0,  # n comes from the chain
+        module_name="robtrack.models.serial_chain",  # θ comes from robtrack.chain.Chain.theta
         described=True,
         generated_id=103,
     ),

@@ -18,9 +18,12 @@ from collections.abc import Mapping
 import numpy as np
 
 from robtrack._jit import jit
+from robtrack.models import MODELS
 from robtrack.models._shared import cos_sin_cached, symmetric_2x2
 
-LOAD_FIELDS = ("m1", "m2", "l1", "l2", "g")
+#: the fields of one load (robtrack.models.MODELS declares them, so that validation imports
+#: no compiled module)
+LOAD_FIELDS = MODELS["chen1994"].load_fields
 #: scratch at ``aux``: the angle q1 − q2, its cos and sin
 AUX_SIZE = 3
 

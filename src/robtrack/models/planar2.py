@@ -16,10 +16,13 @@ from collections.abc import Mapping
 import numpy as np
 
 from robtrack._jit import jit
+from robtrack.models import MODELS
 from robtrack.models._shared import cos_sin_cached, symmetric_2x2
 
 #: names of the per-load fields in a scenario (Table 1's columns)
-LOAD_FIELDS = ("m1", "r1", "l1", "m2", "r2")
+#: the fields of one load (robtrack.models.MODELS declares them, so that validation imports
+#: no compiled module)
+LOAD_FIELDS = MODELS["planar2"].load_fields
 #: scratch the compiled functions may use at ``aux`` (the angle q2 − q1, its cos and sin)
 AUX_SIZE = 3
 

@@ -12,8 +12,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from robtrack._jit import jit
+from robtrack.models import MODELS
 
-LOAD_FIELDS = ("masses",)
+#: the fields of one load (robtrack.models.MODELS declares them, so that validation imports
+#: no compiled module)
+LOAD_FIELDS = MODELS["point_masses"].load_fields
 AUX_SIZE = 0
 
 

@@ -31,10 +31,9 @@ import math
 
 from robtrack._ccall import call3, call4, call6
 from robtrack._jit import jit
+from robtrack.chain import PARAMETERS_PER_JOINT
 from robtrack.models._shared import sign
 
-#: θ entries per joint (10 inertial parameters and the armature)
-PARAMETERS_PER_JOINT = 11
 #: constants per joint in ``aux``: E (9), r (3), axis (3), kind (1)
 CONSTANTS_PER_JOINT = 16
 _KINEMATICS = 12  # per joint: R (9), p (3)
