@@ -83,8 +83,10 @@ def test_every_registered_model_has_a_reference_and_a_compiled_branch():
             registered[spec.generated_id] = f"{name}, generated code"
     assert dynamics.COMPILED_MODELS == registered
     for spec in MODELS.values():
-        if not spec.described:
-            assert spec.module.theta_from_load is spec.theta_from_load, spec.name
+        assert spec.module.__name__ == spec.module_name
+        if not spec.described:  # the module's θ and its declared fields are the registry's
+            assert callable(spec.module.theta_from_load), spec.name
+            assert spec.module.LOAD_FIELDS == spec.load_fields, spec.name
 
 
 def test_an_id_outside_the_compiled_dispatch_stops_with_an_error():

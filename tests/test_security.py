@@ -108,15 +108,19 @@ def test_a_foreign_or_truncated_library_is_rebuilt_never_loaded(cache, tmp_path)
         loaded = chain_code.load(PLANAR2)
     assert not (tmp_path / "constructor-ran").exists()
     assert target.read_bytes() == good and loaded.path == target
-    # a truncated one (SIGBUS territory if it were mapped) and a missing sidecar: rebuilt
+    # a truncated one and a missing sidecar: rebuilt. (The damage is a new file under the name,
+    # as an attacker would write it: truncating the library this process has mapped would
+    # crash the process itself, which no check before loading can prevent.)
     for damage in ("truncate", "sidecar"):
-        chain_code._LOADED.clear()
         if damage == "truncate":
-            target.write_bytes(good[: len(good) // 3])
+            cut = tmp_path / "cut.so"
+            cut.write_bytes(good[: len(good) // 3])
+            os.replace(cut, target)
         else:
             target.with_suffix(".json").unlink()
         with pytest.warns(RuntimeWarning, match="rebuilding"):
-            chain_code.load(PLANAR2)
+            _, fd = chain_code.compile_source(source)
+        os.close(fd)
         assert target.read_bytes() == good
 
 

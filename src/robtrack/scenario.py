@@ -17,7 +17,14 @@ from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from robtrack.errors import InputError
 from robtrack.lmi.solvers import DEFAULT_MAX_EIGENVALUE
@@ -33,11 +40,36 @@ Bound = Annotated[float, Field(gt=0, allow_inf_nan=True)]
 MAX_SWITCHES = 10_000_000
 
 
+#: the largest magnitude of any finite number a scenario gives: products of a few such numbers
+#: stay far from float overflow (1e308), where 1e300 in a length or a gain overflowed
+MAX_MAGNITUDE = 1e15
+
+
+def _too_large(value: Any) -> bool:
+    """Whether a number (or any number inside lists) is finite and beyond MAX_MAGNITUDE (or an
+    integer beyond 2⁶³)."""
+    if isinstance(value, list):
+        return any(_too_large(v) for v in value)
+    if isinstance(value, float):
+        return math.isfinite(value) and abs(value) > MAX_MAGNITUDE
+    if isinstance(value, int) and not isinstance(value, bool):
+        return abs(value) >= 2**63
+    return False
+
+
 class Strict(BaseModel):
     # strict: no bool-as-number or string-as-number coercion (``t_final: true`` is an error);
     # allow_inf_nan=False: NaN and ±∞ are refused everywhere except where a field allows +∞
-    # (the divergence bounds, documented in docs/interfaces.md).
+    # (the divergence bounds, documented in docs/interfaces.md); every finite number within
+    # ±MAX_MAGNITUDE.
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _sane_magnitude(cls, value: Any) -> Any:
+        if _too_large(value):
+            raise ValueError(f"beyond the sane range of ±{MAX_MAGNITUDE:g}")
+        return value
 
 
 def _check_registered(field: str, what: str, value: str, registry: dict[str, Any]) -> None:
@@ -696,6 +728,8 @@ def _check_physical(where: str, value: Any, vector: bool, zero_ok: bool) -> None
             raise ValueError(f"{where}: needs a finite number, got {v!r}")
         if v < 0 or (v == 0 and not zero_ok):
             raise ValueError(f"{where}: needs a value {'≥' if zero_ok else '>'} 0, got {v!r}")
+        if v > MAX_MAGNITUDE:
+            raise ValueError(f"{where}: {v:g} is beyond the sane range of ±{MAX_MAGNITUDE:g}")
     if not values:
         raise ValueError(f"{where}: needs at least one value")
 
