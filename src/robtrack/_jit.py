@@ -5,9 +5,11 @@
 branch from every division in the hot loop (the kernel detects non-finite states itself).
 
 numba invalidates a cached function only when *its own* source file changes, not when a function
-it calls does. The cache therefore lives in a folder named after a hash of robtrack's compiled
-modules (:func:`robtrack.provenance.kernel_code_hash`), so an edit anywhere in the kernel's call
-tree (or an upgrade) recompiles, and an edit of the plots, CLI or report does not.
+it calls or a constant it reads from another module does. The cache therefore lives in a folder
+named after a hash of the kernel's whole import closure and the compiling libraries' versions
+(:func:`robtrack.provenance.kernel_code_hash`), so an edit anywhere the compiled code depends on
+(a module of offsets included) or an upgrade recompiles, and an edit of the plots, CLI or report
+does not.
 ``NUMBA_CACHE_DIR`` still wins when the user sets it.
 """
 

@@ -2,13 +2,15 @@
 
 :func:`code_hash` covers every module of the installed package, so a resumed sweep or a reused
 report run re-executes whenever any code that could change its numbers changed, not only on a
-version bump. :func:`kernel_code_hash` covers only the modules with compiled functions (those
-that import :mod:`robtrack._jit` or define numba overloads, and ``_jit`` itself), so editing the
-plots, the CLI or the report does not recompile the kernel.
+version bump. :func:`kernel_code_hash` covers exactly what the compiled kernel depends on,
+derived from the import graph (the modules that compile code and everything they import at
+import time: numba freezes imported constants into machine code), plus the versions of Python,
+numba, llvmlite and numpy; editing the plots, the CLI or the report does not recompile.
 """
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 from collections.abc import Sequence
@@ -27,25 +29,112 @@ def code_hash() -> str:
     return digest.hexdigest()[:16]
 
 
-def _compiled_modules() -> list[Path]:
-    """The modules whose source numba compiles: ``_jit`` and every module that imports it."""
-    found = []
-    for path in sorted(_PACKAGE.rglob("*.py")):
-        text = path.read_text(encoding="utf-8")
-        compiled = "from robtrack._jit import" in text or "from numba.extending import" in text
-        if path.name in ("_jit.py", "_numba_compat.py") or compiled:
-            found.append(path)
+def _module_name(path: Path, package: Path) -> str:
+    """``robtrack.a.b`` for ``<package>/a/b.py`` (a package's ``__init__.py``: its own name)."""
+    parts = ["robtrack", *path.relative_to(package).with_suffix("").parts]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _module_level_imports(tree: ast.Module, name: str, is_package: bool) -> set[str]:
+    """The modules a module's import-time code names (function bodies skipped: compiled code
+    reads module globals only; class bodies and ``if``/``try`` blocks at the top included)."""
+    found: set[str] = set()
+    stack: list[ast.AST] = list(tree.body)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
+            continue
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: from the module's package
+                base = name.split(".") if is_package else name.split(".")[:-1]
+                base = base[: len(base) - node.level + 1]
+                module = ".".join([*base, *([node.module] if node.module else [])])
+            else:
+                module = node.module or ""
+            found.add(module)
+            found.update(f"{module}.{alias.name}" for alias in node.names)
+        stack.extend(ast.iter_child_nodes(node))
     return found
+
+
+def _import_graph(package: Path) -> tuple[dict[str, Path], dict[str, set[str]]]:
+    """Every robtrack module (name → path) and the robtrack modules each imports at import
+    time, with the parent packages an import runs."""
+    modules = {_module_name(p, package): p for p in sorted(package.rglob("*.py"))}
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_bytes(), filename=str(path))
+        names = _module_level_imports(tree, name, path.name == "__init__.py")
+        edges: set[str] = set()
+        for imported in names:
+            parts = imported.split(".")
+            for k in range(1, len(parts) + 1):  # importing a.b.c runs a and a.b first
+                prefix = ".".join(parts[:k])
+                if prefix in modules and prefix != name:
+                    edges.add(prefix)
+        parts = name.split(".")
+        edges.update(".".join(parts[:k]) for k in range(1, len(parts)))  # its own parents
+        graph[name] = edges
+    return modules, graph
+
+
+def _compiles(path: Path) -> bool:
+    """Whether a module holds code numba compiles: it imports numba or robtrack's decorators."""
+    tree = ast.parse(path.read_bytes(), filename=str(path))
+    names = _module_level_imports(tree, "", False)
+    return any(n == "numba" or n.startswith("numba.") or n.startswith("robtrack._jit")
+               for n in names)  # fmt: skip
+
+
+def _compiled_modules(package: Path = _PACKAGE) -> list[Path]:
+    """The modules the compiled kernel depends on, derived mechanically: every module that
+    compiles code (imports numba or :mod:`robtrack._jit`), and the transitive closure of what
+    each imports at import time (constants numba freezes into machine code, the decorators,
+    the registries and the layouts the dispatch is generated from), parent packages included."""
+    modules, graph = _import_graph(package)
+    pending = [name for name, path in modules.items() if _compiles(path)]
+    closure: set[str] = set()
+    while pending:
+        name = pending.pop()
+        if name not in closure:
+            closure.add(name)
+            pending.extend(graph[name] - closure)
+    return sorted(modules[name] for name in closure)
+
+
+def _library_versions() -> list[str]:
+    """The versions of what compiles the kernel (Python, numba, llvmlite), read without
+    importing them."""
+    import platform
+    from importlib import metadata
+
+    versions = [f"python {platform.python_version()} {platform.machine()}"]
+    for distribution in ("numba", "llvmlite", "numpy"):
+        try:
+            versions.append(f"{distribution} {metadata.version(distribution)}")
+        except metadata.PackageNotFoundError:
+            versions.append(f"{distribution} missing")
+    return versions
+
+
+def kernel_code_hash_of(package: Path) -> str:
+    """16 hex digits of SHA-256 over the compiled closure's paths and sources
+    (:func:`_compiled_modules`) and the compiling libraries' versions."""
+    digest = hashlib.sha256()
+    for path in _compiled_modules(package):
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0")
+        digest.update(path.read_bytes() + b"\0")
+    for version in _library_versions():
+        digest.update(version.encode() + b"\0")
+    return digest.hexdigest()[:16]
 
 
 @functools.cache
 def kernel_code_hash() -> str:
-    """16 hex digits of SHA-256 over the compiled modules' paths and sources."""
-    digest = hashlib.sha256()
-    for path in _compiled_modules():
-        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
+    """The numba cache key of this installation (:func:`kernel_code_hash_of` robtrack)."""
+    return kernel_code_hash_of(_PACKAGE)
 
 
 #: the repository a source checkout of robtrack lives in (absent for an installed wheel)
