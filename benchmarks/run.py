@@ -23,6 +23,7 @@ from scipy.integrate import solve_ivp
 import robtrack
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from hostile import refusal_cpu
 from reference_loop import CaseOne, rk4
 from scale import dask_vs_local, kernel_vs_c, monte_carlo, shards_100k
 
@@ -417,6 +418,7 @@ def main() -> None:
         "shards_100k": step(
             "100,000-run sharded sweep, killed and resumed (about 10 min)", shards_100k
         ),
+        "refusal": step("CPU time of refusing invalid input from the shell", refusal_cpu),
     }
     k = results["kernel_case1_20s"]
     print(
@@ -512,6 +514,11 @@ def main() -> None:
           f"{sh['killed_after_s']:.0f} s ({sh['finished_at_kill']} finished), resumed in "
           f"{sh['resume_s']:.0f} s: {sh['rows']} rows ({sh['ok']} ok), {sh['files']} files, "
           f"{sh['shards']} shards, {sh['bytes'] / 1e6:.0f} MB")  # fmt: skip
+    r = results["refusal"]
+    print(f"Refusal (CPU, fresh process): validate of an invalid file "
+          f"{r['validate_invalid_cpu_s']:.2f} s, run of it {r['run_invalid_cpu_s']:.2f} s; "
+          f"validate of case 1 {r['validate_valid_cpu_s']:.2f} s; of 100,000 seeds "
+          f"{r['validate_100000_seeds_cpu_s']:.2f} s")  # fmt: skip
     path = Path(__file__).resolve().parent / "results.json"
     path.write_text(json.dumps(results, indent=2, default=str) + "\n")
     print(f"\nwrote {path.relative_to(ROOT)}")

@@ -240,10 +240,19 @@ def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypa
         raise AssertionError("pinocchio was asked to parse a file beyond the limits")
 
     monkeypatch.setattr(chain_module, "import_pinocchio", no_pinocchio)
+    from robtrack.chain import DescriptionLimits
+
     path = tmp_path / "long.urdf"
     path.write_text(urdf(1_000))
     with pytest.raises(InputError, match="more than 256 <link> and <joint> elements"):
         load_chain(path)
+    # the 10,000-link URDF that segfaulted pinocchio: refused by its size, and by its links
+    # when the size limit is raised
+    path.write_text(urdf(10_000))
+    with pytest.raises(InputError, match="robot.description_limits.bytes"):
+        load_chain(path)
+    with pytest.raises(InputError, match="more than 256"):
+        load_chain(path, DescriptionLimits(bytes=10**8))
     deep = tmp_path / "deep.urdf"
     deep.write_text("<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>")
     with pytest.raises(InputError, match="nested deeper than 32"):
