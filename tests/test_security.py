@@ -249,7 +249,7 @@ def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypa
     # the 10,000-link URDF that segfaulted pinocchio: refused by its size, and by its links
     # when the size limit is raised
     path.write_text(urdf(10_000))
-    with pytest.raises(InputError, match="robot.description_limits.bytes"):
+    with pytest.raises(InputError, match=r"robot\.description_limits\.bytes"):
         load_chain(path)
     with pytest.raises(InputError, match="more than 256"):
         load_chain(path, DescriptionLimits(bytes=10**8))
@@ -490,3 +490,39 @@ def test_validate_builds_a_sweep_per_cell_not_per_seed(tmp_path, monkeypatch):
     assert result.returncode == 0, result.stderr
     assert "ok (sweep of 100000 runs, 2 distinct scenarios checked)" in result.stdout
     assert len(built) == 2 and len(validated) == 2
+
+
+@pytest.mark.parametrize(
+    ("override", "needle"),
+    [
+        ("switching.seed=-1", "greater than or equal to 0"),
+        ("switching.seed=100000000000000000000000000000", "less than 9223372036854775808"),
+        ("controller.P=[[1e300,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]", "beyond the sane range"),
+        ("controller.P=[[1e13,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]", "controller.P: an entry"),
+        ("controller.lmi.Q=1e300", "beyond the sane range"),
+        ("controller.rho=1e300", "beyond the sane range"),
+        ("robot.loads.0.r1=1e300", "loads.0.r1: 1e+300 is beyond the sane range"),
+    ],
+)
+def test_seeds_and_magnitudes_out_of_range_exit_2(override, needle):
+    from tests.conftest import CONFIGS
+    from tests.test_cli import robtrack as cli
+
+    for command in ("validate", "solve-p"):
+        result = cli(command, str(CONFIGS / "case1.yaml"), "--set", override)
+        assert result.returncode == 2 and needle in result.stderr, (command, result.stderr)
+        assert result.stderr.count("\n") == 1
+
+
+def test_sweep_seeds_out_of_range_exit_2(tmp_path):
+    import yaml
+    from tests.conftest import CONFIGS
+    from tests.test_cli import robtrack as cli
+
+    for seeds in ([-1, 2], [2**63]):
+        path = tmp_path / "s.yaml"
+        path.write_text(yaml.safe_dump({"name": "s", "base": str(CONFIGS / "case1.yaml"),
+                                        "seeds": seeds}))  # fmt: skip
+        for command in ("validate", "compare"):
+            result = cli(command, str(path))
+            assert result.returncode == 2 and "0 ≤ seed < 2**63" in result.stderr, result.stderr
