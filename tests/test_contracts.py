@@ -9,6 +9,8 @@ own branch in the compiled dispatch. Controllers: the compiled law equals the re
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -437,3 +439,26 @@ def test_trajectory_contract(kind):
     with pytest.raises(InputError, match="unknown trajectory kind 'tan'; known: sin, cos"):
         scenario_from_dict({**tree, "trajectory": {"joints": [{}, {"terms": [
             {**term, "kind": "tan"}]}]}})  # fmt: skip
+
+
+def test_the_model_scratch_room_is_what_the_models_declare(monkeypatch):
+    """Each model's declared AUX_SIZE fits the room, and the room follows the declarations (it
+    was a hard-coded max(8, …) that a model needing more would silently overrun)."""
+    import types
+
+    from robtrack.models import ModelSpec
+
+    for spec in MODELS.values():
+        if not spec.described:
+            assert spec.module.AUX_SIZE <= dynamics.MODEL_AUX_SIZE, spec.name
+    roomy = types.ModuleType("roomy")
+    roomy.AUX_SIZE = dynamics.MODEL_AUX_SIZE + 40
+    monkeypatch.setitem(sys.modules, "roomy", roomy)
+    monkeypatch.setitem(
+        MODELS,
+        "roomy",
+        ModelSpec(
+            name="roomy", model_id=99, load_fields=(), joints=lambda load: 1, module_name="roomy"
+        ),
+    )
+    assert dynamics._model_aux_size() == roomy.AUX_SIZE

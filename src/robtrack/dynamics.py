@@ -97,9 +97,22 @@ def solve_spd(w, a, b, out, n):
 # --- Python conveniences: new arrays in, new arrays out ---------------------------------------
 
 
+def _model_aux_size() -> int:
+    """The fixed room for a model's own scratch at ``aux``: the largest ``AUX_SIZE`` any
+    registered model declares (a serial chain's fixed part included), so a model that needs
+    more gets more instead of overwriting the next segment."""
+    from robtrack.models import MODELS
+
+    declared = [serial_chain.AUX_FIXED]
+    for spec in MODELS.values():
+        if not spec.described:
+            declared.append(int(spec.module.AUX_SIZE))
+    return max(declared)
+
+
 #: the fixed part of the scratch a model may keep at ``aux`` (see robtrack.models), and the
 #: part per joint (a serial chain keeps its kinematics and Newton–Euler work space there)
-MODEL_AUX_SIZE = max(8, serial_chain.AUX_FIXED)
+MODEL_AUX_SIZE = _model_aux_size()
 MODEL_AUX_PER_JOINT = serial_chain.AUX_PER_JOINT
 
 
