@@ -57,6 +57,15 @@ print("ok", error)
 """
 
 
+DISPATCH = """
+import robtrack._controller_dispatch as laws
+import robtrack._model_dispatch as models
+assert "pendulum.inertia(" in open(models.__file__).read()
+assert "pid.pid," in open(laws.__file__).read()
+print("ok")
+"""
+
+
 def blocks(text: str) -> list[tuple[str, str, str]]:
     """(action, path, code) of the page's applicable python blocks."""
     found = []
@@ -73,7 +82,6 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
     copy = tmp_path / "checkout"
     shutil.copytree(ROOT / "src", copy / "src",
                     ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
-    shutil.copytree(ROOT / "scripts", copy / "scripts")
     steps = blocks((ROOT / "docs" / "extending.md").read_text(encoding="utf-8"))
     assert [a for a, _, _ in steps] == ["file", "append to", "append to", "file", "append to"]
     for action, path, code in steps:
@@ -85,13 +93,10 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
             target.write_text(target.read_text(encoding="utf-8") + "\n" + code, encoding="utf-8")
     env = {**os.environ, "PYTHONPATH": str(copy / "src"),
            "ROBTRACK_CACHE_DIR": str(tmp_path / "cache")}  # fmt: skip
-    generate = subprocess.run([sys.executable, str(copy / "scripts" / "generate.py")],
-                              capture_output=True, text=True, env=env, timeout=120)  # fmt: skip
-    assert generate.returncode == 0, generate.stderr
-    dispatch = (copy / "src" / "robtrack" / "_model_dispatch.py").read_text(encoding="utf-8")
-    assert "pendulum.inertia(" in dispatch
-    laws = (copy / "src" / "robtrack" / "_controller_dispatch.py").read_text(encoding="utf-8")
-    assert "pid.pid," in laws
+    # nothing to regenerate: the dispatch is rendered from the registries at first import
+    dispatch = subprocess.run([sys.executable, "-c", DISPATCH], capture_output=True, text=True,
+                              env=env, timeout=120)  # fmt: skip
+    assert dispatch.returncode == 0 and dispatch.stdout.strip() == "ok", dispatch.stderr
     run = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env,
                          timeout=600, cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0 and run.stdout.startswith("ok"), run.stderr[-3000:]

@@ -12,16 +12,48 @@ from robtrack.layout import constants_view, pack, scratch_offsets, scratch_view
 from robtrack.segments import state_size
 
 
-def test_every_generated_module_is_current():
-    # regenerate with `python scripts/generate.py` after editing a table or the model registry
-    from robtrack.codegen import generated_modules
+def test_generated_modules_are_a_build_output_never_committed():
+    """Each generated module is imported from the cache folder, where its file holds exactly the
+    text its registries render now; none is committed to the package."""
+    import importlib
+    from pathlib import Path
 
-    for path, source in generated_modules().items():
-        assert path.read_text(encoding="utf-8") == source(), f"{path.name} is stale"
-    assert {p.name for p in generated_modules()} == {
-        "_scratch.py", "_state.py", "_model_dispatch.py", "_observer_dispatch.py",
-        "_controller_dispatch.py",
-    }  # fmt: skip
+    import robtrack
+    from robtrack._generated import GENERATED, renderer
+    from robtrack.cache import cache_base
+
+    package = Path(robtrack.__file__).parent
+    for name in GENERATED:
+        module = importlib.import_module(name)
+        path = Path(module.__file__)
+        assert path.parent == cache_base() / "generated", name
+        assert path.read_text(encoding="utf-8") == renderer(name)(), name
+        assert not (package / f"{name.rsplit('.', 1)[1]}.py").exists(), name
+    assert not (package.parents[1] / "scripts" / "generate.py").exists()
+
+
+def test_a_new_registry_entry_needs_no_regeneration(tmp_path):
+    """Registering a controller before the dispatch is imported is all it takes: the dispatch
+    and the state offsets are rendered with it (forgetting to regenerate is impossible)."""
+    import os
+    import subprocess
+    import sys
+
+    code = """
+import dataclasses
+from robtrack.controllers import CONTROLLERS
+kind = max(spec.kind for spec in CONTROLLERS.values()) + 1
+CONTROLLERS["theorem1_copy"] = dataclasses.replace(CONTROLLERS["theorem1"], kind=kind)
+import robtrack._controller_dispatch as dispatch
+import robtrack._state as state
+assert dispatch.COMPILED_IDS[kind] == "theorem1_copy", dispatch.COMPILED_IDS
+assert f"ctrl_kind == {kind}:  # theorem1_copy" in open(state.__file__).read()
+print("ok")
+"""
+    env = {**os.environ, "ROBTRACK_CACHE_DIR": str(tmp_path / "cache")}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=300)  # fmt: skip
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
 
 
 @pytest.mark.parametrize(("n", "m"), [(1, 1), (2, 3), (2, 2), (6, 60)])
@@ -40,6 +72,7 @@ def test_compiled_offsets_follow_the_table(n, m):
 @pytest.mark.parametrize("n", [1, 2, 7])
 def test_the_compiled_state_offsets_follow_the_tables(n):
     from robtrack._state import state_offsets
+
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import OBSERVERS
 

@@ -68,6 +68,13 @@ def _import_graph(package: Path) -> tuple[dict[str, Path], dict[str, set[str]]]:
         tree = ast.parse(path.read_bytes(), filename=str(path))
         names = _module_level_imports(tree, name, path.name == "__init__.py")
         edges: set[str] = set()
+        from robtrack._generated import RENDERED_FROM
+
+        for imported in list(names):
+            # a generated module has no file here: its text follows from its renderer and the
+            # registries it reads (robtrack._generated), which stand in for it
+            if imported in RENDERED_FROM:
+                names |= {"robtrack._generated", *RENDERED_FROM[imported]}
         for imported in names:
             parts = imported.split(".")
             for k in range(1, len(parts) + 1):  # importing a.b.c runs a and a.b first

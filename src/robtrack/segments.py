@@ -8,10 +8,10 @@ controller's registry entries. Everything else is derived from these tables:
 
 - the state's size and slices (:func:`state_size`, :func:`state_slices`), used to build x(0) and
   to unpack the recorded states into a trace;
-- the compiled state offsets (generated into :mod:`robtrack._state` by
-  ``python scripts/generate.py``) and the scratch offsets (generated into
-  :mod:`robtrack._scratch`); a test fails while a generated module is stale. n, m and the kinds
-  stay compile-time constants, so every offset folds to a number in the hot loop;
+- the compiled state offsets (``robtrack._state``) and the scratch offsets
+  (``robtrack._scratch``), rendered from these tables at first import (:mod:`robtrack._generated`),
+  so they can never be stale. n, m and the kinds stay compile-time constants, so every offset
+  folds to a number in the hot loop;
 - readable debug views of a packed scratch array (:func:`robtrack.layout.scratch_view`).
 
 The scratch ``w`` is the :data:`SCRATCH` segments, then the RK stage state ``X`` and its time
@@ -163,8 +163,8 @@ def scratch_source() -> str:
 
     header = module_header(
         [
-            "Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH by",
-            "``python scripts/generate.py``. Do not edit; edit the table and regenerate.",
+            "Scratch offsets of the compiled kernel: GENERATED from robtrack.segments.SCRATCH",
+            "at first import (robtrack._generated): a build output, never edited.",
         ],
         [
             "from typing import NamedTuple",
@@ -216,8 +216,8 @@ def state_source() -> str:
     header = module_header(
         [
             "Closed-loop state offsets: GENERATED from robtrack.segments.PLANT_STATE and the",
-            "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS by",
-            "``python scripts/generate.py``. Do not edit; edit the tables and regenerate.",
+            "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS at",
+            "first import (robtrack._generated): a build output, never edited.",
         ],
         [
             "from typing import NamedTuple",

@@ -388,8 +388,8 @@ def simulate(
     if state_offsets(*variant[:2], *variant[3:5]).DIM != system.x0.size:
         # the compiled layout must be the registry's, or the kernel writes outside its arrays
         raise RuntimeError(
-            "the compiled state layout differs from the registries' (an entry changed or two "
-            "share an id): run `python scripts/generate.py`"
+            "the compiled state layout differs from the registries' (an entry changed after "
+            "the dispatch was imported in this process, or two share an id)"
         )
     kernel = entry_point(kernel_args, variant)  # compiles or loads it outside the timing
     start = _time.perf_counter()

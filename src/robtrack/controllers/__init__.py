@@ -12,8 +12,8 @@ Every controller is a module of this package with
   :class:`robtrack.closed_loop.Plant`, with every load's parameters).
 
 and one entry in :data:`CONTROLLERS` saying which law it is, its states, flags and settings.
-The compiled dispatch over the entries is generated into :mod:`robtrack._controller_dispatch`
-by ``python scripts/generate.py`` (a test fails while it is stale); ``tests/test_contracts.py``
+The compiled dispatch over the entries, ``robtrack._controller_dispatch``, is rendered from them
+at first import (:mod:`robtrack._generated`); ``tests/test_contracts.py``
 asks for an independent numpy statement of every registered law.
 
 This module itself compiles nothing, so that validating a scenario does not load numba.

@@ -19,9 +19,9 @@ C q̇ is cheaper than C; the generated dispatch falls back to ``coriolis`` and a
 from a description (URDF or DH table, :mod:`robtrack.chain`) and sit in its ``aux``; its loads
 are payloads.
 
-To add a robot: write its module, register it in :data:`MODELS` (one entry, with an id of its
-own), and regenerate the compiled dispatch (``python scripts/generate.py``, which writes
-:mod:`robtrack._model_dispatch`; a test fails while it is stale). The contract tests in
+To add a robot: write its module and register it in :data:`MODELS` (one entry, with an id of
+its own); the compiled dispatch, ``robtrack._model_dispatch``, is rendered from the registry at
+first import (:mod:`robtrack._generated`). The contract tests in
 ``tests/test_contracts.py`` then ask for an independent numpy reference of the model. The
 simulator and the controllers never name a model.
 """

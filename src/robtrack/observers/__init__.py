@@ -14,8 +14,8 @@ An observer is a module of this package with two compiled functions,
 ``build_params(observer, n)`` (its constants from the scenario's ``observer`` section, read at
 ``par[prm …]``), ``sampled_params(observer, n, period)`` (the constants ``sample`` reads),
 ``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
-The compiled dispatch is generated into :mod:`robtrack._observer_dispatch` by
-``python scripts/generate.py``.
+The compiled dispatch, ``robtrack._observer_dispatch``, is rendered from the registry at first
+import (:mod:`robtrack._generated`).
 
 This module compiles nothing, so that validating a scenario does not load numba.
 """
