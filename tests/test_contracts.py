@@ -9,6 +9,7 @@ own branch in the compiled dispatch. Controllers: the compiled law equals the re
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import numpy as np
@@ -242,6 +243,13 @@ CONTROLLER_REFERENCES = {
     "hinf": nominal_reference("hinf"),
     "computed_torque": nominal_reference("computed_torque"),
 }
+
+
+# a plug-in's law brings its own independent statement (its entry's ``reference``)
+for _name, _spec in ctl.CONTROLLERS.items():
+    if _spec.reference is not None and _name not in CONTROLLER_REFERENCES:
+        _module, _function = _spec.reference.split(":")
+        CONTROLLER_REFERENCES[_name] = getattr(importlib.import_module(_module), _function)
 
 
 def test_every_registered_controller_has_a_reference():

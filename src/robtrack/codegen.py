@@ -176,10 +176,16 @@ def model_dispatch_source() -> str:
     entries = [(s.name, s.model_id) for s in specs]
     entries += [(f"{s.name} (generated code)", s.generated_id) for s in generated]
     check_unique_ids("robtrack.models.MODELS", entries)
-    short = {s.model_id: _short(s.module.__name__) for s in specs}
+    # a shipped model is a module of robtrack.models; a plug-in's is imported by its full name
+    # under an alias of its own
+    shipped = {s.module_name for s in specs if s.module_name.startswith("robtrack.models.")}
+    plugins = sorted({s.module_name for s in specs} - shipped)
+    alias = {name: _short(name) for name in shipped} | {name: f"_plugin{i}" for i, name in
+                                                         enumerate(plugins)}  # fmt: skip
+    short = {s.model_id: alias[s.module_name] for s in specs}
     names = {s.model_id: s.name for s in specs}
     names.update({s.generated_id: f"{s.name}, generated code" for s in generated})
-    modules = sorted(set(short.values()))
+    modules = sorted(alias[name] for name in shipped)
     header = module_header(
         ["The compiled dispatch over robtrack.models.MODELS.", "",
          "GENERATED from the registry at first import (robtrack._generated): a build output",
@@ -191,7 +197,8 @@ def model_dispatch_source() -> str:
          "from robtrack._jit import inline_jit, jit", "from robtrack.codegen import UNKNOWN_ID",
          f"from robtrack.models import {', '.join(modules)}",
          "from robtrack.models._shared import (\n    friction_regressor,\n"
-         "    project_through,\n    subtract_product,\n)"],
+         "    project_through,\n    subtract_product,\n)",
+         *[f"import {name} as {alias[name]}" for name in plugins]],
     )  # fmt: skip
     ids = [f'    {kind}: "{name}",' for kind, name in sorted(names.items())]
     lines = [*header[:-1], "#: the registered ids and names this dispatch was generated for",
@@ -230,7 +237,14 @@ def _registry_dispatch_source(
     """A dispatch module over a registry whose entries are modules of ``package``."""
     kind_name = "kind"
     check_unique_ids(registry, [(b.label, b.kind) for b in entries])
-    modules = sorted({b.module for b in entries})
+    # a shipped entry's module is a short name in ``package``; a plug-in's a full name,
+    # imported under an alias of its own
+    modules = sorted({b.module for b in entries if "." not in b.module})
+    plugins = sorted({b.module for b in entries if "." in b.module})
+    alias = {name: name for name in modules} | {name: f"_plugin{i}" for i, name in
+                                                 enumerate(plugins)}  # fmt: skip
+    imports = [f"from {package} import {', '.join(modules)}"] if modules else []
+    imports += [f"import {name} as {alias[name]}" for name in plugins]
     header = module_header(
         [f"The compiled dispatch over {registry}.", "",
          "GENERATED from the registry at first import (robtrack._generated): a build output",
@@ -239,8 +253,7 @@ def _registry_dispatch_source(
          f"compile-time constant in the kernel); an unregistered {kind_name} stops with an",
          "error."],
         ["from numba import types", "from numba.extending import overload", "",
-         "from robtrack.codegen import UNKNOWN_ID",
-         f"from {package} import {', '.join(modules)}"],
+         "from robtrack.codegen import UNKNOWN_ID", *imports],
     )  # fmt: skip
     labels = {b.kind: b.label for b in entries}
     lines = [*header[:-1], "#: the registered ids and names this dispatch was generated for",
@@ -248,7 +261,7 @@ def _registry_dispatch_source(
              "}"]  # fmt: skip
     for function in functions:
         implementations = {
-            b.kind: f"{b.module}.{b.function if function.member == '*' else function.member}"
+            b.kind: f"{alias[b.module]}.{b.function if function.member == '*' else function.member}"
             for b in entries
         }
         lines += literal_dispatch_lines(function, kind_name, what, implementations, labels,

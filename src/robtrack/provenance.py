@@ -138,10 +138,30 @@ def kernel_code_hash_of(package: Path) -> str:
     return digest.hexdigest()[:16]
 
 
+def plugin_code_hash() -> str:
+    """16 hex digits of SHA-256 over the installed plug-ins' entry points and the sources of
+    the packages they name (:mod:`robtrack.plugins`): the kernel calls their compiled code, so
+    a changed plug-in recompiles it. Empty without plug-ins."""
+    from robtrack import plugins
+
+    entries = [f"{group} {ep.name} {ep.value}" for group in plugins.GROUPS
+               for ep in plugins.entry_points(group)]  # fmt: skip
+    if not entries:
+        return ""
+    digest = hashlib.sha256("\n".join(entries).encode())
+    for path in plugins.source_files():
+        digest.update(str(path).encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
 @functools.cache
 def kernel_code_hash() -> str:
-    """The numba cache key of this installation (:func:`kernel_code_hash_of` robtrack)."""
-    return kernel_code_hash_of(_PACKAGE)
+    """The numba cache key of this installation: :func:`kernel_code_hash_of` robtrack, with
+    the installed plug-ins' code (:func:`plugin_code_hash`) when there are any."""
+    own, plugged = kernel_code_hash_of(_PACKAGE), plugin_code_hash()
+    if not plugged:
+        return own
+    return hashlib.sha256(f"{own} {plugged}".encode()).hexdigest()[:16]
 
 
 #: the repository a source checkout of robtrack lives in (absent for an installed wheel)

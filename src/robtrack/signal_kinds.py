@@ -8,6 +8,8 @@ import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
+from robtrack.plugins import register
+
 # --- disturbance kinds: the one place a new kind of ω term is added -------------------------
 
 #: the compiled evaluator's branches (column 0 of a row of DisturbanceArrays.terms)
@@ -71,3 +73,7 @@ TRAJECTORY_KINDS: dict[str, TrajectoryKind] = {
 def trajectory_row(term: Any) -> tuple[float, float, float]:
     """(amplitude, frequency, phase) of one scenario trajectory term, as the kernel's sine."""
     return tuple(map(float, TRAJECTORY_KINDS[term.kind].row(term)))  # type: ignore[return-value]
+
+
+# the kinds installed packages declare (entry points ``robtrack.disturbances``)
+register("robtrack.disturbances", DISTURBANCE_KINDS, DisturbanceKind)

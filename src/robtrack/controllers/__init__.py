@@ -35,6 +35,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from robtrack.plugins import AUTO_ID, register
 from robtrack.segments import Segment
 
 
@@ -89,6 +90,9 @@ class ControllerSpec:
     nominal_model: bool = False
     settings: dict[str, Setting] = field(default_factory=dict)
     uses_observer: bool = True
+    #: ``module:function`` of an independent numpy statement of the law, for the contract
+    #: tests (a plug-in's; the shipped laws' are in tests/test_contracts.py)
+    reference: str | None = None
 
     @property
     def adaptive(self) -> bool:
@@ -100,8 +104,10 @@ class ControllerSpec:
         return self.inequality is not None
 
     def implementation(self) -> ModuleType:
-        """The module with the law, ``build_params`` and ``initial_state`` (loads numba)."""
-        return importlib.import_module(f"robtrack.controllers.{self.module}")
+        """The module with the law, ``build_params`` and ``initial_state`` (loads numba): a
+        module of this package by its short name, or any module by its full name (a plug-in's)."""
+        name = self.module if "." in self.module else f"robtrack.controllers.{self.module}"
+        return importlib.import_module(name)
 
 
 _ESTIMATE = Segment("estimate", "1", "state", "the adaptive scalar φ̂ (Theorem 1) or Ŷ (Theorem 2)")
@@ -148,6 +154,14 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                   "slotine_gamma": Setting(1.0, "Γ of θ̂' = −Γ W_rᵀ s", 0.0, True)},
     ),
 }  # fmt: skip
+
+#: what a plug-in gives as its kind: robtrack assigns the next free one (robtrack.plugins)
+AUTO_KIND = AUTO_ID
+
+
+# the laws installed packages declare (entry points ``robtrack.controllers``), each with the
+# next free kind
+register("robtrack.controllers", CONTROLLERS, ControllerSpec, "kind")
 
 #: derived views of the registry (computed on access, so an entry added later is in them):
 #: ``CONTROLLER_KINDS`` (type → kind), ``NOMINAL_MODEL``, ``ADAPTIVE``, ``NEEDS_P`` (sets of types)

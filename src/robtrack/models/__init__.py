@@ -36,6 +36,8 @@ from typing import Any
 
 import numpy as np
 
+from robtrack.plugins import AUTO_ID, register
+
 # This module imports no model: they are compiled (numba), and validating a scenario must not
 # load numba (an invalid input is refused before anything heavy is imported). Each entry names
 # its module, imported on first use of ``ModelSpec.module``.
@@ -125,6 +127,12 @@ MODELS: dict[str, ModelSpec] = {
         generated_id=103,
     ),
 }
+
+
+#: what a plug-in gives as its model id: robtrack assigns the next free one (robtrack.plugins)
+AUTO_MODEL_ID = AUTO_ID
+# the models installed packages declare (entry points ``robtrack.models``)
+register("robtrack.models", MODELS, ModelSpec, "model_id")
 
 
 def get_model(name: str) -> ModelSpec:

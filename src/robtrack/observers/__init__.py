@@ -29,6 +29,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from robtrack.plugins import register
 from robtrack.segments import Segment
 
 
@@ -45,7 +46,8 @@ class ObserverSpec:
 
     def implementation(self) -> ModuleType:
         """The module with ``velocity``, ``rhs``, ``build_params`` and ``initial_state``."""
-        return importlib.import_module(f"robtrack.observers.{self.module}")
+        name = self.module if "." in self.module else f"robtrack.observers.{self.module}"
+        return importlib.import_module(name)
 
 
 #: ê1, ê2: what both shipped observers keep (the true-velocity reference keeps e, ė exactly, so
@@ -62,6 +64,9 @@ OBSERVERS: dict[str, ObserverSpec] = {
     "hgo": ObserverSpec(1, "high_gain", "the high-gain observer of Remark 1 (eq. 10)",
                         _ERROR_STATES),
 }  # fmt: skip
+
+# the observers installed packages declare (entry points ``robtrack.observers``)
+register("robtrack.observers", OBSERVERS, ObserverSpec, "kind")
 
 #: the kinds of the two shipped observers (for Python callers)
 TRUE_VELOCITY = OBSERVERS["none"].kind

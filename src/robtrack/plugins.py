@@ -1,0 +1,102 @@
+"""Plug-ins: models, controllers, observers and disturbance kinds registered from outside
+robtrack, through Python entry points (as pytest and setuptools find theirs).
+
+A package declares, in its ``pyproject.toml``::
+
+    [project.entry-points."robtrack.controllers"]
+    pi_velocity = "my_package:CONTROLLER"      # a robtrack.controllers.ControllerSpec
+
+and once it is installed, ``controller.type: pi_velocity`` is a law like the shipped ones: it is
+validated, compiled into the kernel's dispatch (rendered from the registries at first import,
+:mod:`robtrack._generated`), swept, tuned and contract-tested. The groups and what each entry
+names:
+
+============================  ====================================================
+``robtrack.models``           a :class:`robtrack.models.ModelSpec`
+``robtrack.controllers``      a :class:`robtrack.controllers.ControllerSpec`
+``robtrack.observers``        a :class:`robtrack.observers.ObserverSpec`
+``robtrack.disturbances``     a :class:`robtrack.signal_kinds.DisturbanceKind`
+============================  ====================================================
+
+The entry's name is the registry key (a scenario's ``robot.model``, ``controller.type``, …); a
+name robtrack already has is refused. Ids and kinds are assigned by robtrack (the entry gives
+:data:`AUTO_ID`): the next free numbers after the shipped entries, in the order of the entry
+names, so no plug-in author picks a number. The object an entry names is imported while the
+registry is; it must not import numba (validation of a scenario stays free of compiled code),
+so a law or a model points at its compiled module by name. Plug-ins are installed code, trusted
+as robtrack itself is; their source files are part of the kernel's cache key
+(:func:`source_files`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import importlib.util
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+#: the entry-point groups robtrack reads
+GROUPS = ("robtrack.models", "robtrack.controllers", "robtrack.observers",
+          "robtrack.disturbances")  # fmt: skip
+#: what a plug-in gives as its id or kind: robtrack assigns the number
+AUTO_ID = -1
+
+
+def entry_points(group: str) -> list[metadata.EntryPoint]:
+    """The installed entry points of ``group``, by name."""
+    return sorted(metadata.entry_points(group=group), key=lambda ep: ep.name)
+
+
+def load(group: str, registry: dict[str, Any]) -> dict[str, Any]:
+    """The objects the entry points of ``group`` name, by entry name (a name the registry has
+    already, or an entry that fails to load, is an error naming the plug-in)."""
+    found = {}
+    for ep in entry_points(group):
+        if ep.name in registry:
+            raise RuntimeError(f"plug-in entry {group}:{ep.name} ({ep.value}): the name is "
+                               "taken by robtrack's own registry")  # fmt: skip
+        try:
+            found[ep.name] = ep.load()
+        except Exception as exc:
+            raise RuntimeError(f"plug-in entry {group}:{ep.name} ({ep.value}) does not load: "
+                               f"{exc.__class__.__name__}: {exc}") from exc  # fmt: skip
+    return found
+
+
+def register(group: str, registry: dict[str, Any], spec_type: type,
+             id_field: str | None = None) -> None:  # fmt: skip
+    """Add the entries of ``group`` to ``registry``, each checked to be a ``spec_type`` and,
+    with ``id_field``, given the next free id after the registry's (in the order of the
+    entries' names)."""
+    found = load(group, registry)
+    start = max((getattr(s, id_field) for s in registry.values()), default=-1) + 1 if id_field \
+        else 0  # fmt: skip
+    for offset, (name, spec) in enumerate(found.items()):
+        if not isinstance(spec, spec_type):
+            raise RuntimeError(f"plug-in entry {group}:{name} is not a {spec_type.__name__}")
+        if id_field is not None:
+            spec = dataclasses.replace(spec, **{id_field: start + offset})
+        registry[name] = spec
+
+
+@functools.cache
+def source_files() -> tuple[Path, ...]:
+    """Every Python file of the packages the installed entry points name (found without
+    importing them), for the kernel's cache key."""
+    files: set[Path] = set()
+    for group in GROUPS:
+        for ep in entry_points(group):
+            top = ep.value.split(":")[0].split(".")[0]
+            try:
+                spec = importlib.util.find_spec(top)
+            except (ImportError, ValueError):
+                continue
+            if spec is None:
+                continue
+            for location in spec.submodule_search_locations or []:
+                files.update(Path(location).rglob("*.py"))
+            if spec.origin and spec.origin.endswith(".py"):
+                files.add(Path(spec.origin))
+    return tuple(sorted(files))
