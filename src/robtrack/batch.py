@@ -44,7 +44,10 @@ VECTOR_METRICS = (
     "torque_high_frequency_share",
     "velocity_estimate_error_rms",
 )
-SCALAR_METRICS = ("final_estimate", "switches", "diverged", "t_end", "steps", "wall_time_s")
+SCALAR_METRICS = ("final_estimate", "switches", "diverged", "t_end", "steps", "wall_time_s",
+                  "time_to_divergence", "divergence_censored", "drift_verdict",
+                  "drift_rate_error", "drift_rate_torque", "drift_rate_estimate",
+                  "drift_rate_velocity_error")  # fmt: skip
 #: the envelope's sampling interval [s]
 CURVE_DT = 0.01
 
@@ -486,7 +489,8 @@ def _blank_if_none(value: Any) -> Any:
 
 #: columns of summary.csv that are labels, not metrics
 LABEL_COLUMNS = frozenset({"run_id", "variant", "seed", "status", "error", "divergence_reason",
-                           "divergence_time", "scenario_hash"})  # fmt: skip
+                           "divergence_time", "scenario_hash", "drift_verdict",
+                           "divergence_censored"})  # fmt: skip
 
 
 def group_rows(

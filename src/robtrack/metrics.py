@@ -166,5 +166,15 @@ def summarize(
         "t_end": float(t_end),
         "steps": int(steps),
         "wall_time_s": float(wall_time_s),
+        # first-class time to divergence, censored at the horizon when the run did not diverge
+        "time_to_divergence": float(trace.divergence_time if trace.diverged else t_end),
+        "divergence_censored": not bool(trace.diverged),
     }
+    from robtrack.drift import drift_summary
+
+    summary.update(drift_summary(
+        time, {"error": trace.e, "torque": trace.tau, "estimate": trace.estimate,
+               "velocity_error": velocity_error.T},
+        transient, float(t_end), bool(trace.diverged),
+    ))  # fmt: skip
     return summary

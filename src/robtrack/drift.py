@@ -1,0 +1,122 @@
+"""Drift: whether a run has settled, is drifting slowly, or diverged, measured on windowed
+envelopes rather than glimpsed from the last few seconds.
+
+A loop that "converges" has envelopes (the largest |e|, |τ|, |estimate| and observer velocity
+error over successive windows) that stop growing; a loop that drifts has some envelope that keeps
+growing, however slowly, and a slope over the last 5 s of a 300 s run cannot tell the two apart
+(ε = 0.001 of case 1 survives 300 s with a small slope and diverges near 2,100 s). So every run's
+summary carries:
+
+- the envelopes over successive windows of :func:`window_length` after the transient, aligned to
+  end at the run's end;
+- for each envelope its growth rate [1/s]: the least-squares slope of log(envelope) against the
+  windows' mid-times, over the windows of the last third of the run (at least two);
+- a verdict: ``diverged`` (the run passed a divergence bound), ``drifting`` (some envelope grows
+  at more than :data:`DRIFT_RATE` per second and by more than :data:`MIN_GROWTH` over the
+  fitted windows), ``settled`` (none does), or ``undetermined`` (fewer than two windows fit
+  after the transient: too short a run to judge).
+
+A rate of 2e-4 /s is a doubling in about an hour. An envelope whose fitted windows all stay below
+its noise floor (:data:`FLOORS`) counts as not growing (a law without an estimate has none).
+"Bounded" and "converges" in robtrack's report and docs need ``settled`` at every horizon run.
+Pure functions of arrays; :func:`robtrack.metrics.summarize` calls :func:`drift_summary`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+
+#: the envelopes judged, in this order
+QUANTITIES = ("error", "torque", "estimate", "velocity_error")
+#: growth faster than this [1/s] is drift (ln 2 / 2e-4 s ≈ 58 min to double)
+DRIFT_RATE = 2e-4
+#: and it must add up to at least this relative growth over the fitted windows (1 %), so that
+#: round-off on a constant envelope is not drift
+MIN_GROWTH = 0.01
+#: envelopes whose fitted windows stay below these are noise, not growth: [rad], [N·m], [1],
+#: [rad/s]
+FLOORS = {"error": 1e-6, "torque": 1e-6, "estimate": 1e-9, "velocity_error": 1e-6}
+#: the windows: at least this long [s], at most this many after the transient
+MIN_WINDOW_S, MAX_WINDOWS = 5.0, 12
+
+
+def window_length(span: float) -> float:
+    """The window [s] for ``span`` seconds after the transient: span / 12, at least 5 s."""
+    return max(MIN_WINDOW_S, span / MAX_WINDOWS)
+
+
+def windowed_envelopes(
+    time: np.ndarray, series: dict[str, np.ndarray], start: float, end: float
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """(window mid-times [s], each series' envelope per window): the largest |value| over the
+    samples of each window of :func:`window_length`, windows aligned to end at ``end`` and
+    starting at or after ``start``. A series is (samples,) or (samples, n) (max over joints)."""
+    length = window_length(end - start)
+    count = math.floor((end - start) / length + 1e-9)
+    if count < 1:
+        return np.zeros(0), {name: np.zeros(0) for name in series}
+    edges = end - length * np.arange(count, -1, -1)
+    cut = np.searchsorted(time, edges, side="left")
+    cut[-1] = time.size
+    mids = 0.5 * (edges[:-1] + edges[1:])
+    envelopes = {}
+    for name, values in series.items():
+        worst = np.abs(values) if values.ndim == 1 else np.abs(values).max(axis=1)
+        envelopes[name] = np.array([worst[a:b].max() if b > a else np.nan
+                                    for a, b in itertools.pairwise(cut)])  # fmt: skip
+    return mids, envelopes
+
+
+def growth_rate(mids: np.ndarray, envelope: np.ndarray, floor: float) -> tuple[float, float]:
+    """(rate [1/s], relative growth over the span) of an envelope's windows: the least-squares
+    slope of log(envelope) against the mid-times, and exp(slope · span) − 1; (0, 0) when every
+    window is below ``floor``, NaN for fewer than two finite windows."""
+    keep = np.isfinite(envelope)
+    mids, envelope = mids[keep], envelope[keep]
+    if mids.size < 2:
+        return math.nan, math.nan
+    if envelope.max() < floor:
+        return 0.0, 0.0
+    logs = np.log(np.maximum(envelope, floor))
+    slope = float(np.polyfit(mids - mids[-1], logs, 1)[0])
+    return slope, math.expm1(slope * float(mids[-1] - mids[0]))
+
+
+def drift_summary(
+    time: np.ndarray, series: dict[str, np.ndarray], transient: float, t_end: float,
+    diverged: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """The drift keys of a run's summary (see docs/interfaces.md): ``drift_verdict``,
+    ``drift_window_s``, ``drift_rate_<quantity>`` [1/s] and ``drift_envelopes`` (the window
+    mid-times and each envelope)."""
+    start = min(float(transient), float(t_end))
+    mids, envelopes = windowed_envelopes(time, series, start, float(t_end))
+    # the last third of the judged span, but at least two windows
+    last = mids >= t_end - (t_end - start) / 3.0
+    if last.sum() < 2:
+        last = np.zeros(mids.size, dtype=bool)
+        last[-2:] = True
+    rates, growing = {}, []
+    for name in QUANTITIES:
+        rate, growth = growth_rate(mids[last], envelopes[name][last], FLOORS[name])
+        rates[name] = rate
+        if rate > DRIFT_RATE and growth > MIN_GROWTH:
+            growing.append(name)
+    if diverged:
+        verdict = "diverged"
+    elif mids.size < 2 or any(math.isnan(r) for r in rates.values()):
+        verdict = "undetermined"
+    else:
+        verdict = "drifting" if growing else "settled"
+    return {
+        "drift_verdict": verdict,
+        "drift_growing": growing,
+        "drift_window_s": window_length(t_end - start) if mids.size else None,
+        **{f"drift_rate_{name}": rates[name] for name in QUANTITIES},
+        "drift_envelopes": {"time": mids.tolist(),
+                            **{name: envelopes[name].tolist() for name in QUANTITIES}},
+    }  # fmt: skip

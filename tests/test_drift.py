@@ -1,0 +1,78 @@
+"""The drift diagnostic (robtrack.drift, issue 28): it tells settled from drifting slowly, on
+synthetic envelopes with known rates and on the runs the issue names."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from tests.conftest import CONFIGS
+
+from robtrack.drift import DRIFT_RATE, drift_summary
+
+
+def _series(time, error, torque, estimate=None):
+    zeros = np.zeros((time.size, 2))
+    return {"error": np.column_stack([error, 0.5 * error]),
+            "torque": np.column_stack([torque, torque]),
+            "estimate": np.zeros(time.size) if estimate is None else estimate,
+            "velocity_error": zeros}  # fmt: skip
+
+
+TIME = np.arange(0.0, 300.0, 0.01)
+OSCILLATION = np.abs(np.sin(2.0 * TIME))  # a periodic steady state: its envelope is flat
+
+
+def test_a_periodic_steady_state_is_settled():
+    s = drift_summary(TIME, _series(TIME, 0.01 * OSCILLATION, 20.0 * OSCILLATION), 2.0, 300.0,
+                      False)  # fmt: skip
+    assert s["drift_verdict"] == "settled" and s["drift_growing"] == []
+    assert abs(s["drift_rate_torque"]) < 1e-9
+
+
+@pytest.mark.parametrize("rate", [1e-3, 5 * DRIFT_RATE])
+def test_slow_exponential_growth_is_drift_and_its_rate_is_measured(rate):
+    growth = np.exp(rate * TIME)
+    s = drift_summary(TIME, _series(TIME, 0.01 * OSCILLATION, 20.0 * OSCILLATION * growth), 2.0,
+                      300.0, False)  # fmt: skip
+    assert s["drift_verdict"] == "drifting" and s["drift_growing"] == ["torque"]
+    assert s["drift_rate_torque"] == pytest.approx(rate, rel=0.05)
+
+
+def test_growth_below_the_documented_rate_and_decay_are_settled():
+    s = drift_summary(TIME, _series(TIME, 0.01 * np.exp(-0.01 * TIME) * OSCILLATION,
+                                    20.0 * OSCILLATION * np.exp(0.2 * DRIFT_RATE * TIME)),
+                      2.0, 300.0, False)  # fmt: skip
+    assert s["drift_verdict"] == "settled" and s["drift_rate_error"] < 0
+
+
+def test_a_run_too_short_to_judge_and_a_diverged_run():
+    short = np.arange(0.0, 8.0, 0.01)
+    s = drift_summary(short, _series(short, short, short), 2.0, 8.0, False)
+    assert s["drift_verdict"] == "undetermined"
+    assert drift_summary(TIME, _series(TIME, TIME, TIME), 2.0, 300.0, True)["drift_verdict"] == (
+        "diverged"
+    )
+
+
+def test_the_runs_of_the_issue_eps_0001_drifts_at_300_s_and_a_converging_loop_settles():
+    """ε = 0.001 of case 1 survives 300 s, and its old criterion (the estimate's slope over the
+    last 5 s) glossed it as converging; it diverges near 2,100 s. The diagnostic calls it
+    drifting at 300 s. A PD loop with true velocity and no switching converges to a periodic
+    steady state: settled."""
+    from robtrack.metrics import summarize
+    from robtrack.scenario import load_scenario
+    from robtrack.simulation import simulate
+
+    case1 = CONFIGS / "case1.yaml"
+    slow = summarize(simulate(load_scenario(case1, [
+        "observer.eps=0.001", "simulation.t_final=300", "switching.seed=37",
+        "simulation.record_dt=0.01"])))  # fmt: skip
+    assert not slow["diverged"] and slow["drift_verdict"] == "drifting"
+    assert {"torque", "estimate"} <= set(slow["drift_growing"])
+    assert slow["time_to_divergence"] == 300.0 and slow["divergence_censored"]
+    steady = summarize(simulate(load_scenario(case1, [
+        "controller.type=pd", "observer.type=none", "switching.type=none",
+        "simulation.t_final=60", "disturbance=[]",
+        "robot.loads=[{m1: 1.0, r1: 1.0, l1: 2.0, m2: 1.0, r2: 1.0, alpha: [0, 0, 0, 0, 0, 0]}]",
+    ])))  # fmt: skip
+    assert steady["drift_verdict"] == "settled", steady["drift_growing"]
