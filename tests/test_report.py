@@ -95,8 +95,15 @@ def test_verdicts_follow_the_runs_and_none_comes_from_a_diverged_run(quick_repor
     # a diverged long run never yields "converges", even with a tiny final error
     tiny = copy.deepcopy(m)
     for run in tiny["studies"]["long_case1"]:
-        run["summary"]["max_abs_error_final"] = [1e-6, 1e-6]
+        run["summary"].update(max_abs_error_final=[1e-6, 1e-6], drift_verdict="settled")
     assert dict((c, v) for c, v, _ in verdicts(tiny))[convergence_row] == "shown"
+    # nor one the drift diagnostic does not call settled, however small its final error
+    tiny["studies"]["long_case1"][0]["summary"].update(drift_verdict="drifting",
+                                                       drift_growing=["estimate"],
+                                                       drift_rate_estimate=1e-3)  # fmt: skip
+    drifting = {c: (v, why) for c, v, why in verdicts(tiny)}[convergence_row]
+    assert drifting[0] == "not shown" and "not settled by the drift diagnostic" in drifting[1]
+    tiny["studies"]["long_case1"][0]["summary"].update(drift_verdict="settled")
     for run in tiny["studies"]["long_case1"]:
         run["summary"].update(diverged=True, divergence_time=5.0, divergence_reason="error")
     assert dict((c, v) for c, v, _ in verdicts(tiny))[convergence_row] == "not shown"

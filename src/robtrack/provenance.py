@@ -65,8 +65,7 @@ def _import_graph(package: Path) -> tuple[dict[str, Path], dict[str, set[str]]]:
     modules = {_module_name(p, package): p for p in sorted(package.rglob("*.py"))}
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
-        tree = ast.parse(path.read_bytes(), filename=str(path))
-        names = _module_level_imports(tree, name, path.name == "__init__.py")
+        names = set(_imports_of(path.read_bytes(), name, path.name == "__init__.py"))
         edges: set[str] = set()
         from robtrack._generated import RENDERED_FROM
 
@@ -87,10 +86,16 @@ def _import_graph(package: Path) -> tuple[dict[str, Path], dict[str, set[str]]]:
     return modules, graph
 
 
+@functools.lru_cache(maxsize=1024)
+def _imports_of(source: bytes, name: str, is_package: bool) -> frozenset[str]:
+    """:func:`_module_level_imports` of a module's source (cached by its bytes: the graph is
+    rebuilt for every key, and most files have not changed)."""
+    return frozenset(_module_level_imports(ast.parse(source), name, is_package))
+
+
 def _compiles(path: Path) -> bool:
     """Whether a module holds code numba compiles: it imports numba or robtrack's decorators."""
-    tree = ast.parse(path.read_bytes(), filename=str(path))
-    names = _module_level_imports(tree, "", False)
+    names = _imports_of(path.read_bytes(), "", False)
     return any(n == "numba" or n.startswith("numba.") or n.startswith("robtrack._jit")
                for n in names)  # fmt: skip
 
@@ -111,6 +116,7 @@ def _compiled_modules(package: Path = _PACKAGE) -> list[Path]:
     return sorted(modules[name] for name in closure)
 
 
+@functools.cache
 def _library_versions() -> list[str]:
     """The versions of what compiles the kernel (Python, numba, llvmlite), read without
     importing them."""

@@ -250,6 +250,9 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
             rows.append((f"{case}: tracking error converges to zero", "not shown",
                          f"{horizon}: {_divergence_text(diverged, len(runs))}"
                          f"{_best_text(diverged + ok, window)}"))  # fmt: skip
+        elif _drifting(ok):
+            rows.append((f"{case}: tracking error converges to zero", "not shown",
+                         f"{horizon}: no run diverged, but {_drift_text(ok)}"))  # fmt: skip
         else:
             worst = max(max(s["max_abs_error_final"]) for s in ok)
             rows.append((f"{case}: tracking error converges to zero",
@@ -262,6 +265,9 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
             rows.append((f"{case}: adaptive estimate bounded", "not shown",
                          f"{horizon}: the runs diverged (above) with the estimate at "
                          f"{statistics.median(at):.3g} (median) when they did"))  # fmt: skip
+        elif _drifting(ok):
+            rows.append((f"{case}: adaptive estimate bounded", "not shown",
+                         f"{horizon}: no run diverged, but {_drift_text(ok)}"))  # fmt: skip
         else:
             slopes = [s["estimate_slope_final"] for s in ok]
             worst = max(abs(x) for x in slopes)
@@ -275,6 +281,24 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     rows += _comparison_verdicts(m)
     rows += _baseline_verdicts(m)
     return rows
+
+
+def _drifting(summaries: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs the drift diagnostic does not call settled ("converges" and "bounded" need
+    settled at every horizon run; robtrack.drift)."""
+    return [s for s in summaries if s.get("drift_verdict") != "settled"]
+
+
+def _drift_text(summaries: list[dict[str, Any]]) -> str:
+    drifting = _drifting(summaries)
+    growing = sorted({name for s in drifting for name in s.get("drift_growing", [])})
+    rates = [s.get(f"drift_rate_{name}") for s in drifting for name in s.get("drift_growing", [])]
+    fastest = max((r for r in rates if r is not None), default=float("nan"))
+    return (
+        f"{len(drifting)} of {len(summaries)} runs are not settled by the drift diagnostic "
+        f"(growing: {', '.join(growing) or 'undetermined'}; fastest {fastest:.2g} /s against "
+        "2e-4 /s)"
+    )
 
 
 def _variant_medians(m: dict[str, Any], study: str) -> dict[str, dict[str, Any]]:
