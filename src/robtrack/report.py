@@ -466,7 +466,8 @@ def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     horizon = (f"case 2 over {t_final:g} s, {len(pairs)} seeds"
                + (f" ({left_out} left out: a run diverged)" if left_out else ""))  # fmt: skip
     torque_claim = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
-    error_claim = "Theorem 2's error smaller than the baseline's (RMS, per joint)"
+    error_claim = ("Theorem 2's error smaller than the baseline's (RMS over the final window, "
+                   "per joint; paired over seeds)")
     if not pairs:
         why = f"case 2 over {t_final:g} s: every pair of runs had a diverged run"
         return [(torque_claim, "undecided", why), (error_claim, "undecided", why)]
@@ -493,12 +494,26 @@ def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
               f"{horizon}: range fraction Theorem 2 / baseline {_fmt(whole)} over the whole run, "
               f"{_fmt(after)} for t ≥ {transient:g} s (medians per joint; threshold "
               f"{TORQUE_RANGE_FRACTION}): reduced {carried}")  # fmt: skip
-    ours = np.median([a["rms_error"] for a, _ in pairs], axis=0)
-    theirs = np.median([b["rms_error"] for _, b in pairs], axis=0)
-    smaller = ours < theirs
+    # steady state and transient apart: the verdict judges the final window; the whole run's
+    # RMS, which the start-up from e(0) dominates, is stated beside it. "Smaller" needs the
+    # paired signed-rank test (Holm over the joints) and a difference beyond the tolerance
+    from robtrack.stats import TOLERANCE, compare_paired
+
+    def family(key: str) -> list:
+        joints = len(pairs[0][0][key])
+        return compare_paired({f"joint {j + 1}": ([a[key][j] for a, _ in pairs],
+                                                  [b[key][j] for _, b in pairs])
+                               for j in range(joints)})  # fmt: skip
+
+    final, whole_run = family("rms_error_final"), family("rms_error")
+    smaller = [c.verdict == "smaller" for c in final]
+    window = pairs[0][0]["final_window_s"]
     error = (error_claim,
-             "shown" if smaller.all() else ("partly" if smaller.any() else "not shown"),
-             f"{horizon}: RMS e {_fmt(ours)} vs {_fmt(theirs)} rad (medians per joint)")  # fmt: skip
+             "shown" if all(smaller) else ("partly" if any(smaller) else "not shown"),
+             f"{horizon}, final {window:g} s: "
+             + "; ".join(c.text(" rad") for c in final)
+             + f" (tolerance {TOLERANCE:.0%} of the baseline). Whole run, labelled, not judged: "
+             + "; ".join(f"{c.label} {c.verdict}" for c in whole_run))  # fmt: skip
     return [torque, error]
 
 

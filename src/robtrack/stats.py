@@ -1,0 +1,121 @@
+"""Paired statistics behind every "better": laws compared run by run over shared seeds.
+
+Two laws run on the same seeds give pairs (a_i, b_i) of a metric (say the RMS error over the
+final window). :func:`compare_paired` states, for each comparison of a family (one table's, or
+one verdict's joints), the medians, the median paired difference a − b with a bootstrap
+confidence interval (scipy.stats.bootstrap, percentile, seeded), the two-sided Wilcoxon
+signed-rank p-value (scipy.stats.wilcoxon), its Holm adjustment over the family, and a verdict:
+
+- ``smaller`` / ``larger``: the adjusted p-value is below :data:`ALPHA` and the median
+  difference is beyond the practical-equivalence tolerance, :data:`TOLERANCE` (5 %) of the
+  baseline's median;
+- ``equal``: the confidence interval lies within that tolerance;
+- ``undecided``: neither (too few seeds, or a difference the test does not support and the
+  interval does not exclude).
+
+So a 1 % difference that 11 of 20 seeds show is never "smaller".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+#: family-wise significance level (Holm)
+ALPHA = 0.05
+#: practical equivalence: differences within this fraction of the baseline's median are "equal"
+TOLERANCE = 0.05
+#: bootstrap resamples and confidence level of the paired median difference's interval
+RESAMPLES, CONFIDENCE = 2000, 0.95
+
+
+@dataclass(frozen=True)
+class PairedComparison:
+    """One paired comparison of a metric between law a and baseline b."""
+
+    label: str
+    pairs: int
+    median_a: float
+    median_b: float
+    median_difference: float  # median of a_i − b_i
+    interval: tuple[float, float]  # its bootstrap confidence interval
+    a_smaller_in: int  # pairs where a_i < b_i
+    p_value: float  # two-sided Wilcoxon signed-rank
+    p_adjusted: float  # Holm over the family
+    verdict: str  # smaller / larger / equal / undecided
+
+    def text(self, unit: str = "") -> str:
+        """One line: medians, the difference with its interval, the counts and the p-value."""
+        low, high = self.interval
+        return (f"{self.label}: {self.median_a:.3g} vs {self.median_b:.3g}{unit} (medians), "
+                f"difference {self.median_difference:+.2g} [{low:+.2g}, {high:+.2g}] "
+                f"({CONFIDENCE:.0%} CI), smaller in {self.a_smaller_in} of {self.pairs}, "
+                f"Holm p = {self.p_adjusted:.2g}: {self.verdict}")  # fmt: skip
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjustment of a family of p-values (monotone, at most 1)."""
+    order = sorted(range(len(p_values)), key=lambda i: p_values[i])
+    adjusted = [1.0] * len(p_values)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(p_values) - rank) * p_values[i]))
+        adjusted[i] = running
+    return adjusted
+
+
+def _one(label: str, a: np.ndarray, b: np.ndarray, seed: int) -> tuple[dict, float]:
+    from scipy import stats
+
+    differences = a - b
+    if differences.size < 2 or np.all(differences == 0.0):
+        p = 1.0
+    else:
+        p = float(stats.wilcoxon(a, b, zero_method="wilcox", alternative="two-sided").pvalue)
+    if differences.size >= 2 and np.ptp(differences) > 0.0:
+        interval = stats.bootstrap(
+            (differences,),
+            np.median,
+            n_resamples=RESAMPLES,
+            confidence_level=CONFIDENCE,
+            method="percentile",
+            random_state=np.random.default_rng(seed),
+        ).confidence_interval
+        low, high = float(interval.low), float(interval.high)
+    else:
+        low = high = float(np.median(differences)) if differences.size else math.nan
+    return {"label": label, "pairs": int(differences.size),
+            "median_a": float(np.median(a)), "median_b": float(np.median(b)),
+            "median_difference": float(np.median(differences)), "interval": (low, high),
+            "a_smaller_in": int((differences < 0).sum())}, p  # fmt: skip
+
+
+def compare_paired(
+    family: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+    tolerance: float = TOLERANCE, alpha: float = ALPHA, seed: int = 0,
+) -> list[PairedComparison]:  # fmt: skip
+    """The paired comparisons of a family: label → (a values, b values), paired by position
+    (the same seeds in the same order); see the module docstring for the verdicts."""
+    rows, p_values = [], []
+    for k, (label, (a, b)) in enumerate(family.items()):
+        a_arr, b_arr = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        if a_arr.shape != b_arr.shape:
+            raise ValueError(f"{label}: {a_arr.size} and {b_arr.size} values are not pairs")
+        row, p = _one(label, a_arr, b_arr, seed + k)
+        rows.append(row)
+        p_values.append(p)
+    out = []
+    for row, p, p_adj in zip(rows, p_values, holm(p_values), strict=True):
+        margin = tolerance * abs(row["median_b"])
+        low, high = row["interval"]
+        if p_adj < alpha and abs(row["median_difference"]) > margin:
+            verdict = "smaller" if row["median_difference"] < 0 else "larger"
+        elif -margin <= low and high <= margin:
+            verdict = "equal"
+        else:
+            verdict = "undecided"
+        out.append(PairedComparison(**row, p_value=p, p_adjusted=p_adj, verdict=verdict))
+    return out

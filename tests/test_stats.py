@@ -1,0 +1,42 @@
+"""Paired statistics (robtrack.stats, issue 27): "smaller" needs a significant paired test and a
+difference beyond the tolerance; checked against scipy and on the issue's 1 % case."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from robtrack.stats import compare_paired, holm
+
+
+def test_a_one_percent_difference_the_signed_rank_test_does_not_support_is_not_smaller():
+    """The report's old "Theorem 2's error smaller: partly" rested on joint 2's 0.0748 vs
+    0.0756 rad medians, 11 of 20 seeds, Wilcoxon p = 0.62: never "smaller"."""
+    rng = np.random.default_rng(3)
+    baseline = 0.0756 + 0.004 * rng.standard_normal(20)
+    ours = baseline + rng.normal(-0.0008, 0.004, 20)  # about 1 % lower, noisily
+    (row,) = compare_paired({"joint 2": (ours, baseline)})
+    assert row.p_value > 0.05 and row.verdict != "smaller"
+    # a 30 % reduction in every seed is smaller
+    (clear,) = compare_paired({"joint 1": (0.7 * baseline, baseline)})
+    assert clear.verdict == "smaller" and clear.a_smaller_in == 20
+
+
+def test_equal_within_the_tolerance_and_the_p_value_is_scipys():
+    rng = np.random.default_rng(5)
+    b = 1.0 + 0.1 * rng.random(30)
+    a = b * (1.0 + 0.002 * rng.standard_normal(30))
+    (row,) = compare_paired({"x": (a, b)})
+    assert row.verdict == "equal"
+    assert row.p_value == pytest.approx(stats.wilcoxon(a, b).pvalue)
+    low, high = row.interval
+    assert low <= row.median_difference <= high
+
+
+def test_holm_adjusts_a_family_and_a_large_difference_on_few_seeds_is_undecided():
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    (few,) = compare_paired({"x": ([0.5, 0.6, 0.4], [1.0, 1.1, 0.9])})  # 3 seeds: p ≥ 0.25
+    assert few.verdict == "undecided"
+    with pytest.raises(ValueError, match="not pairs"):
+        compare_paired({"x": ([1.0, 2.0], [1.0])})
