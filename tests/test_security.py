@@ -318,7 +318,7 @@ def test_a_newline_in_a_file_name_stays_on_one_line(tmp_path):
 # --- sweep outputs --------------------------------------------------------------------------------
 
 
-def _sharded(tmp_path, name="t", seeds=3):
+def _sharded(tmp_path, name="t", seeds=8):
     import yaml
     from tests.conftest import CONFIGS
 
@@ -328,7 +328,6 @@ def _sharded(tmp_path, name="t", seeds=3):
     path.write_text(yaml.safe_dump({
         "name": name, "base": str(CONFIGS / "case1.yaml"), "seeds": seeds,
         "overrides": {"simulation.t_final": 0.2, "output.plots": False},
-        "variants": {"thm1": {}, "pd": {"controller.type": "pd"}},
     }))  # fmt: skip
     return load_sweep(path)
 
