@@ -7,7 +7,6 @@ Intervals where a load other than load 1 is active are shaded on every time axis
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,9 +29,19 @@ def _pyplot():
     return plt
 
 
+#: above this many intervals of σ ≠ 1 a run's figures shade none (the shading would be a solid
+#: block) and the σ panel shows switches per window instead of σ itself
+MAX_SHADED = 150
+
+
+def _dense_switching(trace: Trace) -> bool:
+    return trace.switch_times.size > 2 * MAX_SHADED
+
+
 def _shade_loads(ax, trace: Trace) -> None:
-    """Shade the intervals where σ ≠ 1, so the switching instants are visible on every axis."""
-    if trace.sigma.size == 0:
+    """Shade the intervals where σ ≠ 1, so the switching instants are visible on every axis
+    (not when switching is dense: see :data:`MAX_SHADED`)."""
+    if trace.sigma.size == 0 or _dense_switching(trace):
         return
     other = trace.sigma != 1
     edges = np.flatnonzero(np.diff(other.astype(int)))
@@ -70,6 +79,8 @@ def _save(fig, path: Path, fmt: str = "png") -> Path:
 #: above this many samples a curve is drawn as its min/max envelope over bins (same look, a
 #: fraction of the points): a 300 s run records 300 001 samples
 MAX_POINTS = 20_000
+#: runs longer than this [s] draw |e| on a log axis
+LONG_RUN_S = 200.0
 #: joint j's line style, so that lines differ by more than colour (colour-blind-safe)
 LINE_STYLES = ("-", "--", ":", "-.")
 
@@ -80,33 +91,88 @@ def _style(j: int) -> dict:
 
 def _decimated(time: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(time, values) as min/max pairs over bins when there are more than MAX_POINTS samples,
-    keeping every extreme a reader would see at the figure's resolution."""
+    keeping every extreme a reader would see at the figure's resolution (vectorised: a 3,000 s
+    run's 3 million samples bin in milliseconds)."""
     if time.size <= MAX_POINTS:
         return time, values
     bins = MAX_POINTS // 2
-    edges = np.linspace(0, time.size, bins + 1).astype(int)
-    t_out, v_out = [], []
-    for a, b in itertools.pairwise(edges):
-        if b <= a:
-            continue
-        chunk = values[a:b]
-        lo, hi = a + int(np.argmin(chunk)), a + int(np.argmax(chunk))
-        for k in sorted({lo, hi}):
-            t_out.append(time[k])
-            v_out.append(values[k])
-    return np.asarray(t_out), np.asarray(v_out)
+    width = -(-time.size // bins)  # samples per bin; the last bin may be shorter
+    padded = np.full(bins * width, np.nan)
+    padded[: values.size] = values
+    rows = padded.reshape(bins, width)
+    keep = ~np.all(np.isnan(rows), axis=1)
+    rows = rows[keep]
+    base = np.flatnonzero(keep) * width
+    lo, hi = base + np.nanargmin(rows, axis=1), base + np.nanargmax(rows, axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    index = np.column_stack([first, second]).ravel()
+    index = index[np.concatenate([[True], np.diff(index) != 0])]  # lo == hi: once
+    return time[index], values[index]
+
+
+def _upper_envelope(time: np.ndarray, values: np.ndarray, bins: int = 1000) -> tuple:
+    """(bin end times, the largest value in each of ``bins`` bins): a long run's envelope."""
+    width = max(1, -(-time.size // bins))
+    count = -(-time.size // width)
+    padded = np.full(count * width, -np.inf)
+    padded[: values.size] = values
+    ends = np.minimum(np.arange(1, count + 1) * width, time.size) - 1
+    return time[ends], np.maximum(padded.reshape(count, width).max(axis=1), 1e-12)
 
 
 def _line(ax, time: np.ndarray, values: np.ndarray, **kwargs) -> None:
     ax.plot(*_decimated(time, values), **kwargs)
 
 
-def _shading_legend(ax) -> None:
+def _shading_legend(ax, trace: Trace | None = None) -> None:
     from matplotlib.patches import Patch
 
     handles, _ = ax.get_legend_handles_labels()
-    handles.append(Patch(color="0.85", label="load σ ≠ 1 active"))
+    if trace is None or not _dense_switching(trace):
+        handles.append(Patch(color="0.85", label="load σ ≠ 1 active"))
     ax.legend(handles=handles, loc="upper right", fontsize=7)
+
+
+def _switching_panel(ax, trace: Trace) -> None:
+    """σ as a step through its switches (a point per switch, not per sample), or, when the
+    switching is dense, the number of switches per window."""
+    t0, t1 = float(trace.time[0]), float(trace.time[-1])
+    if _dense_switching(trace):
+        counts, edges = np.histogram(trace.switch_times, bins=100, range=(t0, t1))
+        ax.stairs(counts, edges, color="k", lw=0.9)
+        ax.set_ylabel(f"switches\nper {(t1 - t0) / 100:.3g} s")
+        return
+    times = np.concatenate([[t0], trace.switch_times, [t1]])
+    first = trace.sigma[0] if trace.sigma.size else 1
+    loads = np.concatenate(
+        [
+            [first],
+            trace.switch_loads,
+            [trace.switch_loads[-1] if trace.switch_loads.size else first],
+        ]
+    )
+    ax.step(times, loads, where="post", color="k", lw=0.9)
+    ax.set_ylabel(r"$\sigma$")
+    ax.set_yticks(sorted(set(trace.sigma.tolist())) or [1])
+
+
+def _torque_limits(ax, trace: Trace, values: np.ndarray) -> None:
+    """A diverged run's torque axis scaled by the torque before its final spike, the spike
+    written on the panel and the divergence marked (else the 180 s before a ±10⁴ N·m spike are
+    a flat line)."""
+    if not trace.diverged or trace.time.size < 10:
+        return
+    t_end = float(trace.time[-1])
+    before = trace.time < t_end - max(1.0, 0.01 * (t_end - float(trace.time[0])))
+    if before.sum() < 2:
+        return
+    usual = float(np.nanmax(np.abs(values[before])))
+    peak = float(np.nanmax(np.abs(values)))
+    if usual > 0 and peak > 3.0 * usual:
+        ax.set_ylim(-1.3 * usual, 1.3 * usual)
+        ax.text(0.995, 0.04, f"reaches {peak:.3g} N·m at divergence (clipped)",
+                transform=ax.transAxes, ha="right", fontsize=7)  # fmt: skip
+    ax.axvline(t_end, color="r", lw=0.8, ls="--")
 
 
 def _facts(trace: Trace) -> dict:
@@ -125,21 +191,28 @@ def plot_tracking(trace: Trace, path: Path, name: str = "", fmt: str = "png") ->
         2 + n, 1, sharex=True, figsize=(2 * COLUMN_WIDTH, 3.0 + 1.9 * n),
         gridspec_kw={"height_ratios": [3] + [2] * n + [1.2]},
     )  # fmt: skip
+    # a long run's error on a log axis of |e_j|: its slow growth is invisible on a linear one
+    long_run = trace.time[-1] - trace.time[0] > LONG_RUN_S
     for j in range(n):
-        _line(axes[0], trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$", **_style(j))
+        if long_run:  # its upper envelope: the zero crossings would fill a log axis
+            axes[0].plot(*_upper_envelope(trace.time, np.abs(trace.e[:, j])), lw=0.9,
+                         label=f"max $|e_{j + 1}|$ per bin", **_style(j))  # fmt: skip
+        else:
+            _line(axes[0], trace.time, trace.e[:, j], lw=0.9, label=f"$e_{j + 1}$", **_style(j))
         _line(axes[1 + j], trace.time, trace.tau[:, j], lw=0.6, **_style(j))
         axes[1 + j].set_ylabel(rf"$\tau_{j + 1}$ [N·m]")
-    axes[-1].step(trace.time, trace.sigma, where="post", color="k", lw=0.9)
-    axes[0].set_ylabel("tracking error [rad]")
-    axes[-1].set_ylabel(r"$\sigma$")
-    axes[-1].set_yticks(sorted(set(trace.sigma.tolist())) or [1])
+        _torque_limits(axes[1 + j], trace, trace.tau[:, j])
+    if long_run:
+        axes[0].set_yscale("log")
+    _switching_panel(axes[-1], trace)
+    axes[0].set_ylabel("|tracking error| [rad]" if long_run else "tracking error [rad]")
     axes[-1].set_xlabel("time [s]")
     for k, ax in enumerate(axes):
         _shade_loads(ax, trace)
         ax.grid(alpha=0.3)
         ax.text(0.005, 0.97, f"({chr(ord('a') + k)})", transform=ax.transAxes, va="top",
                 fontsize=9)  # fmt: skip
-    _shading_legend(axes[0])
+    _shading_legend(axes[0], trace)
     axes[0].set_title(
         _title(trace, f"{name}: tracking error, control effort, switching signal"), fontsize=9
     )
@@ -156,7 +229,7 @@ def plot_estimate(trace: Trace, path: Path, name: str = "", fmt: str = "png") ->
     ax.set_xlabel("time [s]")
     ax.set_ylabel("adaptive estimate [-]")
     ax.grid(alpha=0.3)
-    _shading_legend(ax)
+    _shading_legend(ax, trace)
     ax.set_title(_title(trace, f"{name}: adaptive estimate"), fontsize=9)
     fig.tight_layout()
     return _save(fig, path, fmt)
@@ -184,7 +257,7 @@ def plot_observer(trace: Trace, path: Path, name: str = "", fmt: str = "png") ->
                     transform=ax.transAxes, ha="right", fontsize=7)  # fmt: skip
         ax.set_ylabel("[rad/s]")
         ax.grid(alpha=0.3)
-        _shading_legend(ax)
+        _shading_legend(ax, trace)
     axes[-1, 0].set_xlabel("time [s]")
     axes[0, 0].set_title(_title(trace, f"{name}: observer velocity error"), fontsize=9)
     fig.tight_layout()
@@ -205,7 +278,7 @@ def plot_lyapunov(trace: Trace, path: Path, name: str = "", fmt: str = "png") ->
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"$E^\top P E$ [-]")
     ax.grid(alpha=0.3, which="both")
-    _shading_legend(ax)
+    _shading_legend(ax, trace)
     ax.set_title(_title(trace, f"{name}: $E^TPE$ with the controller's P"), fontsize=9)
     fig.tight_layout()
     return _save(fig, path, fmt)

@@ -466,8 +466,10 @@ def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     horizon = (f"case 2 over {t_final:g} s, {len(pairs)} seeds"
                + (f" ({left_out} left out: a run diverged)" if left_out else ""))  # fmt: skip
     torque_claim = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
-    error_claim = ("Theorem 2's error smaller than the baseline's (RMS over the final window, "
-                   "per joint; paired over seeds)")
+    error_claim = (
+        "Theorem 2's error smaller than the baseline's (RMS over the final window, "
+        "per joint; paired over seeds)"
+    )
     if not pairs:
         why = f"case 2 over {t_final:g} s: every pair of runs had a diverged run"
         return [(torque_claim, "undecided", why), (error_claim, "undecided", why)]
