@@ -135,7 +135,7 @@ def test_a_cache_folder_others_can_write_is_refused(cache):
             check_kernel_cache()
     finally:
         cache.chmod(0o700)
-    (cache / "chains").mkdir()
+    (cache / "chains").mkdir(exist_ok=True)
     (cache / "chains").chmod(0o775)
     with pytest.raises(InputError, match="chains: writable by other users"):
         chain_code.library_dir()
@@ -525,3 +525,24 @@ def test_sweep_seeds_out_of_range_exit_2(tmp_path):
         for command in ("validate", "compare"):
             result = cli(command, str(path))
             assert result.returncode == 2 and "0 ≤ seed < 2**63" in result.stderr, result.stderr
+
+
+def test_a_group_writable_umask_does_not_make_robtrack_refuse_its_own_cache(tmp_path):
+    """Under umask 002 (common for users with their own group) the folders robtrack creates
+    are still private: it makes them 0700 itself, before numba or gcc write there."""
+    code = """
+import os, stat, sys
+os.umask(0o002)
+from robtrack._jit import check_kernel_cache, cache_dir
+import robtrack._state
+from robtrack.chain_code import library_dir
+check_kernel_cache()
+for folder in (cache_dir().parent, cache_dir(), library_dir(), cache_dir().parent / "generated"):
+    mode = stat.S_IMODE(folder.stat().st_mode)
+    assert mode == 0o700, (folder, oct(mode))
+print("ok")
+"""
+    env = {**os.environ, "ROBTRACK_CACHE_DIR": str(tmp_path / "fresh" / "cache")}
+    run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)  # fmt: skip
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]

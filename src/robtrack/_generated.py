@@ -61,14 +61,13 @@ def render(name: str) -> Path:
 
     source = renderer(name)()
     digest = hashlib.sha256(source.encode()).hexdigest()[:16]
-    folder = trusted_folder("generated")
+    folder = trusted_folder("generated", create=True)
     path = folder / f"{name.rsplit('.', 1)[1].lstrip('_')}-{digest}.py"
     try:
         current = path.read_bytes()
     except OSError:
         current = None
     if current != source.encode():
-        folder.mkdir(parents=True, exist_ok=True, mode=0o700)
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".py")
         try:
             with os.fdopen(fd, "wb") as f:

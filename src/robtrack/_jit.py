@@ -22,7 +22,8 @@ from pathlib import Path
 import numba as nb
 from numba.core.errors import NumbaIRAssumptionWarning
 
-from robtrack.cache import cache_base, trusted_folder
+from robtrack.cache import cache_base, create_private, trusted_folder
+from robtrack.errors import InputError
 from robtrack.provenance import kernel_code_hash
 
 
@@ -35,7 +36,8 @@ def check_kernel_cache() -> None:
     """Refuse (InputError) a kernel cache folder another user could write: numba's cache holds
     pickles and machine code it loads. Called before the kernel first runs in a process."""
     if not os.environ.get("NUMBA_CACHE_DIR"):
-        trusted_folder(cache_dir().name)
+        # created here, private, before numba makes it with the umask's mode
+        trusted_folder(cache_dir().name, create=True)
 
 
 # numba's "pedantic" IR check warns about loop variables of functions inlined into an inlined
@@ -45,6 +47,12 @@ warnings.filterwarnings("ignore", category=NumbaIRAssumptionWarning)
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     nb.config.CACHE_DIR = str(cache_dir())
+    # numba makes its cache folder when the first function is decorated, with the umask's mode
+    # (0775 under umask 002), which check_kernel_cache would then refuse: make it private first
+    try:
+        create_private(cache_dir())
+    except InputError:
+        pass  # unwritable: numba reports it, and check_kernel_cache names the folder
 
 jit = nb.njit(cache=True, error_model="numpy")
 #: for the few non-leaf functions of the hot loop: inlined into their caller by numba itself, so

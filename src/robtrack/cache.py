@@ -46,10 +46,27 @@ def check_private(folder: Path) -> None:
                          "from a folder no one else can write: chmod go-w it")  # fmt: skip
 
 
-def trusted_folder(*parts: str) -> Path:
-    """The cache subfolder ``parts`` after checking it and the cache folder (not created)."""
+def create_private(folder: Path) -> None:
+    """Make the cache folder and ``folder`` inside it, each missing one with mode 0700 whatever
+    the umask (an existing folder is left as it is: :func:`check_private` judges it)."""
+    for path in (cache_base(), folder):
+        if path.exists() or path.is_symlink():
+            continue
+        try:
+            path.mkdir(parents=True, exist_ok=True, mode=0o700)
+            path.chmod(0o700)
+        except OSError as exc:
+            raise InputError(f"cache folder {path}: cannot create ({exc.strerror})") from None
+
+
+def trusted_folder(*parts: str, create: bool = False) -> Path:
+    """The cache subfolder ``parts`` after checking it and the cache folder; with ``create``,
+    made first (mode 0700 whatever the umask, so that a umask of 002 cannot make robtrack's own
+    folders group-writable and then refuse them)."""
     base = cache_base()
-    check_private(base)
     folder = base.joinpath(*parts)
+    if create:
+        create_private(folder)
+    check_private(base)
     check_private(folder)
     return folder

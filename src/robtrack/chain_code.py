@@ -642,7 +642,7 @@ class CompiledChain:
 def library_dir() -> Path:
     """Where compiled chains are cached (``$ROBTRACK_CACHE_DIR/chains``), after checking that
     no other user can write there (:func:`robtrack.cache.trusted_folder`)."""
-    return trusted_folder("chains")
+    return trusted_folder("chains", create=True)
 
 
 #: the environment variable with the compile's time limit [s], and its default
@@ -759,7 +759,6 @@ def compile_source(source: str) -> tuple[Path, int]:
     if target.exists() or target.is_symlink():
         warnings.warn(f"compiled chain {target.name}: its digest does not check (damaged or not "
                       "robtrack's); rebuilding it", RuntimeWarning, stacklevel=2)  # fmt: skip
-    directory.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=directory, prefix=".build-") as work:  # mode 0700
         c_file = Path(work) / "chain.c"
         c_file.write_text(source, encoding="utf-8")
