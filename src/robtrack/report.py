@@ -522,6 +522,21 @@ def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
 # --- the document ------------------------------------------------------------------------------
 
 
+def _links_from(out: Path, text: str) -> str:
+    """A doc's relative links (``[x](control-law.md#y)``) made relative to the report's folder,
+    so that they still lead to the docs when the text is embedded in REPORT.md."""
+    import os
+
+    def moved(match: re.Match[str]) -> str:
+        target, anchor = match.group(2), match.group(3) or ""
+        if "://" in target or target.startswith(("/", "#")):
+            return match.group(0)
+        where = os.path.relpath(DOCS / target, out.resolve())
+        return f"{match.group(1)}({where}{anchor})"
+
+    return re.sub(r"(\[[^\]]*\])\(([^)#\s]+)(#[^)\s]*)?\)", moved, text)
+
+
 def _summary(m: dict[str, Any], study: str, variant: str | None = None) -> dict[str, Any]:
     return _runs(m, study, variant)[0]["summary"]
 
@@ -741,7 +756,7 @@ def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
 
     cells = sensing_cells(m)
     t_final = m["t_final"]["sensing"][0]
-    lines += [f"## 10. Without velocity measurement under realistic sensing ({t_final:g} s)", "",
+    lines += [f"## 9. Without velocity measurement under realistic sensing ({t_final:g} s)", "",
               "Case 1 (Theorem 1, the high-gain observer) for the observer's ε × the encoder's "
               "resolution × the control's sample period (`configs/sweeps/eps_sensing.yaml`; "
               "docs/control-law.md, \"Sensing, sampling, actuation\"). The velocity-estimate "
@@ -798,11 +813,11 @@ def build_report(
     _sensitivity(m, lines)
     _baselines_section(m, lines)
     _sensing_section(out, m, lines)
-    lines += ["## 11. Errata and the realizable law", ""]
+    lines += ["## 10. Errata and the realizable law", ""]
     for name in ("errata.md", "control-law.md"):
         path = DOCS / name
         if path.is_file():  # a source checkout: include the text, one heading level down
-            text = path.read_text(encoding="utf-8")
+            text = _links_from(out, path.read_text(encoding="utf-8"))
             lines += [re.sub(r"^(#+)", r"\1##", line) for line in text.splitlines()] + [""]
         else:
             lines += [f"See `docs/{name}` in robtrack's source.", ""]

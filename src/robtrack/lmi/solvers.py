@@ -39,12 +39,28 @@ def _cvxpy() -> Any:
 
 
 def _solve(problem: Any) -> str:
+    import warnings
+
     cp = _cvxpy()
-    try:
-        problem.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        return f"solver_error: {exc}"
-    return str(problem.status)
+    # cvxpy's bare "Solution may be inaccurate" says neither which solve nor what follows: the
+    # status carries it, and every P is re-checked with numpy (its margin) before it is used
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError as exc:
+            return f"solver_error: {exc}"
+    status = str(problem.status)
+    for warning in caught:
+        if "may be inaccurate" not in str(warning.message):
+            warnings.warn_explicit(warning.message, warning.category, warning.filename,
+                                   warning.lineno)  # fmt: skip
+    if any("may be inaccurate" in str(w.message) for w in caught):
+        warnings.warn(f"an LMI solve of {problem.size_metrics.num_scalar_variables} variables "
+                      f"ended '{status}' (Clarabel); robtrack re-checks the margin of the P it "
+                      "returns with numpy and re-solves or refuses a P that misses it",
+                      RuntimeWarning, stacklevel=2)  # fmt: skip
+    return status
 
 
 def _with_retries(solve, margin: float):
