@@ -76,3 +76,14 @@ def test_the_runs_of_the_issue_eps_0001_drifts_at_300_s_and_a_converging_loop_se
         "robot.loads=[{m1: 1.0, r1: 1.0, l1: 2.0, m2: 1.0, r2: 1.0, alpha: [0, 0, 0, 0, 0, 0]}]",
     ])))  # fmt: skip
     assert steady["drift_verdict"] == "settled", steady["drift_growing"]
+
+
+def test_the_time_to_divergence_fit_recovers_a_known_exponent():
+    from robtrack.report import divergence_fit
+
+    rng = np.random.default_rng(1)
+    eps = np.repeat([0.002, 0.003, 0.005, 0.01], 5)
+    times = 4.0 * eps**-1.2 * np.exp(0.05 * rng.standard_normal(eps.size))
+    fit = divergence_fit(list(zip(eps, times, strict=True)))
+    assert fit["low"] < -1.2 < fit["high"] and fit["high"] - fit["low"] < 0.2
+    assert divergence_fit([(0.005, 190.0), (0.005, 185.0), (0.005, 200.0)]) is None  # one ε

@@ -507,3 +507,32 @@ def plot_sensing(cells: list[dict], path: Path, fmt: str = "png") -> Path:
     axes[0][-1].legend(fontsize=7)
     fig.tight_layout()
     return _save(fig, path, fmt)
+
+
+def plot_time_to_divergence(
+    diverged: Sequence[tuple[float, float]], censored: Sequence[tuple[float, float]],
+    fit: dict | None, horizon: float, path: Path, fmt: str = "png",
+) -> Path:  # fmt: skip
+    """Time to divergence [s] against ε [s] on log–log axes: a dot per diverged run, a
+    triangle at the horizon per censored one (no divergence seen up to it), and the fit
+    ``t ∝ ε^k`` when there is one."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(COLUMN_WIDTH * 1.4, 3.0))
+    if diverged:
+        ax.plot(*zip(*diverged, strict=True), "o", color="C3", ms=4, label="diverged")
+    if censored:
+        ax.plot(*zip(*censored, strict=True), "^", color="C0", ms=5, mfc="none",
+                label=f"no divergence up to {horizon:g} s (censored)")  # fmt: skip
+    if fit is not None:
+        eps = np.geomspace(min(e for e, _ in diverged), max(e for e, _ in diverged), 50)
+        ax.plot(eps, np.exp(fit["intercept"]) * eps ** fit["exponent"], "k--", lw=0.9,
+                label=f"fit: $t \\propto \\varepsilon^{{{fit['exponent']:.2f}}}$")  # fmt: skip
+    ax.axhline(horizon, color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"observer $\varepsilon$ [s]")
+    ax.set_ylabel("time to divergence [s]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return _save(fig, path, fmt)

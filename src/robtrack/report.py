@@ -18,6 +18,7 @@ import json
 import re
 import statistics
 import sys
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -90,12 +91,18 @@ class Horizons:
     compare_seeds: int  # Theorem 2 against the baseline
     baseline_seeds: int  # every law of BASELINES, per case
     sensing_seeds: int  # per cell of the realistic-sensing grid
+    divergence: float  # [s] the time-to-divergence study's horizon
+    divergence_seeds: int  # per ε of it
 
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
-                baseline_seeds=50, sensing_seeds=3)  # fmt: skip
+                baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
+                divergence_seeds=5)  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
-                 baseline_seeds=2, sensing_seeds=1)  # fmt: skip
+                 baseline_seeds=2, sensing_seeds=1, divergence=6.0,
+                 divergence_seeds=1)  # fmt: skip
+#: the time-to-divergence study's ε values [s] (from well below to above the shipped 0.005)
+DIVERGENCE_EPS = (0.0005, 0.001, 0.002, 0.003, 0.005, 0.01)
 
 
 def _figure_seed() -> int:
@@ -142,6 +149,17 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
             variants={k: v for k, v in BASELINES.items() if k not in PAPER_LAWS},
         ),
         "sensing": study("case1.yaml", long_, h.sensing_seeds, grid=sensing_grid()),
+        # how long the realizable loop survives, against ε, up to the divergence horizon
+        "divergence_eps": study(
+            "case1.yaml",
+            {
+                "simulation.t_final": h.divergence,
+                "simulation.record_dt": 0.01,
+                "output.final_window": min(5.0, h.divergence / 2),
+            },
+            h.divergence_seeds,
+            grid={"observer.eps": list(DIVERGENCE_EPS)},
+        ),
     }
 
 
@@ -646,6 +664,65 @@ def _figures(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     lines += [""] + [f"![{p.stem}](figures/{p.name})" for p in comparison] + [""]
 
 
+def divergence_fit(points: list[tuple[float, float]]) -> dict[str, float] | None:
+    """log(time to divergence) = a + k log ε fitted by least squares over the diverged runs
+    (ε [s], t [s]): k, its 95 % interval (Student t on the slope's standard error), a and the
+    count; None with fewer than three runs or one ε. Censored runs are left out, so where some
+    ε did not diverge the fit describes only those that did."""
+    from scipy import stats
+
+    if len(points) < 3 or len({eps for eps, _ in points}) < 2:
+        return None
+    x = np.log([eps for eps, _ in points])
+    y = np.log([t for _, t in points])
+    fit = stats.linregress(x, y)
+    half = float(stats.t.ppf(0.975, len(points) - 2) * fit.stderr)
+    return {"exponent": float(fit.slope), "low": float(fit.slope - half),
+            "high": float(fit.slope + half), "intercept": float(fit.intercept),
+            "runs": len(points)}  # fmt: skip
+
+
+def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
+    """Time to divergence against ε, with censored runs marked, the drift verdict of those that
+    survived, a log–log fit and its figure."""
+    from robtrack.plots import plot_time_to_divergence
+
+    runs = _runs(m, "divergence_eps")
+    horizon = m["t_final"]["divergence_eps"][0]
+    seeds = len({r["seed"] for r in runs})
+    lines += [f"### Time to divergence against ε (case 1, up to {horizon:g} s, {seeds} seeds "
+              "per ε)", "",
+              "A run that does not diverge is censored at the horizon: no divergence was seen "
+              "up to then, which is not convergence (its drift verdict says whether it had "
+              "settled).", "",
+              "| ε [s] | runs | diverged | time to divergence [s], median (min–max) | "
+              "censored at the horizon: drift verdicts |", "|---|---|---|---|---|"]  # fmt: skip
+    points, censored = [], []
+    for eps in DIVERGENCE_EPS:
+        group = [r["summary"] for r in runs if r["grid"]["observer.eps"] == eps]
+        hit = [s["time_to_divergence"] for s in group if s["diverged"]]
+        alive = [s for s in group if not s["diverged"]]
+        points += [(eps, t) for t in hit]
+        censored += [(eps, s["time_to_divergence"]) for s in alive]
+        times = (f"{statistics.median(hit):.4g} ({min(hit):.4g}–{max(hit):.4g})" if hit
+                 else "–")  # fmt: skip
+        verdicts_alive = ", ".join(f"{v} {n}" for v, n in sorted(
+            Counter(s["drift_verdict"] for s in alive).items())) or "–"  # fmt: skip
+        lines.append(f"| {eps:g} | {len(group)} | {len(hit)} | {times} | {verdicts_alive} |")
+    fit = divergence_fit(points)
+    lines.append("")
+    if fit is None:
+        lines.append("Too few diverged runs at distinct ε for a fit of time to divergence "
+                     "against ε.")  # fmt: skip
+    else:
+        lines.append(f"Fitted over the {fit['runs']} diverged runs: time to divergence ∝ "
+                     f"ε^k with k = {fit['exponent']:.3g} (95 % interval {fit['low']:.3g} to "
+                     f"{fit['high']:.3g}); the censored runs are left out of the fit.")  # fmt: skip
+    figure = plot_time_to_divergence(points, censored, fit, horizon,
+                                     out / "figures" / "time_to_divergence.png")  # fmt: skip
+    lines += ["", f"![time to divergence against ε](figures/{figure.name})", ""]
+
+
 def _long_horizon(m: dict[str, Any], lines: list[str]) -> None:
     t_long = m["t_final"]["long_case1"][0]
     lines += [f"## 5. The long horizon ({t_long:g} s)", "",
@@ -805,6 +882,7 @@ def build_report(
     _p_section(lines)
     _figures(out, m, lines)
     _long_horizon(m, lines)
+    _divergence_section(out, m, lines)
     lines += ["## 6. The paper's claims", "",
               "Each verdict names the horizon and the seeds it rests on.", "",
               "| claim | verdict | evidence |", "|---|---|---|"]  # fmt: skip
