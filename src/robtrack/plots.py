@@ -533,6 +533,6 @@ def plot_time_to_divergence(
     ax.set_xlabel(r"observer $\varepsilon$ [s]")
     ax.set_ylabel("time to divergence [s]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     return _save(fig, path, fmt)
