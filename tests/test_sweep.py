@@ -135,7 +135,7 @@ def test_tables_stats_and_figures_are_per_grid_cell(tmp_path):
     proc = robtrack("compare", path, "--out", tmp_path / "out", "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     table = (tmp_path / "out" / "table.md").read_text()
-    assert "| variant | observer.eps | ok | diverged | failed |" in table
+    assert "| variant | observer.eps | ok | diverged | failed | drift of the ok runs |" in table
     for variant in ("thm1", "thm2"):
         for eps in ("0.005", "0.01"):
             assert f"| {variant} | {eps} | 2 | 0 | 0 |" in table

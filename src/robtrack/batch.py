@@ -19,6 +19,7 @@ import re
 import statistics
 import sys
 import time
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -570,7 +571,7 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
     median over its ok runs of each metric, per joint (joint 1 / joint 2 / …). Diverged and
     failed runs are listed under the table instead of entering the medians."""
     escape = [label.replace("|", "\\|") for _, label in TABLE_METRICS]
-    header = ["variant", *grid_paths, "ok", "diverged", "failed", *escape]
+    header = ["variant", *grid_paths, "ok", "diverged", "failed", "drift of the ok runs", *escape]
     lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
     left_out: list[str] = []
     for key, group in group_rows(rows, grid_paths).items():
@@ -590,7 +591,10 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
         diverged = str(counts["diverged"])
         if times:
             diverged += f" (at {statistics.median(times):.4g} s, median)"
-        counts_cells = [str(counts["ok"]), diverged, str(counts["error"])]
+        # the drift diagnostic's verdicts (robtrack.drift): surviving is not settling
+        verdicts = Counter(str(r.get("drift_verdict") or "–") for r in ok)
+        drift = ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())) or "–"
+        counts_cells = [str(counts["ok"]), diverged, str(counts["error"]), drift]
         lines.append("| " + " | ".join([*key, *counts_cells, *cells]) + " |")
         for r in group:
             if len(left_out) == MAX_LISTED:
