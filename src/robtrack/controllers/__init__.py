@@ -114,17 +114,28 @@ _ESTIMATE = Segment("estimate", "1", "state", "the adaptive scalar φ̂ (Theorem
 
 #: controller type (a scenario's ``controller.type``) → its definition; the registry
 CONTROLLERS: dict[str, ControllerSpec] = {
-    "theorem1": ControllerSpec(1, "paper", "theorem1", "Theorem 1: adaptive H∞ (eqs. 11–12)",
-                               (_ESTIMATE,), "estimate", "13"),
-    "theorem2": ControllerSpec(2, "paper", "theorem2", "Theorem 2: adaptive bound (22–23)",
-                               (_ESTIMATE,), "estimate", "24"),
-    "pd": ControllerSpec(0, "paper", "pd", "PD ablation τ = M0 v, no robust term"),
-    "hinf": ControllerSpec(3, "nominal", "hinf", "Chen–Lee–Feng 1994 H∞ tracking (ref 25)",
-                           nominal_model=True),
-    "computed_torque": ControllerSpec(4, "nominal", "computed_torque",
-                                      "computed torque on a nominal model", nominal_model=True),
+    "theorem1": ControllerSpec(
+        kind=1, module="paper", law="theorem1", summary="Theorem 1: adaptive H∞ (eqs. 11–12)",
+        states=(_ESTIMATE,), estimate="estimate", inequality="13",
+    ),
+    "theorem2": ControllerSpec(
+        kind=2, module="paper", law="theorem2", summary="Theorem 2: adaptive bound (22–23)",
+        states=(_ESTIMATE,), estimate="estimate", inequality="24",
+    ),
+    "pd": ControllerSpec(
+        kind=0, module="paper", law="pd", summary="PD ablation τ = M0 v, no robust term",
+    ),
+    "hinf": ControllerSpec(
+        kind=3, module="nominal", law="hinf",
+        summary="Chen–Lee–Feng 1994 H∞ tracking (ref 25)", nominal_model=True,
+    ),
+    "computed_torque": ControllerSpec(
+        kind=4, module="nominal", law="computed_torque",
+        summary="computed torque on a nominal model", nominal_model=True,
+    ),
     "adrc": ControllerSpec(
-        5, "adrc", "adrc", "linear ADRC: an extended state observer per joint (Gao 2003)",
+        kind=5, module="adrc", law="adrc",
+        summary="linear ADRC: an extended state observer per joint (Gao 2003)",
         states=(Segment("eso_position", "n", "state", "ESO z1, estimating q [rad]"),
                 Segment("eso_velocity", "n", "state", "ESO z2, estimating q̇ [rad/s]"),
                 Segment("eso_disturbance", "n", "state",
@@ -135,7 +146,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         uses_observer=False,
     ),
     "pd_gravity_dirty": ControllerSpec(
-        6, "pd_gravity", "pd_gravity_dirty", "PD + gravity with a dirty-derivative velocity",
+        kind=6, module="pd_gravity", law="pd_gravity_dirty",
+        summary="PD + gravity with a dirty-derivative velocity",
         states=(Segment("position_filter", "n", "state",
                         "χ of the dirty derivative ϑ = a (q − χ) [rad]"),),
         nominal_model=True,
@@ -144,7 +156,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         uses_observer=False,
     ),
     "slotine_li": ControllerSpec(
-        7, "slotine_li", "slotine_li", "Slotine–Li adaptive, on the observer's velocity",
+        kind=7, module="slotine_li", law="slotine_li",
+        summary="Slotine–Li adaptive, on the observer's velocity",
         states=(Segment("theta_hat", "p", "state",
                         "θ̂, the estimate of φ = [θ; α] (rigid-body and friction) [1]"),),
         estimate="theta_hat", nominal_model=True,

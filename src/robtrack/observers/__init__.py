@@ -59,10 +59,12 @@ _ERROR_STATES = (
 
 #: observer type (a scenario's ``observer.type``) → its definition; the registry
 OBSERVERS: dict[str, ObserverSpec] = {
-    "none": ObserverSpec(0, "true_velocity", "the true ė (non-realizable reference)",
-                         _ERROR_STATES, realizable=False),
-    "hgo": ObserverSpec(1, "high_gain", "the high-gain observer of Remark 1 (eq. 10)",
-                        _ERROR_STATES),
+    "none": ObserverSpec(kind=0, module="true_velocity",
+                         summary="the true ė (non-realizable reference)",
+                         states=_ERROR_STATES, realizable=False),
+    "hgo": ObserverSpec(kind=1, module="high_gain",
+                        summary="the high-gain observer of Remark 1 (eq. 10)",
+                        states=_ERROR_STATES),
 }  # fmt: skip
 
 # the observers installed packages declare (entry points ``robtrack.observers``)
