@@ -44,9 +44,16 @@ GROUPS = ("robtrack.models", "robtrack.controllers", "robtrack.observers",
 AUTO_ID = -1
 
 
+@functools.cache
+def _installed() -> metadata.EntryPoints:
+    # one scan of the installed distributions per process (each scan costs milliseconds, and
+    # four registries ask at every start, on the path that refuses an invalid input too)
+    return metadata.entry_points()
+
+
 def entry_points(group: str) -> list[metadata.EntryPoint]:
     """The installed entry points of ``group``, by name."""
-    return sorted(metadata.entry_points(group=group), key=lambda ep: ep.name)
+    return sorted(_installed().select(group=group), key=lambda ep: ep.name)
 
 
 def load(group: str, registry: dict[str, Any]) -> dict[str, Any]:
