@@ -59,6 +59,32 @@ def test_a_diverging_run_stops_at_the_same_step_for_the_same_reason(monkeypatch)
     np.testing.assert_array_equal(generated.trace.tau, numba.trace.tau)
 
 
+@pytest.mark.parametrize("config", ["case1.yaml", "burg1997.yaml"])  # sines; ramped sines
+def test_the_runs_own_library_gives_the_desired_velocity_to_the_bit(config, monkeypatch):
+    """The summary's q̇_d comes from the run's generated C (no numba in a sweep's worker): the
+    same bits as the numba statement, so the summaries of both kernels agree."""
+    from tests.conftest import CONFIGS
+
+    from robtrack import load_scenario
+    from robtrack.experiment import run_summary
+    from robtrack.signals import evaluate_trajectory
+
+    scenario = load_scenario(CONFIGS / config, ["simulation.t_final=1"])
+    generated = simulate(scenario)
+    assert generated.desired_velocity is not None
+    _, expected, _ = evaluate_trajectory(generated.system.trajectory, generated.trace.time)
+    np.testing.assert_array_equal(generated.desired_velocity, expected)
+    if config != "case1.yaml":  # one numba kernel suffices (the suite compiles case 1's)
+        return
+    monkeypatch.setenv(c_kernel.ENVIRONMENT, "numba")
+    numba = simulate(scenario)
+    assert numba.desired_velocity is None
+    ignored = ("wall_time_s", "provenance")
+    summaries = [{k: v for k, v in run_summary(r, scenario).items() if k not in ignored}
+                 for r in (generated, numba)]  # fmt: skip
+    assert repr(summaries[0]) == repr(summaries[1])
+
+
 def test_without_a_compiler_robtrack_warns_once_and_runs_the_numba_kernel(monkeypatch):
     scenario = case1(t_final=0.2, record_dt=1e-3)
     expected = simulate(scenario).trace

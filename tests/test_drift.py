@@ -105,3 +105,37 @@ def test_the_verdict_at_each_shorter_horizon_is_judged_on_that_prefix():
     assert (
         at["100"] == drift_summary(TIME[TIME <= 100.0], prefix, 2.0, 100.0, False)["drift_verdict"]
     )
+
+
+def _envelopes_by_loop(time, series, start, end):
+    """windowed_envelopes' definition, one window at a time (the reference)."""
+    from robtrack.drift import window_length
+
+    length = window_length(end - start)
+    count = int(np.floor((end - start) / length + 1e-9))
+    edges = end - length * np.arange(count, -1, -1)
+    found = {}
+    for name, values in series.items():
+        worst = np.abs(values) if values.ndim == 1 else np.abs(values).max(axis=1)
+        rows = []
+        for k in range(count):
+            inside = (time >= edges[k]) & ((time < edges[k + 1]) | (k == count - 1))
+            rows.append(worst[inside].max() if inside.any() else np.nan)
+        found[name] = np.array(rows)
+    return found
+
+
+@pytest.mark.parametrize("samples", [0, 1, 3, 400, 2001])
+def test_windowed_envelopes_equal_a_window_by_window_maximum(samples):
+    # a run that ends early (a divergence) leaves its last windows empty: NaN
+    from robtrack.drift import windowed_envelopes
+
+    rng = np.random.default_rng(samples)
+    time = np.linspace(2.0, 2.0 + 0.01 * max(samples - 1, 0), samples)
+    series = {"error": rng.normal(size=(samples, 3)), "estimate": rng.normal(size=samples)}
+    _, found = windowed_envelopes(time, series, 2.0, 40.0)
+    expected = _envelopes_by_loop(time, series, 2.0, 40.0)
+    for name in series:
+        np.testing.assert_array_equal(found[name], expected[name])
+    if samples == 2001:  # samples over 2–22 s: the windows over 5–40 s end empty
+        assert np.isfinite(found["error"][0]) and np.isnan(found["error"][-1])

@@ -126,8 +126,8 @@ def _chain_numbers(n: int) -> dict[str, int]:
 def variant_source(variant: tuple[int, ...]) -> str | None:
     """The C translation unit of one kernel variant (n, m, model id, observer kind, law kind,
     sensing mode), or None when a part of it has no C statement."""
-    from robtrack._scratch import scratch_offsets
-    from robtrack._state import state_offsets
+    from robtrack._scratch import scratch_offsets_of
+    from robtrack._state import state_offsets_of
     from robtrack.abi import layout_indices
     from robtrack.sensing import BIAS, IDEAL, INPUTS_ONLY, NOISE_STD, RESOLUTION, SAMPLED, SENSED
     from robtrack.signal_kinds import ROW_SIZE, SQUARE_TERM
@@ -155,8 +155,8 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
             "MODE_",
             {"IDEAL": IDEAL, "SENSED": SENSED, "SAMPLED": SAMPLED, "INPUTS_ONLY": INPUTS_ONLY},
         ),
-        *_defines("O_", scratch_offsets(n, m)._asdict()),
-        *_defines("S_", state_offsets(n, m, obs_kind, ctrl_kind)._asdict()),
+        *_defines("O_", scratch_offsets_of(n, m)._asdict()),
+        *_defines("S_", state_offsets_of(n, m, obs_kind, ctrl_kind)._asdict()),
         *_defines("L_", layout_indices()),
         *_defines("SENSING_", {"RESOLUTION": RESOLUTION, "NOISE_STD": NOISE_STD, "BIAS": BIAS}),
         *_defines("", {"DIST_ROW_SIZE": ROW_SIZE, "SQUARE_TERM": SQUARE_TERM}),
@@ -297,6 +297,23 @@ def runner(compiled: CompiledKernel) -> Callable[..., tuple]:
     return integrate
 
 
+def desired_signals(compiled: CompiledKernel, lay: np.ndarray, par: np.ndarray,
+                    times: np.ndarray, n: int) -> np.ndarray:  # fmt: skip
+    """q_d [rad], q̇_d [rad/s] and q̈_d [rad/s²] at ``times`` [s] by the run's own library, as a
+    (len(times), 3, n) array: bit-equal to :func:`robtrack.signals.evaluate_trajectory` (the
+    same statement), without numba's start-up in a process that runs only generated C."""
+    function = compiled.library.rt_desired_table
+    function.argtypes = (_I64, _F64, _F64, ctypes.c_int64, _F64)
+    function.restype = None
+    lay = np.ascontiguousarray(lay, dtype=np.int64)
+    par = np.ascontiguousarray(par, dtype=np.float64)
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    out = np.empty((times.size, 3, n))
+    function(_pointer(lay, _I64), _pointer(par, _F64), _pointer(times, _F64), int(times.size),
+             _pointer(out, _F64))  # fmt: skip
+    return out
+
+
 def _library(variant: tuple[int, ...]) -> ctypes.CDLL:
     compiled = load(variant)
     if compiled is None:
@@ -336,7 +353,7 @@ def evaluate_model(model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
     the adaptive laws' products g = Wᵀ y, u = W g (y = 0 when not given). ``model_data``: a
     serial chain's (:meth:`robtrack.chain.Chain.model_data`, with its code's addresses) for the
     chain's generated id."""
-    from robtrack._scratch import scratch_offsets
+    from robtrack._scratch import scratch_offsets_of
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import HIGH_GAIN
     from robtrack.sensing import IDEAL
@@ -347,7 +364,7 @@ def evaluate_model(model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
     function = _library(variant).rt_probe_model
     function.argtypes = (_F64, *[ctypes.c_int64] * 14)
     function.restype = None
-    o = scratch_offsets(n, m)
+    o = scratch_offsets_of(n, m)
     w = np.full(o.END, np.nan)
     y = np.zeros(n) if y is None else y
     inputs = ((o.Q, q), (o.DQ, dq), (o.DDQ, ddq), (o.THETA, theta), (o.Y, y), (o.RHS, np.zeros(n)))

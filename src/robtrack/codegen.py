@@ -325,12 +325,9 @@ def scratch_source() -> str:
         "    END: int",
         "",
         "",
-        "@jit",
-        "def scratch_offsets(n, m):",
-        '    """The scratch offsets for n joints and m rigid-body parameters.',
-        "",
-        "    With n and m compile-time constants (as in the kernel) every offset folds to a",
-        "    constant, so the hot loop reads no offsets from memory.",
+        "def scratch_offsets_of(n, m):",
+        '    """The scratch offsets for n joints and m rigid-body parameters, in plain Python',
+        "    (packing and the C kernel's generation call it, with no numba to load).",
         '    """',
         "    p = m + 3 * n",
         "    o0 = 0",
@@ -339,7 +336,14 @@ def scratch_source() -> str:
         lines.append(f"    o{i + 1} = o{i} + {segment.size}  # {segment.name}")
     lines.append("    return ScratchOffsets(")
     lines += [f"        o{i}," for i in range(len(names) + 1)]
-    lines.append("    )")
+    lines += [
+        "    )",
+        "",
+        "",
+        "#: the same, compiled: with n and m compile-time constants (as in the kernel) every",
+        "#: offset folds to a constant, so the hot loop reads no offsets from memory",
+        "scratch_offsets = jit(scratch_offsets_of)",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -352,10 +356,6 @@ def _sum(segments: tuple[Segment, ...]) -> str:
 
 def state_source() -> str:
     """The text of :mod:`robtrack._state`, generated from the state tables and the registries."""
-    from robtrack.abi import PLANT_STATE
-    from robtrack.controllers import CONTROLLERS
-    from robtrack.observers import OBSERVERS
-
     header = module_header(
         [
             "Closed-loop state offsets: GENERATED from robtrack.abi.PLANT_STATE and the",
@@ -366,7 +366,7 @@ def state_source() -> str:
             "from typing import NamedTuple",
             "",
             "from robtrack._jit import jit",
-            "from robtrack._scratch import scratch_offsets",
+            "from robtrack._scratch import scratch_offsets, scratch_offsets_of",
         ],
     )
     lines = [
@@ -383,11 +383,31 @@ def state_source() -> str:
         "    DX: int  # its time derivative's offset in w",
         "",
         "",
+        *_state_offsets_function("state_offsets_of", "scratch_offsets_of", [
+            '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in',
+            "    plain Python (the C kernel's generation and the run's checks call it, with no",
+            "    numba to load).",
+            '    """',
+        ]),
+        "",
+        "",
         "@jit",
-        "def state_offsets(n, m, obs_kind, ctrl_kind):",
-        '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
-        '    compile-time constants in the kernel, so every offset folds to a number)."""',
+        *_state_offsets_function("state_offsets", "scratch_offsets", [
+            '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
+            '    compile-time constants in the kernel, so every offset folds to a number)."""',
+        ]),
     ]
+    return "\n".join(lines) + "\n"
+
+
+def _state_offsets_function(name: str, scratch: str, docstring: list[str]) -> list[str]:
+    """The lines of the function ``name`` of :mod:`robtrack._state`, which takes the scratch's
+    end from the function ``scratch``."""
+    from robtrack.abi import PLANT_STATE
+    from robtrack.controllers import CONTROLLERS
+    from robtrack.observers import OBSERVERS
+
+    lines = [f"def {name}(n, m, obs_kind, ctrl_kind):", *docstring]
     sizes = [
         seg.size for spec in [*OBSERVERS.values(), *CONTROLLERS.values()] for seg in spec.states
     ]
@@ -416,9 +436,9 @@ def state_source() -> str:
         f"    observer = {_sum(PLANT_STATE)}",
         "    controller = observer + observer_size",
         "    dim = controller + controller_size",
-        "    end = scratch_offsets(n, m).END",
+        f"    end = {scratch}(n, m).END",
         "    return StateOffsets(",
         "        dim, observer, controller, controller + estimate, estimate_size, end, end + dim",
         "    )",
     ]
-    return "\n".join(lines) + "\n"
+    return lines

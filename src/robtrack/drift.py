@@ -27,7 +27,6 @@ Pure functions of arrays; :func:`robtrack.metrics.summarize` calls :func:`drift_
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -67,12 +66,28 @@ def windowed_envelopes(
     cut = np.searchsorted(time, edges, side="left")
     cut[-1] = time.size
     mids = 0.5 * (edges[:-1] + edges[1:])
+    empty = cut[1:] <= cut[:-1]
     envelopes = {}
     for name, values in series.items():
-        worst = np.abs(values) if values.ndim == 1 else np.abs(values).max(axis=1)
-        envelopes[name] = np.array([worst[a:b].max() if b > a else np.nan
-                                    for a, b in itertools.pairwise(cut)])  # fmt: skip
+        # np.maximum.reduceat takes each window's max from its start to the next start; the
+        # appended −inf gives a start at the end of the samples a valid index (an empty
+        # window's envelope is then set to NaN)
+        worst = np.append(joint_max_abs(values[: time.size]), -np.inf)
+        envelope = np.maximum.reduceat(worst, cut[:-1])
+        envelope[empty] = np.nan
+        envelopes[name] = envelope
     return mids, envelopes
+
+
+def joint_max_abs(values: np.ndarray) -> np.ndarray:
+    """max_j |values[:, j]| per sample of a (samples, n) array, or |values| of a (samples,) one,
+    a column at a time (numpy reduces along a short last axis some 20 times slower)."""
+    if values.ndim == 1:
+        return np.abs(values)
+    worst = np.abs(values[:, 0])
+    for j in range(1, values.shape[1]):
+        np.maximum(worst, np.abs(values[:, j]), out=worst)
+    return worst
 
 
 def growth_rate(mids: np.ndarray, envelope: np.ndarray, floor: float) -> tuple[float, float]:

@@ -11,7 +11,7 @@ from typing import Any
 
 from robtrack.io import replaced_folder, write_json, write_text, write_trace
 from robtrack.metrics import summarize
-from robtrack.provenance import run_provenance
+from robtrack.provenance import description_digest, run_provenance
 from robtrack.scenario import Scenario
 from robtrack.simulation import SimulationResult, build_system, simulate
 
@@ -53,14 +53,6 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
         summary["robot_description_sha256"] = digest
     summary["provenance"] = trace.provenance
     return summary
-
-
-def description_digest(scenario: Scenario) -> str | None:
-    """SHA-256 of the robot a ``serial_chain`` scenario's description gives (its numbers, see
-    :meth:`robtrack.chain.Chain.digest`); None for the hand-written models."""
-    from robtrack.models import MODELS
-
-    return scenario.robot.chain.digest() if MODELS[scenario.robot.model].described else None
 
 
 def simulate_summarized(

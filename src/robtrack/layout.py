@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robtrack._scratch import ScratchOffsets, scratch_offsets
+from robtrack._scratch import ScratchOffsets, scratch_offsets, scratch_offsets_of
 from robtrack.abi import (
     LAYOUT_HEADER,
     LAYOUT_SIZE,
@@ -48,6 +48,7 @@ __all__ = [
     "ScratchOffsets",
     "constants_view",
     "scratch_offsets",
+    "scratch_offsets_of",
     "scratch_view",
     *LAYOUT_HEADER,
     *(segment.name for segment in PAR_SEGMENTS),
@@ -75,7 +76,7 @@ def scratch_view(
     derivative, ``ACTUATOR`` the actuator's delayed commands and last output (with ``lay``, the
     packed run's layout, which says where they start; without it, ``w`` ends with X and DX)."""
     views = {name: w[part] for name, part in scratch_slices(n, m).items()}
-    end = scratch_offsets(n, m).END
+    end = scratch_offsets_of(n, m).END
     buffer = w.size if lay is None else int(lay[INDEX["ACTUATOR_BUFFER"]])
     size = (buffer - end) // 2
     views["X"], views["DX"] = w[end : end + size], w[end + size : end + 2 * size]

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robtrack.drift import joint_max_abs
+
 if TYPE_CHECKING:
     from robtrack.simulation import SimulationResult
 
@@ -39,18 +41,31 @@ def _max_abs(rows: np.ndarray) -> np.ndarray:
     return np.abs(rows).max(axis=1)
 
 
+def window_maxima(values: np.ndarray, width: int) -> np.ndarray:
+    """``out[b] = max(values[b : b + width])`` for every window that fits (NaN ignored), in
+    O(len) by the van Herk–Gil–Werman running maxima within blocks of ``width``."""
+    count = values.size - width + 1
+    if count < 1:
+        return np.zeros(0)
+    blocks = -(-values.size // width)
+    padded = np.full(blocks * width, -np.inf)
+    padded[: values.size] = values
+    rows = padded.reshape(blocks, width)
+    prefix = np.fmax.accumulate(rows, axis=1).ravel()
+    suffix = np.fmax.accumulate(rows[:, ::-1], axis=1)[:, ::-1].ravel()
+    # window [b, b + width) spans the tail of b's block and the head of the next one
+    return np.fmax(suffix[:count], prefix[width - 1 : width - 1 + count])
+
+
 def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[float, float]:
     """The best tracking a run achieved: min over t of max_j max over [t − window, t] |e_j(s)|
     [rad], and the t [s] where it occurs (NaN, NaN for a run shorter than the window)."""
-    from scipy.ndimage import maximum_filter1d
-
     if time.size < 2 or time[-1] - time[0] < window:
         return float("nan"), float("nan")
     # recorded samples are uniform except a divergence's last one, which never is the best
     width = max(1, round(window / (time[1] - time[0])) + 1)
-    worst = np.abs(_rows(error)).max(axis=0)
-    ends = maximum_filter1d(worst, size=width, origin=(width - 1) // 2, mode="nearest")
-    ends = ends[width - 1 :]
+    worst = joint_max_abs(error)
+    ends = window_maxima(worst, width)
     best = int(np.argmin(ends))
     return float(ends[best]), float(time[best + width - 1])
 
@@ -140,9 +155,11 @@ def summarize(
     # sample is off the grid)
     steady = slice(late_start, time.size - 1 if trace.diverged and time.size else time.size)
     best_error, best_end = best_window(time, trace.e, final_window)
-    from robtrack.signals import evaluate_trajectory
+    dq_d = result.desired_velocity
+    if dq_d is None:
+        from robtrack.signals import evaluate_trajectory
 
-    _, dq_d, _ = evaluate_trajectory(result.system.trajectory, time)
+        _, dq_d, _ = evaluate_trajectory(result.system.trajectory, time)
     error, tau = _rows(trace.e), _rows(trace.tau)
     velocity_error = _rows(trace.de_hat - (trace.dq - dq_d))
     # the window the *_final metrics really cover: a run shorter than the window (or one that

@@ -8,7 +8,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from robtrack.abi import LAYOUT_SIZE, PAR_SEGMENTS, par_size
-from robtrack.layout import INDEX, scratch_offsets
+from robtrack.layout import INDEX, scratch_offsets_of
 
 __all__ = ["pack"]
 
@@ -64,7 +64,7 @@ def pack(
         lay[INDEX[segment.name]] = packer.add(value)
     # one trailing element, so that an empty last segment still has a valid offset
     packer.add([0.0])
-    scratch = scratch_offsets(n, m)
+    scratch = scratch_offsets_of(n, m)
     # the scratch, the stage state and its derivative, then the actuator's delayed commands
     # ((delay + 1) n) and its last output (n), zero before the first sample
     buffer = scratch.END + 2 * state_size

@@ -15,6 +15,7 @@ import functools
 import hashlib
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -235,3 +236,11 @@ def run_provenance(
         **({} if kernel is None else {"kernel": kernel}),
         **({} if model_code is None else {"model_code": model_code}),
     }
+
+
+def description_digest(scenario: Any) -> str | None:
+    """SHA-256 of the robot a ``serial_chain`` scenario's description gives (its numbers, see
+    :meth:`robtrack.chain.Chain.digest`); None for the hand-written models."""
+    from robtrack.models import MODELS
+
+    return scenario.robot.chain.digest() if MODELS[scenario.robot.model].described else None

@@ -62,6 +62,9 @@ class SimulationResult:
     t_end: float
     wall_time_s: float
     system: System
+    #: q̇_d [rad/s] at ``trace.time``, when the generated C computed it with the run (the
+    #: summary's velocity error then needs no second evaluation); None: evaluate it
+    desired_velocity: np.ndarray | None = None
 
 
 def non_realizable_labels(scenario: Scenario) -> list[str]:
@@ -236,18 +239,18 @@ def simulate(
     sw = system.switching
     variant = kernel_variant(system)
     if variant[2] != system.plant.model_id:  # generated code: its addresses must be in w
-        from robtrack.layout import scratch_offsets
+        from robtrack.layout import scratch_offsets_of
         from robtrack.models.serial_chain import code_start
 
-        if not w[scratch_offsets(n, m).MODEL_AUX + code_start(n)] > 0.0:  # pragma: no cover
+        if not w[scratch_offsets_of(n, m).MODEL_AUX + code_start(n)] > 0.0:  # pragma: no cover
             raise RuntimeError("the kernel runs generated code whose address is not packed")
     kernel_args = (
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
         sw.switch_loads, lay, par, w, divergence_bounds(scenario),
     )  # fmt: skip
-    from robtrack._state import state_offsets
+    from robtrack._state import state_offsets_of
 
-    if state_offsets(*variant[:2], *variant[3:5]).DIM != system.x0.size:
+    if state_offsets_of(*variant[:2], *variant[3:5]).DIM != system.x0.size:
         # the compiled layout must be the registry's, or the kernel writes outside its arrays
         raise RuntimeError(
             "the compiled state layout differs from the registries' (an entry changed after "
@@ -260,6 +263,9 @@ def simulate(
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, reason_code = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
+    desired_velocity = None
+    if compiled:
+        desired_velocity = c_kernel.desired_signals(compiled, lay, par, times, n)[:, 1]
     t_end = steps * sim.dt
     diverged = reason_code != 0
     spec = ctl.CONTROLLERS[scenario.controller.type]
@@ -304,4 +310,5 @@ def simulate(
         trace.divergence_detail = describe_divergence(
             trace.divergence_reason, trace, scenario, float(t_end)
         )
-    return SimulationResult(trace, int(steps), diverged, float(t_end), wall, system)
+    return SimulationResult(trace, int(steps), diverged, float(t_end), wall, system,
+                            desired_velocity)  # fmt: skip

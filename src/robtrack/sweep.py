@@ -177,14 +177,12 @@ def scenario_hash(scenario: Scenario) -> str:
 def _hash_key(scenario: Scenario) -> str:
     """Everything a run's hash covers but its name and switching seed: shared by a sweep cell's
     runs."""
-    from robtrack.experiment import description_digest
-
     resolved = scenario.model_dump(mode="json")
     resolved["name"] = resolved["switching"]["seed"] = None
     # canonical JSON of the resolved values: what the YAML says, at a twentieth of its cost
     parts = [__version__, provenance.code_hash(),
              json.dumps(resolved, sort_keys=True, allow_nan=False)]  # fmt: skip
-    digest = description_digest(scenario)
+    digest = provenance.description_digest(scenario)
     return "\n".join(parts if digest is None else [*parts, digest])
 
 
