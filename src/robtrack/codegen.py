@@ -383,19 +383,27 @@ def state_source() -> str:
         "    DX: int  # its time derivative's offset in w",
         "",
         "",
-        *_state_offsets_function("state_offsets_of", "scratch_offsets_of", [
-            '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in',
-            "    plain Python (the C kernel's generation and the run's checks call it, with no",
-            "    numba to load).",
-            '    """',
-        ]),
+        *_state_offsets_function(
+            "state_offsets_of",
+            "scratch_offsets_of",
+            [
+                '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in',
+                "    plain Python (the C kernel's generation and the run's checks call it, with no",
+                "    numba to load).",
+                '    """',
+            ],
+        ),
         "",
         "",
         "@jit",
-        *_state_offsets_function("state_offsets", "scratch_offsets", [
-            '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
-            '    compile-time constants in the kernel, so every offset folds to a number)."""',
-        ]),
+        *_state_offsets_function(
+            "state_offsets",
+            "scratch_offsets",
+            [
+                '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
+                '    compile-time constants in the kernel, so every offset folds to a number)."""',
+            ],
+        ),
     ]
     return "\n".join(lines) + "\n"
 
