@@ -492,3 +492,19 @@ def test_ctrl_c_stops_a_sweep_promptly_with_exit_130_and_a_partial_summary(tmp_p
     rows = (out / "summary.partial.csv").read_text().splitlines()
     assert len(rows) >= 2 and re.match(r"run_id,", rows[0])
     np.testing.assert_equal(len(rows) - 1 <= 40, True)
+
+
+def test_a_sweep_tidies_what_killed_workers_left_in_its_runs_folder_once(tmp_path):
+    """A swap cut short (an old run beside no run) is undone, staging folders and older runs go,
+    and a folder merely named like a run is left alone: one listing, when the sweep starts."""
+    from robtrack.io import tidy_leftovers
+
+    runs = tmp_path / "runs"
+    names = (".a__seed1.old-1234abcd", ".a__seed1.tmp-x_9", ".b=1.5__seed2.old-00000000",
+             ".b=1.5__seed2.old-11111111", ".c__seed3.tmp-abc", "b=1.5__seed2", "kept")  # fmt: skip
+    for name in names:
+        (runs / name).mkdir(parents=True)
+    (runs / ".a__seed1.old-1234abcd" / "summary.json").write_text("{}")
+    tidy_leftovers(runs)
+    assert sorted(p.name for p in runs.iterdir()) == ["a__seed1", "b=1.5__seed2", "kept"]
+    assert (runs / "a__seed1" / "summary.json").is_file()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 
+import pytest
 import yaml
 from tests.conftest import CONFIGS
 from tests.test_cli import robtrack
@@ -268,3 +269,13 @@ def test_dir_shows_the_public_api():
     assert "importlib" not in listed and "Any" not in listed
     for name in robtrack.__all__:
         assert getattr(robtrack, name) is not None
+
+
+@pytest.mark.parametrize(("runs", "workers"), [(0, 2), (1, 1), (7, 2), (100, 3), (1001, 2)])
+def test_batches_partition_the_runs_in_order_and_end_small(runs, workers):
+    from robtrack.batch import _batches
+
+    batches = _batches(list(range(runs)), workers)
+    assert [task for batch in batches for task in batch] == list(range(runs))
+    if runs >= 100:  # the last batches are a quarter of the others
+        assert len(batches[-1]) * 4 <= len(batches[0])

@@ -173,9 +173,14 @@ class Progress:
 
 
 def _batches(tasks: list, workers: int) -> list[list]:
-    """Batches of a few runs per worker message: fewer round trips for many short runs."""
+    """Batches of a few runs per worker message: fewer round trips for many short runs. The
+    last ``workers`` batches' runs go in quarter batches, so that at the end no worker waits
+    long for another to finish a full one."""
     size = max(1, min(20, len(tasks) // (4 * max(1, workers))))
-    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    tail = max(0, len(tasks) // size - max(1, workers)) * size
+    small = max(1, size // 4)
+    return ([tasks[i : i + size] for i in range(0, tail, size)]
+            + [tasks[i : i + small] for i in range(tail, len(tasks), small)])  # fmt: skip
 
 
 def _die_with_parent(parent_pid: int) -> None:
@@ -309,6 +314,26 @@ def _run_batches(batches: list[list], executor: str, scheduler: str | None, work
                 on_done(future.result())
 
 
+def _prefetch_finishers(figures: bool) -> None:
+    """Import what the sweep's end needs (scipy.stats for the table's intervals, matplotlib for
+    the figures: about 2 s) in a background thread while the workers run, instead of after the
+    last run while they sit idle. The sweep process itself only waits meanwhile."""
+    import threading
+
+    def load() -> None:
+        try:
+            import scipy.stats  # noqa: F401
+
+            if figures:
+                from robtrack.plots import _pyplot
+
+                _pyplot()
+        except Exception:  # the sweep's end imports them again and reports what fails
+            pass
+
+    threading.Thread(target=load, daemon=True, name="robtrack-prefetch").start()
+
+
 LAYOUTS = ("auto", "folders", "shards")
 
 
@@ -398,6 +423,8 @@ def _run_sweep_locked(
         batches = [pending[i : i + size] for i in range(0, len(pending), size)]
     else:
         batches = _batches(pending, workers)
+    if workers > 1 or executor == "dask":
+        _prefetch_finishers(figures)
     try:
         _run_batches(batches, executor, scheduler, workers, on_done)
     except KeyboardInterrupt:

@@ -354,6 +354,18 @@ def _sum(segments: tuple[Segment, ...]) -> str:
     return " + ".join(parts) or "0"
 
 
+#: the docstrings of robtrack._state's two functions
+PLAIN_STATE_DOC = [
+    '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in plain',
+    "    Python (the C kernel's generation and the run's checks call it, with no numba to load).",
+    '    """',
+]
+COMPILED_STATE_DOC = [
+    '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
+    '    compile-time constants in the kernel, so every offset folds to a number)."""',
+]
+
+
 def state_source() -> str:
     """The text of :mod:`robtrack._state`, generated from the state tables and the registries."""
     header = module_header(
@@ -383,27 +395,11 @@ def state_source() -> str:
         "    DX: int  # its time derivative's offset in w",
         "",
         "",
-        *_state_offsets_function(
-            "state_offsets_of",
-            "scratch_offsets_of",
-            [
-                '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in',
-                "    plain Python (the C kernel's generation and the run's checks call it, with no",
-                "    numba to load).",
-                '    """',
-            ],
-        ),
+        *_state_offsets_function("state_offsets_of", "scratch_offsets_of", PLAIN_STATE_DOC),
         "",
         "",
         "@jit",
-        *_state_offsets_function(
-            "state_offsets",
-            "scratch_offsets",
-            [
-                '    """The state offsets for n joints, m rigid-body parameters and the two kinds (all',
-                '    compile-time constants in the kernel, so every offset folds to a number)."""',
-            ],
-        ),
+        *_state_offsets_function("state_offsets", "scratch_offsets", COMPILED_STATE_DOC),
     ]
     return "\n".join(lines) + "\n"
 

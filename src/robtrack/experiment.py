@@ -94,13 +94,14 @@ def run_scenario(
     replaces ``out_dir`` whole (:func:`robtrack.io.replaced_folder`): an interrupted run leaves
     the previous results as they were. ``trace=False`` skips trace.h5 (large sweeps);
     ``extra`` keys are added to summary.json; ``extra_files(folder, result)`` writes more files
-    into the run (the sweep's curve.npy); ``lock=False`` skips the writer lock (a sweep's own
-    run folders, which only it writes). ``overrides`` (the ``--set`` texts applied to the
-    scenario file) and ``command`` (the command line) go into the run's provenance.
+    into the run (the sweep's curve.npy); ``lock=False`` skips the writer lock and the search for
+    killed writers' leftovers (a sweep's own run folders: only it writes them, under its own
+    lock, and it tidies ``runs/`` once when it starts). ``overrides`` (the ``--set`` texts
+    applied to the scenario file) and ``command`` (the command line) go into the run's provenance.
     """
     system = build_system(scenario)  # raises InputError before anything is written
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
-    with replaced_folder(out, lock=lock) as staging:
+    with replaced_folder(out, lock=lock, tidy=lock) as staging:
         if announce:
             from robtrack import c_kernel
             from robtrack.kernel import is_compiled_on_disk

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -116,16 +117,46 @@ def _recorded_pid(fd: int) -> int | None:
         return None
 
 
+#: a killed writer's leftovers beside its target: ``.<name>.old-<tag>`` (a swap cut short) and
+#: ``.<name>.tmp-<tag>`` (a staging folder); the tags hold no dot
+_LEFTOVER = re.compile(r"\.(?P<name>.+)\.(?P<kind>old|tmp)-[^.]+")
+
+
+def tidy_leftovers(parent: str | Path, name: str | None = None) -> None:
+    """Undo what killed writers of :func:`replaced_folder` left in ``parent`` (of the target
+    ``name`` only, or of every target): a swap cut short puts its old run back, stale staging
+    folders and older runs are removed. One listing of ``parent``, so a sweep tidies its
+    ``runs/`` once when it starts rather than once per run."""
+    import shutil
+
+    parent = Path(parent)
+    found: dict[str, tuple[list[Path], list[Path]]] = {}
+    with os.scandir(parent) as entries:
+        for entry in entries:
+            match = _LEFTOVER.fullmatch(entry.name)
+            if match is None or (name is not None and match["name"] != name):
+                continue
+            olds, stagings = found.setdefault(match["name"], ([], []))
+            (olds if match["kind"] == "old" else stagings).append(parent / entry.name)
+    for target, (olds, stagings) in found.items():
+        olds.sort(key=lambda path: path.stat().st_mtime)
+        if olds and not (parent / target).exists():
+            os.rename(olds.pop(), parent / target)  # a swap was cut short: the old run comes back
+        for stale in [*olds, *stagings]:
+            shutil.rmtree(stale, ignore_errors=True)
+
+
 @contextmanager
-def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
+def replaced_folder(target: str | Path, lock: bool = True, tidy: bool = True) -> Iterator[Path]:
     """Yield an empty staging folder; when the block succeeds it replaces ``target`` whole.
 
     The staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
     siblings of ``target``: a reader sees the old run or the new one, never a mix. If the process
     dies between the two renames of the swap, the next writer puts the old run back before
-    anything else; leftovers of killed writers are removed. With ``lock`` the writer holds
-    :func:`writer_lock`, so a second writer into the same folder fails at once with an
-    InputError.
+    anything else; leftovers of killed writers are removed (:func:`tidy_leftovers`; ``tidy=False``
+    when the caller tidied the parent already, as a sweep does its ``runs/``). With ``lock`` the
+    writer holds :func:`writer_lock`, so a second writer into the same folder fails at once with
+    an InputError.
     """
     import shutil
     import uuid
@@ -135,11 +166,8 @@ def replaced_folder(target: str | Path, lock: bool = True) -> Iterator[Path]:
     target = Path(target)
     parent = target.parent
     with writer_lock(target) if lock else _no_lock(parent):
-        olds = sorted(parent.glob(f".{target.name}.old-*"), key=lambda p: p.stat().st_mtime)
-        if olds and not target.exists():
-            os.rename(olds.pop(), target)  # a swap was cut short: the old run comes back
-        for stale in [*olds, *parent.glob(f".{target.name}.tmp-*")]:
-            shutil.rmtree(stale, ignore_errors=True)
+        if tidy:
+            tidy_leftovers(parent, target.name)
         try:
             staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
         except OSError as exc:

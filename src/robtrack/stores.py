@@ -75,8 +75,12 @@ class FolderStore:
         self.resume = False
 
     def start(self, resume: bool) -> None:
+        from robtrack.io import tidy_leftovers
+
         self.resume = resume
         (self.out / "runs").mkdir(parents=True, exist_ok=True)
+        # what killed workers left, once for every run (a worker's run does not search again)
+        tidy_leftovers(self.out / "runs")
 
     def _summary(self, run: RunSpec) -> dict[str, Any] | None:
         path = self.out / "runs" / run.run_id / "summary.json"
