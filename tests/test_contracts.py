@@ -264,13 +264,17 @@ def dcal_reference(sc, t, q, e, s, qd, dqd, ddqd, state):
     c = sc.controller
     k, gamma = c.dcal_k, c.dcal_gamma
     *_, W, _ = planar2_numpy(qd, dqd, ddqd, TABLE1[0])
+    if not isinstance(gamma, list):  # one Γ: θ's and the viscous columns only
+        m = W.shape[1] - 6
+        smooth = [col < m or (col - m) % 3 == 2 for col in range(W.shape[1])]
+        gamma = np.where(smooth, gamma, 0.0)
     error = -e
     filt, integral = np.full(2, state), np.full(W.shape[1], state)
-    estimate = integral + gamma * W.T @ error
+    estimate = integral + gamma * (W.T @ error)
     filtered = -k * error + filt
     tau = W @ estimate - k * filtered + error
     d_state = np.concatenate([-(k + 1) * filt + (k**2 + 1) * error,
-                              gamma * W.T @ (error + filtered)])  # fmt: skip
+                              gamma * (W.T @ (error + filtered))])  # fmt: skip
     return tau, d_state
 
 

@@ -93,3 +93,14 @@ def test_a_per_parameter_gain_needs_one_value_per_regressor_column():
         robtrack.load_scenario(CONFIG, ["controller.dcal_gamma=[5, 5, 30, 80, 10]"])
     scalar = robtrack.load_scenario(CONFIG, ["controller.dcal_gamma=5"])
     assert scalar.controller.dcal_gamma == 5.0
+
+
+def test_a_single_gain_adapts_the_smooth_columns_only():
+    """One Γ adapts θ and the viscous columns; the Coulomb and Stribeck estimates, whose Ẏ_d is
+    an impulse where q̇_d reverses, stay at their start (docs/control-law.md)."""
+    sc = robtrack.load_scenario(CONFIG, ["simulation.t_final=2.0", "controller.dcal_gamma=5"])
+    trace = robtrack.simulate(sc).trace
+    states = dict(zip(trace.controller_state_names, trace.controller_state.T, strict=True))
+    moved = [np.ptp(states[f"dcal_integral_{c} [1]"]) > 0.0 for c in range(1, 10)]
+    # θ = [p1, p2, p3], then per joint [Coulomb, Stribeck, viscous]
+    assert moved == [True, True, True, False, False, True, False, False, True]

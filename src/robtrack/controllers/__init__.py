@@ -263,9 +263,10 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         estimate="dcal_integral", nominal_model=True,
         settings={"dcal_k": Setting(250.0, "K of the filter and of τ = Y_d θ̂ − K e_f + ẽ",
                                     0.0, True),
-                  "dcal_gamma": Setting(1.0, "Γ of θ̂ = Γ (z + Y_dᵀ ẽ): one value, or one per "
-                                        "column of [Y, f] (θ, then α per joint)", 0.0,
-                                        per_parameter=True)},
+                  "dcal_gamma": Setting(1.0, "Γ of θ̂ = Γ (z + Y_dᵀ ẽ): one value (on θ's "
+                                        "and the viscous columns, 0 on the Coulomb and "
+                                        "Stribeck ones), or one per column of [Y, f] (θ, then "
+                                        "α per joint)", 0.0, per_parameter=True)},
         tunables={"dcal_k": Tunable(1.0, 1000.0), "dcal_gamma": Tunable(0.01, 100.0)},
         uses_observer=False,
     ),

@@ -3,6 +3,15 @@
 
 enum { DCAL_K, DCAL_TORQUE_LIMIT, DCAL_STEP, DCAL_GAMMA_COUNT, DCAL_GAMMA };
 
+/* robtrack.controllers.dcal.smooth_column: θ's columns and the viscous ones */
+RT_INLINE int dcal_smooth_column(int c) { return c < M_THETA || (c - M_THETA) % 3 == 2; }
+
+/* Γ of column c: its own, or the single value on the smooth columns and 0 elsewhere */
+RT_INLINE double dcal_gamma(const double *restrict par, i64 prm, int per_column, int c) {
+    if (per_column) return par[prm + DCAL_GAMMA + c];
+    return dcal_smooth_column(c) ? par[prm + DCAL_GAMMA] : 0.0;
+}
+
 RT_INLINE void dcal_dcal(const i64 *restrict lay, const double *restrict par, double *restrict w,
                          double t, i64 load_index, i64 x, i64 dx) {
     i64 prm = lay[L_CTRL_PARAMS];
@@ -32,7 +41,7 @@ RT_INLINE void dcal_dcal(const i64 *restrict lay, const double *restrict par, do
     for (int c = 0; c < P_REG; c++) {
         double acc = 0.0;
         for (int i = 0; i < N; i++) acc -= w[W + i * P_REG + c] * w[O_E + i];
-        double gamma = par[prm + DCAL_GAMMA + (per_column ? c : 0)];
+        double gamma = dcal_gamma(par, prm, per_column, c);
         w[estimate + c] = w[x + N + c] + gamma * acc;
     }
     for (int i = 0; i < N; i++) {
@@ -46,7 +55,7 @@ RT_INLINE void dcal_dcal(const i64 *restrict lay, const double *restrict par, do
     for (int c = 0; c < P_REG; c++) {
         double acc = 0.0;
         for (int i = 0; i < N; i++) acc += w[W + i * P_REG + c] * w[O_FILTERED_SUM + i];
-        double gamma = par[prm + DCAL_GAMMA + (per_column ? c : 0)];
+        double gamma = dcal_gamma(par, prm, per_column, c);
         w[dx + N + c] = gamma * (acc - w[rate + c]);
     }
 }

@@ -50,7 +50,20 @@ def build_params(controller: Any, n: int) -> np.ndarray:
 
 def _gamma(controller: Any, p: int) -> np.ndarray:
     gamma = controller.dcal_gamma
-    return np.full(p, float(gamma)) if not isinstance(gamma, list) else np.asarray(gamma, float)
+    if isinstance(gamma, list):
+        return np.asarray(gamma, float)
+    n = (p - 1) // 3  # p = m + 3n with m ≥ 1 for every model that has a regressor
+    m = p - 3 * n
+    return np.array([float(gamma) if smooth_column(c, m) else 0.0 for c in range(p)])
+
+
+@inline_jit
+def smooth_column(c, m):
+    """Whether column c of [Y, f] (m rigid-body columns, then [sgn q̇, −sgn q̇ |q̇|^½, q̇] per
+    joint) is smooth in q̇: θ's and the viscous ones. A single Γ adapts only these: Ẏ_d of the
+    Coulomb and Stribeck columns holds an impulse (or a pole) where q̇_d reverses, which the
+    central difference cannot take."""
+    return c < m or (c - m) % 3 == 2
 
 
 def initial_state(
@@ -97,7 +110,11 @@ def dcal(lay, par, w, t, n, m, model, load_index, x, dx):
         acc = 0.0
         for i in range(n):
             acc -= w[W + i * p + c] * w[o.E + i]
-        gamma = par[prm + GAMMA + (c if per_column else 0)]
+        gamma = (
+            par[prm + GAMMA + c]
+            if per_column
+            else (par[prm + GAMMA] if smooth_column(c, m) else 0.0)
+        )
         w[estimate + c] = w[x + n + c] + gamma * acc
     for i in range(n):
         filtered = k * w[o.E + i] + w[x + i]  # e_f = −K ẽ + p
@@ -111,5 +128,9 @@ def dcal(lay, par, w, t, n, m, model, load_index, x, dx):
         acc = 0.0
         for i in range(n):
             acc += w[W + i * p + c] * w[o.FILTERED_SUM + i]
-        gamma = par[prm + GAMMA + (c if per_column else 0)]
+        gamma = (
+            par[prm + GAMMA + c]
+            if per_column
+            else (par[prm + GAMMA] if smooth_column(c, m) else 0.0)
+        )
         w[dx + n + c] = gamma * (acc - w[rate + c])
