@@ -544,8 +544,15 @@ def main() -> None:
     mc = results["monte_carlo"]
     print(f"Monte Carlo, 1,000 case-1 seeds on 2 workers: {mc['no_traces_s']:.1f} s without "
           f"traces, {mc['traces_s']:.1f} s with; kernel time {mc['kernel_time_total_s']:.1f} s; "
+          f"{mc['fraction_of_kernel_bound']:.2f} of the kernel-bound {mc['kernel_bound_s']:.1f} s; "
           f"worker start {mc['worker_start_s']:.2f} s; per run: "
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in mc["per_run"].items()))  # fmt: skip
+    ph = mc["phased"]
+    print(f"  again, phase by phase: {ph['wall_s']:.1f} s ({ph['fraction_of_kernel_bound']:.2f} "
+          f"of kernel-bound): to the first batch {ph['before_batches_s']:.2f} s, batches "
+          f"{ph['batches_s']:.1f} s, after the last {ph['after_batches_s']:.2f} s; sweep process "
+          f"CPU {ph['sweep_process_cpu_s']:.1f} s; workers' CPU beside their kernels "
+          f"{ph['workers_cpu_beside_kernels_per_run_ms']:.1f} ms per run")  # fmt: skip
     d = results["dask"]
     if "skipped" not in d:
         rc = d["running_cluster"]

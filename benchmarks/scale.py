@@ -4,6 +4,7 @@ pool. Each is a function returning a JSON-able dict; benchmarks/run.py calls the
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import statistics
@@ -157,18 +158,68 @@ def _compare(sweep: Path, out: Path, *flags: str) -> float:
     return time.perf_counter() - start
 
 
-def monte_carlo() -> dict:
+#: `robtrack compare` in a process that times its three phases: up to the first batch (the
+#: sweep's expansion and the workers' start overlap its end), the batches, and after the last
+#: (table, statistics, figures); and its own CPU apart from its workers'
+_PHASED_COMPARE = """
+import json, resource, sys, time
+start = time.perf_counter()
+import robtrack.batch as batch
+from robtrack.cli import app
+marks = {}
+run_batches = batch._run_batches
+def timed(*args, **kwargs):
+    marks["first"] = time.perf_counter()
+    run_batches(*args, **kwargs)
+    marks["last"] = time.perf_counter()
+batch._run_batches = timed
+sys.argv = ["robtrack", "compare", *sys.argv[1:]]
+try:
+    app()
+except SystemExit:
+    pass
+end = time.perf_counter()
+own = resource.getrusage(resource.RUSAGE_SELF)
+workers = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"before_batches_s": marks["first"] - start,
+                  "batches_s": marks["last"] - marks["first"],
+                  "after_batches_s": end - marks["last"],
+                  "sweep_process_cpu_s": own.ru_utime + own.ru_stime,
+                  "workers_cpu_s": workers.ru_utime + workers.ru_stime}))
+"""
+
+
+def monte_carlo(runs: int = 1000, workers: int = 2) -> dict:
     """`robtrack compare` of 1,000 case-1 seeds (20 s each) on 2 workers, without and with
-    traces, and where a run's time goes (in-process, 30 runs)."""
+    traces; the run without traces split into its phases and CPU (the sweep process's, the
+    workers' beside their kernels'), and where a run's time goes (in-process, 30 runs)."""
     out: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
-        sweep = _sweep_file(Path(tmp), 1000)
-        out["no_traces_s"] = _compare(sweep, Path(tmp) / "a", "--workers", "2", "--no-traces")
-        out["traces_s"] = _compare(sweep, Path(tmp) / "b", "--workers", "2")
+        sweep = _sweep_file(Path(tmp), runs)
+        out["no_traces_s"] = _compare(sweep, Path(tmp) / "a", "--workers", str(workers),
+                                      "--no-traces")  # fmt: skip
+        out["traces_s"] = _compare(sweep, Path(tmp) / "b", "--workers", str(workers))
         rows = read_csv(Path(tmp) / "a" / "summary.csv")
-        out["kernel_time_total_s"] = sum(float(r["wall_time_s"]) for r in rows)
+        kernel = sum(float(r["wall_time_s"]) for r in rows)
+        out["kernel_time_total_s"] = kernel
         out["trace_bytes_per_run"] = statistics.median(
             p.stat().st_size for p in (Path(tmp) / "b" / "runs").glob("*/trace.h5"))  # fmt: skip
+        start = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", _PHASED_COMPARE, str(sweep), "--out",
+                               str(Path(tmp) / "c"), "-q", "--workers", str(workers),
+                               "--no-traces"], check=True, capture_output=True, text=True,
+                              cwd=ROOT)  # fmt: skip
+        wall = time.perf_counter() - start
+        phases = json.loads(done.stdout.strip().splitlines()[-1])
+        kernel_c = sum(float(r["wall_time_s"]) for r in read_csv(Path(tmp) / "c" / "summary.csv"))
+        phases.update(wall_s=wall, kernel_time_total_s=kernel_c,
+                      kernel_bound_s=kernel_c / workers,
+                      fraction_of_kernel_bound=kernel_c / workers / wall,
+                      workers_cpu_beside_kernels_per_run_ms=(phases["workers_cpu_s"] - kernel_c)
+                      / runs * 1e3)  # fmt: skip
+        out["phased"] = phases
+    out["kernel_bound_s"] = kernel / workers
+    out["fraction_of_kernel_bound"] = kernel / workers / out["no_traces_s"]
     out["per_run"] = per_run_overhead()
     out["worker_start_s"] = _worker_start()
     return out
