@@ -279,3 +279,17 @@ def test_batches_partition_the_runs_in_order_and_end_small(runs, workers):
     assert [task for batch in batches for task in batch] == list(range(runs))
     if runs >= 100:  # the last batches are a quarter of the others
         assert len(batches[-1]) * 4 <= len(batches[0])
+
+
+@pytest.mark.parametrize("config", sorted(p.name for p in CONFIGS.glob("*.yaml")
+                                          if p.name != "compare_case2.yaml"))  # fmt: skip
+def test_a_resolved_scenario_renders_entry_by_entry_as_one_whole_dump(config):
+    """Scenario.to_yaml keeps each top-level entry's text (a sweep's runs share most): the
+    text must be the one dump of the whole mapping, for every shipped config and a run of it."""
+    from robtrack import load_scenario
+    from robtrack.yaml_files import dump_yaml
+
+    for overrides in ([], ["switching.seed=7", 'name="a: b #c é"', "simulation.t_final=1.5"]):
+        scenario = load_scenario(CONFIGS / config, overrides)
+        whole = dump_yaml(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+        assert scenario.to_yaml() == whole

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,32 @@ def load_own_yaml(text: str) -> Any:
 def dump_yaml(data: Any, **options: Any) -> str:
     """Python values → YAML text, as ``yaml.safe_dump`` writes it."""
     return yaml.dump(data, Dumper=_OWN_DUMPER, **options)
+
+
+#: the text of each top-level entry :func:`dump_mapping` has written, by its content's JSON
+_ENTRY_TEXT: dict[str, str] = {}
+_ENTRY_TEXT_LIMIT = 4096
+
+
+def dump_mapping(data: dict[str, Any]) -> str:
+    """``dump_yaml(data, sort_keys=False, allow_unicode=True)`` of a mapping of JSON values, a
+    top-level entry at a time, each entry's text kept by its content: a sweep's runs share all
+    their entries but a few (the name, the switching seed), so a run renders only those. Block
+    style writes a mapping as its entries one after the other, so the text is the same."""
+    if not data:
+        return dump_yaml(data, sort_keys=False, allow_unicode=True)
+    parts = []
+    for key, value in data.items():
+        # JSON tells 1 from 1.0 and true from 1, as YAML writes them; NaN and inf as such
+        content = json.dumps([key, value])
+        text = _ENTRY_TEXT.get(content)
+        if text is None:
+            text = dump_yaml({key: value}, sort_keys=False, allow_unicode=True)
+            if len(_ENTRY_TEXT) >= _ENTRY_TEXT_LIMIT:
+                _ENTRY_TEXT.clear()
+            _ENTRY_TEXT[content] = text
+        parts.append(text)
+    return "".join(parts)
 
 
 def parse_yaml(text: str) -> Any:

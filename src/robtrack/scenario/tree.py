@@ -29,7 +29,7 @@ from robtrack.scenario.fields import (
 from robtrack.scenario.robot import Robot
 from robtrack.scenario.signals import DisturbanceTerm, Initial, Switching, Trajectory
 from robtrack.scenario.simulation import Output, Simulation
-from robtrack.yaml_files import dump_yaml, parse_yaml, read_yaml
+from robtrack.yaml_files import dump_mapping, parse_yaml, read_yaml
 
 
 class Scenario(Strict):
@@ -174,7 +174,7 @@ class Scenario(Strict):
 
     def to_yaml(self) -> str:
         """The resolved scenario as YAML text (defaults filled in, overrides applied)."""
-        return dump_yaml(self.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
+        return dump_mapping(self.model_dump(mode="json"))
 
 
 # --- loading and overrides -------------------------------------------------------------------
