@@ -297,18 +297,18 @@ def runner(compiled: CompiledKernel) -> Callable[..., tuple]:
     return integrate
 
 
-def desired_signals(compiled: CompiledKernel, lay: np.ndarray, par: np.ndarray,
-                    times: np.ndarray, n: int) -> np.ndarray:  # fmt: skip
-    """q_d [rad], q̇_d [rad/s] and q̈_d [rad/s²] at ``times`` [s] by the run's own library, as a
-    (len(times), 3, n) array: bit-equal to :func:`robtrack.signals.evaluate_trajectory` (the
-    same statement), without numba's start-up in a process that runs only generated C."""
-    function = compiled.library.rt_desired_table
+def desired_velocity(compiled: CompiledKernel, lay: np.ndarray, par: np.ndarray,
+                     times: np.ndarray, n: int) -> np.ndarray:  # fmt: skip
+    """q̇_d [rad/s] at ``times`` [s] by the run's own library, as a (len(times), n) array:
+    bit-equal to :func:`robtrack.signals.evaluate_trajectory`'s (the same statement), without
+    numba's start-up in a process that runs only generated C."""
+    function = compiled.library.rt_desired_velocity_table
     function.argtypes = (_I64, _F64, _F64, ctypes.c_int64, _F64)
     function.restype = None
     lay = np.ascontiguousarray(lay, dtype=np.int64)
     par = np.ascontiguousarray(par, dtype=np.float64)
     times = np.ascontiguousarray(times, dtype=np.float64)
-    out = np.empty((times.size, 3, n))
+    out = np.empty((times.size, n))
     function(_pointer(lay, _I64), _pointer(par, _F64), _pointer(times, _F64), int(times.size),
              _pointer(out, _F64))  # fmt: skip
     return out

@@ -265,7 +265,7 @@ def simulate(
     wall = _time.perf_counter() - start
     desired_velocity = None
     if compiled:
-        desired_velocity = c_kernel.desired_signals(compiled, lay, par, times, n)[:, 1]
+        desired_velocity = c_kernel.desired_velocity(compiled, lay, par, times, n)
     t_end = steps * sim.dt
     diverged = reason_code != 0
     spec = ctl.CONTROLLERS[scenario.controller.type]

@@ -177,15 +177,16 @@ i64 rt_integrate(double *restrict x, double *restrict increment, double dt, i64 
     return i_rec;
 }
 
-/* q_d, q̇_d, q̈_d at each of count times into out, 3 N doubles per time: the C twin of
+/* q̇_d at each of count times into out (N doubles per time): the velocity of the C twin of
  * robtrack.signals.evaluate_trajectory, for the summary of a run this library integrated */
-void rt_desired_table(const i64 *restrict lay, const double *restrict par,
-                      const double *restrict times, i64 count, double *restrict out) {
+void rt_desired_velocity_table(const i64 *restrict lay, const double *restrict par,
+                               const double *restrict times, i64 count, double *restrict out) {
+    double signals[3 * N];
     for (i64 i = 0; i < count; i++) {
-        i64 row = 3 * N * i;
         rt_desired_into(lay[L_N_TRAJ_TERMS], par, lay[L_TRAJ_OFFSET], lay[L_TRAJ_AMPLITUDE],
                         lay[L_TRAJ_FREQUENCY], lay[L_TRAJ_PHASE], lay[L_TRAJ_ONSET_RATE],
-                        lay[L_TRAJ_ONSET_POWER], times[i], out, row, row + N, row + 2 * N);
+                        lay[L_TRAJ_ONSET_POWER], times[i], signals, 0, N, 2 * N);
+        for (int j = 0; j < N; j++) out[N * i + j] = signals[N + j];
     }
 }
 

@@ -146,7 +146,8 @@ class Scenario(Strict):
         sim = self.simulation
         n = self.robot.joints
         samples = sim.t_final / sim.record_dt + 2
-        # time, σ, the state, q_d, τ, ω: float64 per sample; the state's size with m ≤ 11n
+        # time, σ, the state, q_d, τ, ω and (for the summary) q̇_d: float64 per sample; the
+        # state's size with m ≤ 11n
         # rigid-body parameters (a serial chain's 10 per link and its armature)
         from robtrack.chain import PARAMETERS_PER_JOINT
         from robtrack.state_layout import state_size
@@ -154,7 +155,7 @@ class Scenario(Strict):
         m = PARAMETERS_PER_JOINT * n
         state = state_size(n, m, self.observer.type, self.controller.type)
         # and the delayed commands the actuator holds (control.delay + 1 per joint)
-        megabytes = (samples * (state + 3 * n + 2) + (self.control.delay + 1) * n) * 8 / 1e6
+        megabytes = (samples * (state + 4 * n + 2) + (self.control.delay + 1) * n) * 8 / 1e6
         if megabytes > sim.max_memory_mb:
             raise ValueError(
                 f"simulation: the trace of {samples:.4g} samples would need {megabytes:.4g} MB, "
