@@ -298,8 +298,10 @@ def serial_chains() -> dict:
                 walls[code].append(result.wall_time_s)
                 errors[code] = result.trace.e
         wall, generic = statistics.median(walls["c"]), statistics.median(walls["numba"])
+        # the best as well: this shared machine has slow spells that a median of 3 can catch
         return {"steps": sc.simulation.n_steps, "wall_s": wall,
                 "steps_per_s": sc.simulation.n_steps / wall,
+                "steps_per_s_best": sc.simulation.n_steps / min(walls["c"]),
                 "generic_steps_per_s": sc.simulation.n_steps / generic,
                 "speedup_vs_generic": generic / wall,
                 "max_dev_vs_generic_rad":
@@ -486,7 +488,8 @@ def main() -> None:
     pin_loop = c["pinocchio_python_loop"]
     print(
         "\nSerial chains (Theorem 1, observer): PUMA 560 "
-        f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s "
+        f"{c['puma560']['steps_per_s'] / 1e3:.0f} k steps/s median, "
+        f"{c['puma560']['steps_per_s_best'] / 1e3:.0f} k best "
         f"(generic model {c['puma560']['generic_steps_per_s'] / 1e3:.0f} k), "
         f"Panda {c['panda']['steps_per_s'] / 1e3:.0f} k steps/s "
         f"(generic {c['panda']['generic_steps_per_s'] / 1e3:.0f} k); PUMA baselines "
