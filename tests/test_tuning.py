@@ -212,3 +212,21 @@ def test_the_report_tunes_again_where_its_folder_holds_another_study(tmp_path, m
         again["adrc@300"]["settings"]["scenario_hash"]
         != first["adrc@300"]["settings"]["scenario_hash"]
     )
+
+
+def test_a_study_is_the_same_on_one_worker_or_two(tmp_path):
+    """Trials run in rounds, told in trial order: the sequence of suggestions and the best
+    trial depend on the settings and the seed, never on how many workers ran it or which of a
+    round's trials finished first (the report's tuned gains moved between runs before)."""
+    import csv
+
+    def trials(workers: int) -> list[dict[str, str]]:
+        settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler_seed=3, workers=workers)
+        tune(CONFIGS / "case1.yaml", settings, tmp_path / str(workers), QUICK, progress=False)
+        with open(tmp_path / str(workers) / "trials.csv", newline="") as f:
+            return [{k: v for k, v in row.items() if k.startswith("param_") or k == "error"}
+                    for row in csv.DictReader(f)]  # fmt: skip
+
+    serial, parallel = trials(1), trials(2)
+    # past TPE's 10 random start-up trials the suggestions depend on what was told, and when
+    assert len(serial) == 12 and serial == parallel

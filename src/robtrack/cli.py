@@ -348,6 +348,14 @@ def tune(
     workers: Annotated[
         int | None, typer.Option("--workers", help="Worker processes (default: all cores).")
     ] = None,
+    round_size: Annotated[
+        int,
+        typer.Option(
+            "--round-size",
+            help="Trials asked together and told in order: the study depends on it, not on "
+            "the workers.",
+        ),
+    ] = 2,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -368,7 +376,8 @@ def tune(
         settings = TuneSettings(law=law, trials=trials, seeds=seeds, objective=objective,
                                 torque_budget=torque_budget,
                                 variation_budget=variation_budget, sampler_seed=sampler_seed,
-                                workers=workers or os.cpu_count() or 1)  # fmt: skip
+                                workers=workers or os.cpu_count() or 1,
+                                round_size=round_size)  # fmt: skip
         settings.check()  # before anything heavy
         target = out or Path("results") / "tune" / f"{slug(scenario.stem)}-{slug(law)}"
         study = _in_file(scenario, lambda: tune(scenario, settings, target, given,

@@ -23,11 +23,12 @@ way:
 
   in both, a trial any of whose training runs diverged or failed is infeasible;
 - **the sampler's seed** (``sampler_seed``) is recorded; trials run in parallel on the sweeps'
-  workers (:func:`robtrack.batch.worker_pool`: local processes or a Dask cluster), a new trial
-  asked whenever one
-  finishes, so with several workers the sequence of trials depends on timing (TPE is
-  asynchronous); the study lives in ``study.db`` (Optuna's SQLite storage) and resumes after a
-  kill.
+  workers (:func:`robtrack.batch.worker_pool`: local processes or a Dask cluster) in rounds of
+  ``round_size`` (2): a round's trials are asked together and told in trial order once all have
+  finished, so the sequence of trials depends on the seed and the round size, never on the
+  workers' count or timing (a study tuned on 1 worker or 8 is the same study); the study lives
+  in ``study.db`` (Optuna's SQLite storage) and resumes after a kill (a resumed study's sampler
+  starts from its seed again, so it is not the uninterrupted study's sequence).
 
 Outputs in the study's folder: ``study.db``, ``trials.csv`` (every finished trial: its keys, its
 metrics, feasible or not), ``tuned.yaml`` (the best feasible trial's keys as dotted
@@ -43,7 +44,7 @@ import math
 import statistics
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -77,6 +78,10 @@ class TuneSettings:
     variation_budget: float | None = None
     sampler_seed: int = 0
     workers: int = 1
+    #: trials asked together, run in parallel and told in trial order once all have finished:
+    #: the sequence of trials depends on the sampler's seed and this, never on the workers'
+    #: count or timing (more workers than this idle)
+    round_size: int = 2
 
     @property
     def budget(self) -> int:
@@ -95,9 +100,9 @@ class TuneSettings:
         if self.objective not in OBJECTIVES:
             raise InputError(f"--objective: expected one of {', '.join(OBJECTIVES)}, "
                              f"got {self.objective!r}")  # fmt: skip
-        for name in ("trials", "seeds", "workers"):
+        for name in ("trials", "seeds", "workers", "round_size"):
             if getattr(self, name) < 1:
-                raise InputError(f"--{name}: needs a positive number")
+                raise InputError(f"--{name.replace('_', '-')}: needs a positive number")
         if self.torque_budget is not None and not self.torque_budget > 0:
             raise InputError("--torque-budget: needs a positive number [N·m]")
         if self.variation_budget is not None and not self.variation_budget > 0:
@@ -351,26 +356,33 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
 
     if count == 0:
         return
+
+    def rounds() -> Iterator[list[Any]]:
+        # each round's trials are asked before any of them is told, and told in trial order
+        asked = 0
+        while asked < count:
+            size = min(settings.round_size, count - asked)
+            yield [study.ask() for _ in range(size)]
+            asked += size
+
     if executor != "dask" and settings.workers <= 1:
-        for _ in range(count):
-            trial = study.ask()
-            finish(trial, execute_batch(tasks_of(trial)))
-            told += 1
-            report()
+        for trials in rounds():
+            results = [execute_batch(tasks_of(trial)) for trial in trials]
+            for trial, result in zip(trials, results, strict=True):
+                finish(trial, result)
+                told += 1
+                report()
         return
     from robtrack.batch import worker_pool
 
-    # a new trial is asked whenever one finishes: the sampler sees every finished trial
     with worker_pool(executor, scheduler, settings.workers) as pool:
-        running: dict[Any, Any] = {}
-        asked = 0
-        while told < count:
-            while asked < count and len(running) < settings.workers:
-                trial = study.ask()
-                running[pool.submit(tasks_of(trial))] = trial
-                asked += 1
-            for future in pool.first_done(set(running)):
-                finish(running.pop(future), future.result())
+        for trials in rounds():
+            futures = [pool.submit(tasks_of(trial)) for trial in trials]
+            pending = set(futures)
+            while pending:
+                pending -= pool.first_done(pending)
+            for trial, future in zip(trials, futures, strict=True):
+                finish(trial, future.result())
                 told += 1
                 report()
 
