@@ -100,6 +100,22 @@ def test_the_high_frequency_share_splits_power_at_the_cutoff():
     assert np.isnan(torque_high_frequency_share(time[:4], tau[:4], 20.0)).all()
 
 
+def test_the_padded_periodogram_keeps_the_unpadded_share():
+    # case 1's steady-state window: 18,001 samples (47 × 383), padded to a fast FFT length
+    rng = np.random.default_rng(3)
+    time = np.arange(18_001) * 1e-3
+    tau = np.column_stack([
+        np.sin(2 * np.pi * 0.7 * time) + 0.05 * rng.standard_normal(time.size),
+        np.sign(np.sin(2 * np.pi * 35.0 * time)) + np.cumsum(rng.standard_normal(time.size)) * 1e-2,
+    ])  # fmt: skip
+    centred = tau - tau.mean(axis=0)
+    power = np.abs(np.fft.rfft(centred, axis=0)) ** 2  # unpadded, numpy's own FFT
+    power[1 : (time.size + 1) // 2] *= 2.0
+    frequencies = np.fft.rfftfreq(time.size, 1e-3)
+    unpadded = power[frequencies > 20.0].sum(axis=0) / power[1:].sum(axis=0)
+    np.testing.assert_allclose(torque_high_frequency_share(time, tau, 20.0), unpadded, rtol=0.02)
+
+
 def test_the_paper_laws_chatter_where_the_baselines_do_not():
     # the shipped case 1 (20 s): Theorem 1's τ2 oscillates at high frequency once b(t) has
     # decayed (issue 15); hinf, with no switching term, does not
