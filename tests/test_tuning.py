@@ -230,3 +230,29 @@ def test_a_study_is_the_same_on_one_worker_or_two(tmp_path):
     serial, parallel = trials(1), trials(2)
     # past TPE's 10 random start-up trials the suggestions depend on what was told, and when
     assert len(serial) == 12 and serial == parallel
+
+
+def test_a_resumed_study_asks_what_the_uninterrupted_one_asked(tmp_path):
+    """Each trial's sampler is seeded from the sampler's seed and the trial's place in the
+    sequence, so a study stopped after a round and killed inside the next (its trial left
+    RUNNING, then failed on resume) goes on to the very trials of the study that ran through."""
+    import csv
+
+    import optuna
+
+    settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler_seed=5, workers=1)
+
+    def trials(out) -> list[dict[str, str]]:
+        with open(out / "trials.csv", newline="") as f:
+            return [{k: v for k, v in row.items() if k.startswith("param_") or k == "error"}
+                    for row in csv.DictReader(f)]  # fmt: skip
+
+    tune(CONFIGS / "case1.yaml", settings, tmp_path / "through", QUICK, progress=False)
+    out = tmp_path / "resumed"
+    tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False, stop_after=6)
+    storage = f"sqlite:///{out / 'study.db'}"
+    optuna.load_study(study_name="robtrack", storage=storage).ask()  # a killed round's trial
+    tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    # past TPE's 10 random start-up trials, so the resumed trials depend on what was told
+    through = trials(tmp_path / "through")
+    assert len(through) == 12 and trials(out) == through

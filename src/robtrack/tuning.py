@@ -26,9 +26,12 @@ way:
   workers (:func:`robtrack.batch.worker_pool`: local processes or a Dask cluster) in rounds of
   ``round_size`` (2): a round's trials are asked together and told in trial order once all have
   finished, so the sequence of trials depends on the seed and the round size, never on the
-  workers' count or timing (a study tuned on 1 worker or 8 is the same study); the study lives
-  in ``study.db`` (Optuna's SQLite storage) and resumes after a kill (a resumed study's sampler
-  starts from its seed again, so it is not the uninterrupted study's sequence).
+  workers' count or timing (a study tuned on 1 worker or 8 is the same study); each trial is
+  asked by a sampler seeded from the sampler's seed and the trial's place in the sequence
+  (:func:`trial_sampler_seed`), so the study lives in ``study.db`` (Optuna's SQLite storage)
+  and resumes after a kill to the uninterrupted study's sequence (TPE; a kill between two
+  tells of one round, a window of milliseconds, leaves a round split and the rest of it is
+  asked anew).
 
 Outputs in the study's folder: ``study.db``, ``trials.csv`` (every finished trial: its keys, its
 metrics, feasible or not), ``tuned.yaml`` (the best feasible trial's keys as dotted
@@ -270,17 +273,12 @@ def tune(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
 
-    # the trials' constraints (trial.set_constraint) reach both samplers: ≤ 0 is feasible
-    if settings.objective in FRONT_EFFORT:
-        sampler: Any = optuna.samplers.NSGAIISampler(seed=settings.sampler_seed)
-        directions = ["minimize", "minimize"]
-    else:
-        sampler = optuna.samplers.TPESampler(seed=settings.sampler_seed)
-        directions = ["minimize"]
+    directions = ["minimize"] * (2 if settings.objective in FRONT_EFFORT else 1)
     with writer_lock(out):
         study = optuna.create_study(storage=f"sqlite:///{out / 'study.db'}",
                                     study_name="robtrack", directions=directions,
-                                    sampler=sampler, load_if_exists=True)  # fmt: skip
+                                    sampler=_sampler(settings, settings.sampler_seed),
+                                    load_if_exists=True)  # fmt: skip
         stored = study.user_attrs.get("settings")
         if stored is None:
             study.set_user_attr("settings", key)
@@ -304,6 +302,26 @@ def tune(
                                  key, spec, provenance.code_hash(), write_json, write_text,
                                  dump_yaml)  # fmt: skip
     return summary
+
+
+def trial_sampler_seed(sampler_seed: int, index: int) -> int:
+    """The seed of the sampler that asks a study's trial ``index`` (0-based, in the order trials
+    are asked, counting the completed ones only): numpy's ``SeedSequence([sampler_seed,
+    index])``. A sampler's only state is its random stream (what it learns is the study's
+    completed trials, read from the storage), so a resumed study asks what the uninterrupted
+    one asked."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([sampler_seed, index]).generate_state(1)[0])
+
+
+def _sampler(settings: TuneSettings, seed: int) -> Any:
+    import optuna
+
+    # the trials' constraints (trial.set_constraint) reach both samplers: ≤ 0 is feasible
+    if settings.objective in FRONT_EFFORT:
+        return optuna.samplers.NSGAIISampler(seed=seed)
+    return optuna.samplers.TPESampler(seed=seed)
 
 
 def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, Any],
@@ -357,12 +375,16 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     if count == 0:
         return
 
+    def ask(index: int) -> Any:
+        study.sampler = _sampler(settings, trial_sampler_seed(settings.sampler_seed, index))
+        return study.ask()
+
     def rounds() -> Iterator[list[Any]]:
         # each round's trials are asked before any of them is told, and told in trial order
         asked = 0
         while asked < count:
             size = min(settings.round_size, count - asked)
-            yield [study.ask() for _ in range(size)]
+            yield [ask(done_before + asked + k) for k in range(size)]
             asked += size
 
     if executor != "dask" and settings.workers <= 1:
@@ -431,6 +453,7 @@ def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[in
         "sampler": {
             "name": type(study.sampler).__name__,
             "seed": settings.sampler_seed,
+            "seed_of_trial": "numpy SeedSequence([seed, index]).generate_state(1)[0]",
             "library": f"optuna {optuna.__version__}",
         },
         "budget": {
