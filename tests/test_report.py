@@ -279,6 +279,17 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
     assert "| law @ budget vs law, joint | medians [rad] |" in text
     for figure in ("tuned_fronts.png", "tuned_effort.png"):
         assert f"figures/{figure}" in text and (quick_report / "figures" / figure).is_file()
+    # every law tuned again with the other sampler seeds, its gains on the same held-out seeds
+    for seed in m["horizons"]["tune_sampler_seeds"][1:]:
+        for law in TUNED_LAWS:
+            for budget in m["horizons"]["tune_budgets"]:
+                folder = quick_report / "tuning" / f"sampler-seed-{seed}" / f"{law}-{budget:g}"
+                study = json.loads((folder / "study.json").read_text())
+                assert study["sampler"]["seed"] == seed
+                assert study["budget"] == json.loads(next(iter(budgets)))
+        replicate = m["studies"][f"tuned_case1_sampler_seed{seed}"]
+        assert {r["seed"] for r in replicate} == held_out
+    assert "### Does a tuned verdict survive another tuning run?" in text
     # the paper's claims apart from robtrack's own questions
     claims = {c for c, _, _ in verdicts(m)}
     asked = {c for c, _, _ in questions(m)}
@@ -319,3 +330,32 @@ def test_the_report_finds_its_scenarios_in_an_installed_wheel(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path, env={"PYTHONPATH": str(tmp_path / "site")})  # fmt: skip
     assert proc.stdout.strip() == "ok", proc.stderr
+
+
+def _tuned_runs(errors: dict[str, float]) -> list[dict]:
+    """Held-out runs of 12 seeds: each variant's final-window RMS e per joint near ``errors``."""
+    return [{"variant": variant, "seed": seed,
+             "summary": {"diverged": False,
+                         "rms_error_final": [error * (1 + 0.01 * seed), error * (1 + 0.02 * seed)]}}
+            for variant, error in errors.items() for seed in range(12)]  # fmt: skip
+
+
+@pytest.mark.parametrize(("second", "expected"), [(0.5, "shown"), (0.01, "undecided")])
+def test_a_tuned_verdict_that_changes_with_the_sampler_seed_is_undecided(second, expected):
+    """Theorem 1 is clearly smaller than ADRC with the tuning of sampler seed 0; with seed 1's
+    tuning it is again (shown) or clearly larger: then the verdict depends on the tuning run."""
+    from robtrack.report import _tuned_verdicts
+
+    m = {"horizons": {"tune_sampler_seeds": [0, 1], "tune_budgets": [300.0]},
+         "t_final": {"tuned_case1": [20.0]}, "tuning_replicates": {"1": {}},
+         "tuned_variants": {"theorem1@300": {}, "adrc@300": {}},
+         "studies": {"tuned_case1": _tuned_runs({"theorem1@300": 0.01, "adrc@300": 0.1}),
+                     "tuned_case1_sampler_seed1": _tuned_runs({"theorem1@300": 0.05,
+                                                               "adrc@300": second})}}  # fmt: skip
+    (claim, status, evidence), _ = _tuned_verdicts(m)
+    assert claim.startswith("theorem1 at equal tuning effort") and status == expected
+    assert (
+        "tuned again with sampler seed 1: " + ("shown" if second > 0.05 else "not shown")
+        in evidence
+    )
+    assert ("depends on the tuning run" in evidence) == (expected == "undecided")

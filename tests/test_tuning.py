@@ -202,15 +202,15 @@ def test_the_report_tunes_again_where_its_folder_holds_another_study(tmp_path, m
     monkeypatch.setattr(comparison, "TUNED_LAWS", ("adrc",))
     plan = comparison.TuningPlan(trials=2, seeds=1, horizon=0.5, budgets=(300.0,))
     first = comparison.tune_every_law(CONFIGS, tmp_path, plan, 0.1, [], 1, False)
-    assert first["adrc@300"]["trials_complete"] == 2
+    assert first[0]["adrc@300"]["trials_complete"] == 2
     marker = tmp_path / "adrc-300" / "stale"
     marker.write_text("from the other study")
     again = comparison.tune_every_law(CONFIGS, tmp_path, plan, 0.1,
                                       ["observer.eps=0.004"], 1, False)  # fmt: skip
-    assert again["adrc@300"]["trials_complete"] == 2 and not marker.exists()
+    assert again[0]["adrc@300"]["trials_complete"] == 2 and not marker.exists()
     assert (
-        again["adrc@300"]["settings"]["scenario_hash"]
-        != first["adrc@300"]["settings"]["scenario_hash"]
+        again[0]["adrc@300"]["settings"]["scenario_hash"]
+        != first[0]["adrc@300"]["settings"]["scenario_hash"]
     )
 
 

@@ -7,7 +7,9 @@ The procedure, the same for every law of :data:`TUNED_LAWS`:
   full report, the larger one alone in its quick form), with the torque
   variation after the transient capped at :data:`VARIATION_BUDGET` [N·m/s] (against gains that
   buy error with chattering), TPE with sampler seed 0, ``trials`` × ``seeds`` training runs of
-  ``horizon`` seconds (:class:`TuningPlan`), on the training seeds 10¹² + k;
+  ``horizon`` seconds (:class:`TuningPlan`), on the training seeds 10¹² + k; then again, the
+  same way, with each other sampler seed of the plan (the report's 1 and 2), whose gains run
+  on the same held-out seeds of case 1 to show whether a verdict survives another tuning run;
 - each law's best feasible gains at a budget become a sweep variant ``<law>@<budget>``; a law
   with no feasible trial at a budget has no variant there (and the report says so);
 - the variants run on seeds 0 … N−1, which the tuning never saw: case 1 and case 2 over the
@@ -20,6 +22,7 @@ The procedure, the same for every law of :data:`TUNED_LAWS`:
 
 from __future__ import annotations
 
+import contextlib
 import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -49,6 +52,9 @@ class TuningPlan:
     seeds: int
     horizon: float
     budgets: tuple[float, ...] = TORQUE_BUDGETS
+    #: each law is tuned once per sampler seed: seed 0's gains are the report's tuned laws, the
+    #: others replicate the tuning to test whether a comparison's verdict survives another run
+    sampler_seeds: tuple[int, ...] = (0,)
 
 
 def label(law: str, budget: float) -> str:
@@ -66,40 +72,50 @@ def training_overrides(plan: TuningPlan, transient: float) -> list[str]:
 def tune_every_law(
     configs: Path, out: Path, plan: TuningPlan, transient: float, user: Sequence[str],
     workers: int | None, progress: bool,
-) -> dict[str, dict[str, Any]]:  # fmt: skip
-    """Tune every law of :data:`TUNED_LAWS` at every budget into ``out/<law>-<budget>/``
-    (resumed when there); label → study.json content."""
+) -> dict[int, dict[str, dict[str, Any]]]:  # fmt: skip
+    """Tune every law of :data:`TUNED_LAWS` at every budget with every sampler seed of the plan,
+    into ``out/<law>-<budget>/`` (sampler seed 0) and ``out/sampler-seed-<s>/<law>-<budget>/``
+    (resumed when there), on one pool of workers; sampler seed → label → study.json content."""
     import os
     import shutil
     import sys
 
+    from robtrack.batch import worker_pool
     from robtrack.tuning import OtherStudyError, TuneSettings, tune
 
-    studies = {}
-    for law in TUNED_LAWS:
-        for budget in plan.budgets:
-            settings = TuneSettings(
-                law=law,
-                trials=plan.trials,
-                seeds=plan.seeds,
-                torque_budget=budget,
-                variation_budget=VARIATION_BUDGET,
-                sampler_seed=0,
-                workers=workers or os.cpu_count() or 1,
-            )
-            if progress:
-                print(f"robtrack report: tuning {label(law, budget)} ({plan.trials} trials × "
-                      f"{plan.seeds} seeds)", file=sys.stderr, flush=True)  # fmt: skip
-            folder = out / f"{law}-{budget:g}"
-            arguments = (configs / "case1.yaml", settings, folder,
-                         [*training_overrides(plan, transient), *user])  # fmt: skip
-            try:
-                studies[label(law, budget)] = tune(*arguments, progress=False)
-            except OtherStudyError:
-                # a study of other code or settings in the report's own folder: as the report's
-                # sweeps re-run their runs after a change of code, its tuning starts over
-                shutil.rmtree(folder)
-                studies[label(law, budget)] = tune(*arguments, progress=False)
+    count = workers or os.cpu_count() or 1
+    studies: dict[int, dict[str, dict[str, Any]]] = {}
+    with worker_pool("local", None, count) if count > 1 else contextlib.nullcontext() as pool:
+        for seed in plan.sampler_seeds:
+            found = studies.setdefault(seed, {})
+            for law in TUNED_LAWS:
+                for budget in plan.budgets:
+                    settings = TuneSettings(
+                        law=law,
+                        trials=plan.trials,
+                        seeds=plan.seeds,
+                        torque_budget=budget,
+                        variation_budget=VARIATION_BUDGET,
+                        sampler_seed=seed,
+                        workers=count,
+                    )
+                    if progress:
+                        print(f"robtrack report: tuning {label(law, budget)} ({plan.trials} "
+                              f"trials × {plan.seeds} seeds, sampler seed {seed})",
+                              file=sys.stderr, flush=True)  # fmt: skip
+                    folder = out / f"{law}-{budget:g}"
+                    if seed != 0:
+                        folder = out / f"sampler-seed-{seed}" / folder.name
+                    arguments = (configs / "case1.yaml", settings, folder,
+                                 [*training_overrides(plan, transient), *user])  # fmt: skip
+                    try:
+                        found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
+                    except OtherStudyError:
+                        # a study of other code or settings in the report's own folder: as the
+                        # report's sweeps re-run their runs after a change of code, its tuning
+                        # starts over
+                        shutil.rmtree(folder)
+                        found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
     return studies
 
 

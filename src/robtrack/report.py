@@ -104,7 +104,8 @@ class Horizons:
     tune_trials: int  # the tuned comparison's budget per law and torque budget: trials …
     tune_seeds: int  # … × training seeds per trial …
     tune_horizon: float  # [s] … of this length (robtrack.comparison) …
-    tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m]
+    tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m] …
+    tune_sampler_seeds: tuple[int, ...]  # … once per sampler seed (the first: the tuned laws)
     tuned_seeds: int  # held-out seeds per tuned law, short horizon, case 1 and case 2
     tuned_long_seeds: int  # held-out seeds per tuned law, long horizon and realistic sensing
     tuned_full: bool  # the tuned laws also on case 2 and under realistic sensing
@@ -116,14 +117,14 @@ class Horizons:
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
                 baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
                 divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizon=10.0,
-                tune_budgets=(150.0, 300.0),
+                tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2),
                 tuned_seeds=20, tuned_long_seeds=5, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
                 checked=(300.0, 1000.0, 3000.0))  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
                  baseline_seeds=2, sensing_seeds=1, divergence=6.0,
-                 divergence_seeds=1, tune_trials=3, tune_seeds=1, tune_horizon=1.0,
-                 tune_budgets=(300.0,),
+                 divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizon=1.0,
+                 tune_budgets=(300.0,), tune_sampler_seeds=(0, 1),
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
                  chain_seeds=1, chain_robots=("puma560",),
                  checked=(2.0, 4.0, 6.0))  # fmt: skip
@@ -331,6 +332,10 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
     }
 
 
+#: the held-out case-1 study of the tuning with sampler seed s > 0 (seed 0's is tuned_case1)
+REPLICATE_STUDY = "tuned_case1_sampler_seed{}"
+
+
 def tuned_studies(h: Horizons, variants: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """The tuned laws' held-out studies (seeds 0 … N−1; the tuning trained on 10¹² + k)."""
     from robtrack.comparison import SENSING
@@ -397,10 +402,14 @@ def run_studies(
     # every law tuned by one procedure and budget, then run on held-out seeds
     from robtrack.comparison import TuningPlan, tune_every_law, tuned_variants
 
-    plan = TuningPlan(h.tune_trials, h.tune_seeds, h.tune_horizon, h.tune_budgets)
-    tuning = tune_every_law(CONFIGS, out / "tuning", plan, TRANSIENT_S, list(overrides),
-                            workers, progress)  # fmt: skip
+    plan = TuningPlan(h.tune_trials, h.tune_seeds, h.tune_horizon, h.tune_budgets,
+                      h.tune_sampler_seeds)  # fmt: skip
+    tunings = tune_every_law(CONFIGS, out / "tuning", plan, TRANSIENT_S, list(overrides),
+                             workers, progress)  # fmt: skip
+    first, *others = h.tune_sampler_seeds
+    tuning = tunings[first]
     m["tuning"] = tuning
+    m["tuning_replicates"] = {str(seed): tunings[seed] for seed in others}
     variants = tuned_variants(tuning)
     m["tuned_variants"] = variants
     from robtrack.tuning import check_held_out
@@ -409,6 +418,11 @@ def run_studies(
     if variants:
         for name, content in tuned_studies(h, variants).items():
             run(name, content)
+    # the tuning again with the other sampler seeds, on the same held-out seeds of case 1
+    for seed in others:
+        replicated = tuned_variants(tunings[seed])
+        if replicated:
+            run(REPLICATE_STUDY.format(seed), tuned_studies(h, replicated)["tuned_case1"])
     return m
 
 
@@ -523,47 +537,81 @@ def questions(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     return [_sensing_verdict(m), *_baseline_verdicts(m), *_tuned_verdicts(m)]
 
 
+def tuning_runs(m: dict[str, Any]) -> dict[int, list[dict[str, Any]]]:
+    """Sampler seed → the held-out case-1 runs of the laws it tuned (seed 0's: tuned_case1)."""
+    first = m["horizons"]["tune_sampler_seeds"][0]
+    found = {first: m["studies"].get("tuned_case1", [])}
+    for seed in m.get("tuning_replicates", {}):
+        found[int(seed)] = m["studies"].get(REPLICATE_STUDY.format(seed), [])
+    return found
+
+
+def _tuned_status(comparisons: list[Any], law: str) -> tuple[str, list[str], list[str]]:
+    """Whether ``law`` tracks at least as well as every other tuned law in ``comparisons``
+    (status, the laws it is larger than, those it is smaller than; "law@budget (joint …)")."""
+    mine = [c for c in comparisons if c.label.split(" vs ")[0].split("@")[0] == law]
+
+    def others(verdict: str) -> list[str]:
+        # "theorem1@150 vs adrc, joint 1" → "adrc@150 (joint 1)"
+        found: dict[str, list[str]] = {}
+        for c in mine:
+            if c.verdict == verdict:
+                pair, joint = c.label.split(", joint ")
+                left, other = pair.split(" vs ")
+                found.setdefault(f"{other}@{left.split('@')[1]}", []).append(joint)
+        return [f"{name} (joint {', '.join(joints)})" for name, joints in found.items()]
+
+    larger, smaller = others("larger"), others("smaller")
+    if not mine:
+        return "undecided", larger, smaller
+    level = all(c.verdict in ("smaller", "equal") for c in mine)
+    return ("not shown" if larger else ("shown" if level else "undecided")), larger, smaller
+
+
 def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     """Per paper law: at equal tuning effort, is its final-window error no larger than any
-    other law's at the same torque budget (held-out seeds, case 1, short horizon)?"""
+    other law's at the same torque budget (held-out seeds, case 1, short horizon), with the
+    tuning's first sampler seed and again with each other one? A verdict that changes with the
+    sampler seed is undecided: it depends on the tuning run."""
     from robtrack.comparison import PAPER_LAWS as PAPER
     from robtrack.comparison import label, paired_comparisons
 
+    by_seed = {seed: paired_comparisons(runs) for seed, runs in tuning_runs(m).items()}
+    first = m["horizons"]["tune_sampler_seeds"][0]
     runs = m["studies"].get("tuned_case1", [])
-    comparisons = paired_comparisons(runs)
+    comparisons = by_seed[first]
     seeds = len({r["seed"] for r in runs})
     t_final = m["t_final"].get("tuned_case1", [float("nan")])[0]
     rows = []
     for law in PAPER:
         claim = (f"{law} at equal tuning effort tracks at least as well as every other law "
                  "(final-window RMS e, every joint)")  # fmt: skip
-        mine = [c for c in comparisons if c.label.split(" vs ")[0].split("@")[0] == law]
         missing = [label(law, b) for b in m["horizons"]["tune_budgets"]
                    if label(law, b) not in m.get("tuned_variants", {})]  # fmt: skip
-        if not mine:
+        status, larger, smaller = _tuned_status(comparisons, law)
+        if not any(c.label.startswith(f"{law}@") for c in comparisons):
             rows.append((claim, "undecided", f"no tuned comparison ran (no feasible gains: "
                          f"{', '.join(missing) or 'none'})"))  # fmt: skip
             continue
-
-        def others(verdict: str, mine: list[Any] = mine) -> list[str]:
-            # "theorem1@150 vs adrc, joint 1" → "adrc@150 (joint 1)"
-            found: dict[str, list[str]] = {}
-            for c in mine:
-                if c.verdict == verdict:
-                    pair, joint = c.label.split(", joint ")
-                    left, other = pair.split(" vs ")
-                    found.setdefault(f"{other}@{left.split('@')[1]}", []).append(joint)
-            return [f"{name} (joint {', '.join(joints)})" for name, joints in found.items()]
-
-        larger, smaller = others("larger"), others("smaller")
         evidence = (f"case 1, {t_final:g} s, {seeds} held-out seeds, Holm over "
-                    f"{len(comparisons)} comparisons: larger than {', '.join(larger) or 'none'}; "
-                    f"smaller than {', '.join(smaller) or 'none'}; the rest undecided or equal; "
-                    "the long horizon and realistic sensing in section 10"
+                    f"{len(comparisons)} comparisons, sampler seed {first}: larger than "
+                    f"{', '.join(larger) or 'none'}; smaller than {', '.join(smaller) or 'none'}; "
+                    "the rest undecided or equal; the long horizon and realistic sensing in "
+                    "section 10"
                     + (f"; no feasible gains for {', '.join(missing)}" if missing else ""))  # fmt: skip
-        level = all(c.verdict in ("smaller", "equal") for c in mine)
-        rows.append((claim, "not shown" if larger else ("shown" if level else "undecided"),
-                     evidence))  # fmt: skip
+        statuses = {first: status}
+        for seed, replicated in by_seed.items():
+            if seed == first:
+                continue
+            again, larger_again, _ = _tuned_status(replicated, law)
+            statuses[seed] = again
+            evidence += f"; tuned again with sampler seed {seed}: {again}" + (
+                f" (larger than {', '.join(larger_again)})" if larger_again else ""
+            )
+        if len(set(statuses.values())) > 1:
+            status = "undecided"
+            evidence += "; so the verdict depends on the tuning run"
+        rows.append((claim, status, evidence))
     return rows
 
 
@@ -1446,6 +1494,7 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
                              f"{c.a_smaller_in} of {c.pairs} | {c.p_adjusted:.2g} | "
                              f"{c.verdict} |")  # fmt: skip
         lines.append("")
+    _replicates_table(m, lines)
     fronts = {label(law, b): front_points(out / "tuning" / f"{law}-{b:g}")
               for law in TUNED_LAWS for b in h["tune_budgets"]}  # fmt: skip
     figures = out / "figures"
@@ -1455,6 +1504,41 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         effort = plot_tuned_effort(effort_points(m["studies"]["tuned_case1"]),
                                    figures / "tuned_effort.png")  # fmt: skip
         lines += [f"![error against effort, held out]({effort.relative_to(out)})", ""]
+
+
+def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
+    """Each paired verdict of the tuned case-1 comparison with every sampler seed's tuning."""
+    from robtrack.comparison import paired_comparisons
+
+    by_seed = tuning_runs(m)
+    if len(by_seed) < 2 or not by_seed[next(iter(by_seed))]:
+        return
+    verdicts: dict[str, dict[int, dict[str, str]]] = {}  # pair → seed → joint → verdict
+    for seed, runs in by_seed.items():
+        for c in paired_comparisons(runs):
+            pair, joint = c.label.split(", joint ")
+            verdicts.setdefault(pair, {}).setdefault(seed, {})[joint] = c.verdict
+    seeds = list(by_seed)
+    t_final = m["t_final"].get("tuned_case1", [float("nan")])[0]
+    held_out = len({r["seed"] for r in by_seed[seeds[0]]})
+    same = total = 0
+    rows = []
+    for pair, found in verdicts.items():
+        joints = sorted({j for per_seed in found.values() for j in per_seed}, key=int)
+        cells = [" / ".join(found.get(seed, {}).get(j, "–") for j in joints) for seed in seeds]
+        agree = [len({found.get(seed, {}).get(j, "–") for seed in seeds}) == 1 for j in joints]
+        same, total = same + sum(agree), total + len(agree)
+        rows.append(f"| {pair} | {' | '.join(cells)} | {'yes' if all(agree) else 'no'} |")
+    lines += ["### Does a tuned verdict survive another tuning run?", "",
+              f"Every law tuned again by the same procedure and budget with sampler seeds "
+              f"{', '.join(str(seed) for seed in seeds[1:])} (`robtrack tune --sampler-seed`), "
+              f"then run on the same {held_out} held-out seeds of case 1 over {t_final:g} s and "
+              "compared as above (Holm within each seed's table). Per pair, the verdict on joint "
+              f"1 / joint 2 with each sampler seed: {same} of {total} verdicts are the same with "
+              "every seed.", "",
+              "| law @ budget vs law | " + " | ".join(f"sampler seed {seed}" for seed in seeds)
+              + " | the same with every seed |",
+              "|---|" + "---|" * len(seeds) + "---|", *rows, ""]  # fmt: skip
 
 
 def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:

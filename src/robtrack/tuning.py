@@ -222,12 +222,14 @@ def tune(
     stop_after: int | None = None,
     executor: str = "local",
     scheduler: str | None = None,
+    pool: Any = None,
 ) -> dict[str, Any]:
     """Tune ``settings.law`` on the scenario (with ``overrides``) into ``out``, resuming the
     study found there; returns study.json's content. ``stop_after``: tell at most that many
     trials in this call (tests; an interrupted study). The trials run on ``executor``'s workers
     (:func:`robtrack.batch.worker_pool`: "local" processes, or "dask" with ``scheduler``'s
-    cluster or a local one)."""
+    cluster or a local one), or on ``pool``, a worker pool the caller opened and keeps open
+    across studies (each pool's start costs its workers about a second)."""
     if executor not in ("local", "dask"):
         raise InputError(f"--executor: expected 'local' or 'dask', got {executor!r}")
     import warnings
@@ -297,7 +299,7 @@ def tune(
             remaining = min(remaining, stop_after)
         start = time.perf_counter()
         _run_trials(study, remaining, settings, base, applied, seeds, n, where,
-                    progress, done, start, executor, scheduler)  # fmt: skip
+                    progress, done, start, executor, scheduler, pool)  # fmt: skip
         summary = _write_outputs(study, settings, out, seeds, scenario_path, overrides,
                                  key, spec, provenance.code_hash(), write_json, write_text,
                                  dump_yaml)  # fmt: skip
@@ -327,7 +329,7 @@ def _sampler(settings: TuneSettings, seed: int) -> Any:
 def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, Any],
                 applied: list[tuple[str, Any]], seeds: list[int], n: int, where: str,
                 progress: bool, done_before: int, start: float, executor: str,
-                scheduler: str | None) -> None:  # fmt: skip
+                scheduler: str | None, pool: Any = None) -> None:  # fmt: skip
     """Ask, run and tell ``count`` trials, ``settings.workers`` at a time."""
     from robtrack import provenance
     from robtrack.batch import RunTask, _refuse_other_code, execute_batch
@@ -387,7 +389,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             yield [ask(done_before + asked + k) for k in range(size)]
             asked += size
 
-    if executor != "dask" and settings.workers <= 1:
+    if pool is None and executor != "dask" and settings.workers <= 1:
         for trials in rounds():
             results = [execute_batch(tasks_of(trial)) for trial in trials]
             for trial, result in zip(trials, results, strict=True):
@@ -395,18 +397,26 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 told += 1
                 report()
         return
-    from robtrack.batch import worker_pool
 
-    with worker_pool(executor, scheduler, settings.workers) as pool:
+    def run_rounds(workers: Any) -> None:
+        nonlocal told
         for trials in rounds():
-            futures = [pool.submit(tasks_of(trial)) for trial in trials]
+            futures = [workers.submit(tasks_of(trial)) for trial in trials]
             pending = set(futures)
             while pending:
-                pending -= pool.first_done(pending)
+                pending -= workers.first_done(pending)
             for trial, future in zip(trials, futures, strict=True):
                 finish(trial, future.result())
                 told += 1
                 report()
+
+    if pool is not None:
+        run_rounds(pool)
+        return
+    from robtrack.batch import worker_pool
+
+    with worker_pool(executor, scheduler, settings.workers) as opened:
+        run_rounds(opened)
 
 
 def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[int],
