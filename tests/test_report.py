@@ -289,7 +289,11 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
                 assert study["budget"] == json.loads(next(iter(budgets)))
         replicate = m["studies"][f"tuned_case1_sampler_seed{seed}"]
         assert {r["seed"] for r in replicate} == held_out
+        long_ = m["studies"][f"tuned_long_sampler_seed{seed}"]
+        assert {r["seed"] for r in long_} == {r["seed"] for r in m["studies"]["tuned_long"]}
+        assert {r["variant"] for r in long_} == {r["variant"] for r in replicate}
     assert "### Does a tuned verdict survive another tuning run?" in text
+    assert f"The same over {m['t_final']['tuned_long'][0]:g} s" in text
     # the paper's claims apart from robtrack's own questions
     claims = {c for c, _, _ in verdicts(m)}
     asked = {c for c, _, _ in questions(m)}

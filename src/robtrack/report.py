@@ -332,8 +332,13 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
     }
 
 
-#: the held-out case-1 study of the tuning with sampler seed s > 0 (seed 0's is tuned_case1)
-REPLICATE_STUDY = "tuned_case1_sampler_seed{}"
+#: the held-out studies run again with the gains of every other sampler seed's tuning
+REPLICATED = ("tuned_case1", "tuned_long")
+
+
+def replicate_name(study: str, seed: int | str) -> str:
+    """A held-out study run with the gains of sampler seed ``seed``'s tuning (seed > 0)."""
+    return f"{study}_sampler_seed{seed}"
 
 
 def tuned_studies(h: Horizons, variants: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -418,11 +423,14 @@ def run_studies(
     if variants:
         for name, content in tuned_studies(h, variants).items():
             run(name, content)
-    # the tuning again with the other sampler seeds, on the same held-out seeds of case 1
+    # the tuning again with the other sampler seeds, on the same held-out seeds of case 1, over
+    # the short and the long horizon
     for seed in others:
         replicated = tuned_variants(tunings[seed])
         if replicated:
-            run(REPLICATE_STUDY.format(seed), tuned_studies(h, replicated)["tuned_case1"])
+            found = tuned_studies(h, replicated)
+            for study in REPLICATED:
+                run(replicate_name(study, seed), found[study])
     return m
 
 
@@ -537,12 +545,13 @@ def questions(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     return [_sensing_verdict(m), *_baseline_verdicts(m), *_tuned_verdicts(m)]
 
 
-def tuning_runs(m: dict[str, Any]) -> dict[int, list[dict[str, Any]]]:
-    """Sampler seed → the held-out case-1 runs of the laws it tuned (seed 0's: tuned_case1)."""
+def tuning_runs(m: dict[str, Any], study: str = "tuned_case1") -> dict[int, list[dict[str, Any]]]:
+    """Sampler seed → the runs of held-out ``study`` (one of :data:`REPLICATED`) with the gains
+    that seed's tuning found (the first seed's: ``study`` itself)."""
     first = m["horizons"]["tune_sampler_seeds"][0]
-    found = {first: m["studies"].get("tuned_case1", [])}
+    found = {first: m["studies"].get(study, [])}
     for seed in m.get("tuning_replicates", {}):
-        found[int(seed)] = m["studies"].get(REPLICATE_STUDY.format(seed), [])
+        found[int(seed)] = m["studies"].get(replicate_name(study, seed), [])
     return found
 
 
@@ -1495,6 +1504,7 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
                              f"{c.verdict} |")  # fmt: skip
         lines.append("")
     _replicates_table(m, lines)
+    _replicates_long_table(m, lines)
     fronts = {label(law, b): front_points(out / "tuning" / f"{law}-{b:g}")
               for law in TUNED_LAWS for b in h["tune_budgets"]}  # fmt: skip
     figures = out / "figures"
@@ -1539,6 +1549,45 @@ def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
               "| law @ budget vs law | " + " | ".join(f"sampler seed {seed}" for seed in seeds)
               + " | the same with every seed |",
               "|---|" + "---|" * len(seeds) + "---|", *rows, ""]  # fmt: skip
+
+
+def _replicates_long_table(m: dict[str, Any], lines: list[str]) -> None:
+    """Each tuned variant over the long horizon with every sampler seed's gains: its diverged
+    runs (median time) and the drift verdicts of the others."""
+    from collections import Counter
+
+    by_seed = tuning_runs(m, "tuned_long")
+    if len(by_seed) < 2 or not by_seed[next(iter(by_seed))]:
+        return
+    seeds = list(by_seed)
+    cells: dict[str, dict[int, str]] = {}
+    for seed, runs in by_seed.items():
+        by_variant: dict[str, list[dict[str, Any]]] = {}
+        for run in runs:
+            by_variant.setdefault(run["variant"], []).append(run["summary"])
+        for variant, summaries in by_variant.items():
+            diverged = [s for s in summaries if s["diverged"]]
+            drift = Counter(str(s.get("drift_verdict") or "–") for s in summaries
+                            if not s["diverged"])  # fmt: skip
+            text = f"{len(diverged)} of {len(summaries)} diverged"
+            if diverged:
+                median = statistics.median(s["divergence_time"] for s in diverged)
+                text += f" ({median:.4g})"
+            if drift:
+                text += "; " + ", ".join(f"{v} {n}" for v, n in sorted(drift.items()))
+            cells.setdefault(variant, {})[seed] = text
+    t_final = m["t_final"].get("tuned_long", [float("nan")])[0]
+    held_out = len({r["seed"] for r in by_seed[seeds[0]]})
+    lines += [f"The same over {t_final:g} s ({held_out} held-out seeds of case 1): per tuned law, "
+              "the runs that diverged of those run (median time to divergence [s]) and the drift "
+              "verdicts of the others, with each sampler seed's gains.", "",
+              "| law @ budget | " + " | ".join(f"sampler seed {seed}" for seed in seeds) + " |",
+              "|---|" + "---|" * len(seeds)]  # fmt: skip
+    for variant, per_seed in cells.items():
+        lines.append(f"| {variant} | "
+                     + " | ".join(per_seed.get(seed, "no feasible gains") for seed in seeds)
+                     + " |")  # fmt: skip
+    lines.append("")
 
 
 def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
