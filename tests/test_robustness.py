@@ -102,6 +102,14 @@ def test_no_number_field_accepts_nan_infinity_or_a_non_number(scratch, path, bad
     assert field_name(path) in message, (path, message)
 
 
+def test_a_per_parameter_list_of_the_wrong_length_is_refused_for_any_law(scratch):
+    """Found by the fuzz above: ``dcal_gamma: [1.0]`` passed while another law ran (the length
+    check looked at the running law's keys only), an invalid value accepted in silence."""
+    tree = full_tree()
+    set_leaf(tree, ("controller", "dcal_gamma"), [1.0])
+    assert "controller.dcal_gamma" in refused(scratch, tree)
+
+
 @settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )

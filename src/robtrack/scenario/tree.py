@@ -95,12 +95,16 @@ class Scenario(Strict):
         return self
 
     def _check_per_parameter(self, n: int) -> None:
-        """A law's per-parameter list has one value per column of [Y, f(q̇)]: m + 3n."""
+        """A per-parameter list has one value per column of [Y, f(q̇)]: m + 3n, whichever law
+        declares it (a key of a law that does not run is checked too: the same file may run
+        with another ``controller.type``)."""
         from robtrack.controllers import CONTROLLERS
 
-        for key, setting in CONTROLLERS[self.controller.type].settings.items():
+        keys = {key for spec in CONTROLLERS.values()
+                for key, setting in spec.settings.items() if setting.per_parameter}  # fmt: skip
+        for key in sorted(keys):
             value = getattr(self.controller, key)
-            if setting.per_parameter and isinstance(value, list):
+            if isinstance(value, list):
                 m = self.robot.n_theta
                 if len(value) != m + 3 * n:
                     raise ValueError(f"controller.{key}: needs m + 3n = {m} + {3 * n} values "
