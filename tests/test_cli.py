@@ -199,6 +199,9 @@ def test_bad_input_exits_2_with_one_line_and_touches_nothing(
     out = tmp_path / "existing"
     out.mkdir()
     (out / "summary.json").write_text("keep me")
+    from robtrack.ownership import write_marker
+
+    write_marker(out, "run")  # a run robtrack wrote: it could replace it, but must not
     proc = robtrack("run", path, "--out", out, *extra)
     assert proc.returncode == 2, (proc.stdout, proc.stderr)
     lines = proc.stderr.strip().splitlines()
@@ -208,7 +211,7 @@ def test_bad_input_exits_2_with_one_line_and_touches_nothing(
     if not extra:
         assert str(path) in lines[0]
     assert (out / "summary.json").read_text() == "keep me"
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".robtrack", "summary.json"]
 
 
 def test_missing_file_exits_2(tmp_path):
@@ -282,7 +285,8 @@ def test_only_the_figures_that_apply_are_drawn(tmp_path):
     proc = robtrack("run", CONFIGS / "chen1994.yaml", "--out", tmp_path / "chen", *sets)
     assert proc.returncode == 0, proc.stderr
     # hinf with true velocity: no estimate, no observer, no P
-    assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == ["tracking.svg"]
+    assert sorted(p.name for p in (tmp_path / "chen" / "figures").iterdir()) == [
+        ".robtrack", "tracking.svg"]  # fmt: skip
     assert (tmp_path / "chen" / "figures" / "tracking.svg").read_text().lstrip().startswith("<?xml")
     time = np.linspace(0, 300, 300_001)
     values = np.sin(time) + (time == 150.0) * 5.0

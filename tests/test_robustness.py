@@ -280,8 +280,8 @@ def folder_state(folder: Path) -> str | None:
 
     if not folder.exists():
         return None
-    assert sorted(p.name for p in folder.iterdir()) == ["scenario.yaml", "summary.json",
-                                                         "trace.h5"]  # fmt: skip
+    assert sorted(p.name for p in folder.iterdir()) == [".robtrack", "scenario.yaml",
+                                                         "summary.json", "trace.h5"]  # fmt: skip
     text = (folder / "scenario.yaml").read_text()
     summary = json.loads((folder / "summary.json").read_text())
     with h5py.File(folder / "trace.h5") as f:
@@ -513,6 +513,14 @@ def test_a_sweep_tidies_what_killed_workers_left_in_its_runs_folder_once(tmp_pat
     for name in names:
         (runs / name).mkdir(parents=True)
     (runs / ".a__seed1.old-1234abcd" / "summary.json").write_text("{}")
+    from robtrack.ownership import write_marker
+
+    write_marker(runs / ".a__seed1.old-1234abcd", "run")  # the old run robtrack wrote
+    # a user's folder that only looks like a leftover: not robtrack's, so never removed
+    (runs / ".d.tmp-mine").mkdir()
+    (runs / ".d.tmp-mine" / "notes.txt").write_text("keep")
     tidy_leftovers(runs)
-    assert sorted(p.name for p in runs.iterdir()) == ["a__seed1", "b=1.5__seed2", "kept"]
+    assert sorted(p.name for p in runs.iterdir()) == [".d.tmp-mine", "a__seed1", "b=1.5__seed2",
+                                                      "kept"]  # fmt: skip
+    assert (runs / ".d.tmp-mine" / "notes.txt").read_text() == "keep"
     assert (runs / "a__seed1" / "summary.json").is_file()

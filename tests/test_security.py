@@ -252,7 +252,7 @@ def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypa
     with pytest.raises(InputError, match=r"robot\.description_limits\.bytes"):
         load_chain(path)
     with pytest.raises(InputError, match="more than 256"):
-        load_chain(path, DescriptionLimits(bytes=10**8))
+        load_chain(path, DescriptionLimits(bytes=chain_module.CEILING_BYTES))
     deep = tmp_path / "deep.urdf"
     deep.write_text("<robot>" + "<a>" * 100_000 + "</a>" * 100_000 + "</robot>")
     with pytest.raises(InputError, match="nested deeper than 32"):
@@ -265,6 +265,38 @@ def test_a_huge_urdf_is_refused_at_the_limit_before_pinocchio(tmp_path, monkeypa
     entity.write_text('<!DOCTYPE r [<!ENTITY e SYSTEM "file:///etc/passwd">]><robot>&e;</robot>')
     with pytest.raises(InputError, match="DOCTYPE"):
         load_chain(entity)
+
+
+@pytest.mark.parametrize("limits", ["above the ceilings", "at the ceilings"])
+def test_a_scenario_cannot_raise_the_limits_past_a_crash(tmp_path, limits):
+    """The 10,000-link URDF kills pinocchio's parser (SIGSEGV) when it gets that far: with the
+    limits raised in the scenario, robtrack still refuses it (exit 2, one line), in a process of
+    its own so that a signal would show."""
+    from tests.test_cli import robtrack_process
+
+    from robtrack.chain import CEILING_BYTES, CEILING_DEPTH, CEILING_LINKS
+
+    (tmp_path / "long.urdf").write_text(urdf(10_000))
+    raised = {"bytes": CEILING_BYTES, "links": CEILING_LINKS, "depth": CEILING_DEPTH}
+    if limits == "above the ceilings":
+        raised = {"bytes": 10**9, "links": 10**6, "depth": 10**4}
+    tree = {"robot": {"model": "serial_chain", "description": "long.urdf",
+                      "description_limits": raised, "loads": [{"alpha": [0.0] * 6}]},
+            "initial": {"q": [0.0, 0.0]},
+            "trajectory": {"joints": [{"constant": 0.0}, {"constant": 0.0}]}}  # fmt: skip
+    scenario = tmp_path / "s.yaml"
+    import yaml
+
+    scenario.write_text(yaml.safe_dump(tree))
+    proc = robtrack_process("validate", scenario)
+    assert proc.returncode == 2, (proc.returncode, proc.stderr)
+    (line,) = proc.stderr.strip().splitlines()
+    needle = "less than or equal" if limits == "above the ceilings" else "more than 2048"
+    assert needle in line and str(scenario) in line, line
+    with pytest.raises(ValueError, match="ceiling"):
+        from robtrack.chain import DescriptionLimits
+
+        DescriptionLimits(links=CEILING_LINKS + 1)
 
 
 def test_the_limits_can_be_raised_from_the_scenario(tmp_path):

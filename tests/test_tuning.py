@@ -256,3 +256,114 @@ def test_a_resumed_study_asks_what_the_uninterrupted_one_asked(tmp_path):
     # past TPE's 10 random start-up trials, so the resumed trials depend on what was told
     through = trials(tmp_path / "through")
     assert len(through) == 12 and trials(out) == through
+
+
+def _tiny_study(out):
+    settings = TuneSettings(law="adrc", trials=2, seeds=1)
+    return settings, tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+
+
+@pytest.mark.parametrize("damage", ["garbage", "truncated", "folder", "fifo"])
+def test_a_damaged_study_db_exits_2_naming_the_file(tmp_path, damage):
+    import os
+
+    from tests.test_cli import robtrack
+
+    out = tmp_path / "study"
+    _tiny_study(out)
+    db = out / "study.db"
+    if damage == "garbage":
+        db.write_bytes(os.urandom(8192))
+    elif damage == "truncated":
+        db.write_bytes(db.read_bytes()[:6000])
+    elif damage == "folder":
+        db.unlink()
+        db.mkdir()
+    else:
+        db.unlink()
+        os.mkfifo(db)
+    sets = [arg for text in QUICK for arg in ("--set", text)]
+    proc = robtrack("tune", CONFIGS / "case1.yaml", "--law", "adrc", "--trials", "2",
+                    "--seeds", "1", "--out", out, *sets)  # fmt: skip
+    assert proc.returncode == 2, proc.stderr
+    (line,) = proc.stderr.strip().splitlines()
+    assert str(db) in line and "SELECT" not in line and "sqlite:" not in line, line
+
+
+def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
+    """Overrides injected into the storage (a file path, a raised budget) never reach
+    tuned.yaml: the keys are rebuilt from the trials' parameters, within the law's ranges, and
+    a storage its study.json does not vouch for is refused (exit 2)."""
+    import sqlite3
+
+    from robtrack.study_storage import UntrustedStudyError
+
+    out = tmp_path / "study"
+    settings, first = _tiny_study(out)
+    db = out / "study.db"
+    tuned = (out / "tuned.yaml").read_text()
+    with sqlite3.connect(db) as connection:
+        connection.execute(
+            "UPDATE trial_user_attributes SET value_json = ? WHERE key = 'overrides'",
+            (json.dumps({"robot.description": "/etc/passwd", "simulation.t_final": 1e9}),),
+        )
+    connection.close()
+    # resuming: the storage no longer matches the digest study.json vouches for
+    with pytest.raises(UntrustedStudyError, match="vouches"):
+        tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    assert (out / "tuned.yaml").read_text() == tuned
+    # even written from such a storage directly, the outputs hold the law's keys only
+    import optuna
+
+    from robtrack.tuning import _write_outputs
+
+    study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
+    from robtrack.io import write_json, write_text
+    from robtrack.yaml_files import dump_yaml
+
+    _write_outputs(study, settings, out, [0], "case1.yaml", [], first["settings"],
+                   CONTROLLERS["adrc"], "x", 2, write_json, write_text, dump_yaml)  # fmt: skip
+    text = (out / "tuned.yaml").read_text()
+    assert "passwd" not in text and "t_final" not in text
+    assert set(json.loads((out / "study.json").read_text())["best"]["overrides"]) == {
+        f"controller.{key}" for key in CONTROLLERS["adrc"].tunables}  # fmt: skip
+    # a parameter outside the law's range is refused, naming the file
+    with sqlite3.connect(db) as connection:
+        connection.execute("UPDATE trial_params SET param_value = 1e9")
+    connection.close()
+    study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
+    with pytest.raises(UntrustedStudyError, match="declared range"):
+        _write_outputs(study, settings, out, [0], "case1.yaml", [], first["settings"],
+                       CONTROLLERS["adrc"], "x", 2, write_json, write_text, dump_yaml)  # fmt: skip
+
+
+@pytest.mark.parametrize("case", ["settings deleted", "no study.json", "foreign study"])
+def test_a_study_db_without_what_vouches_for_it_is_refused(tmp_path, case):
+    import sqlite3
+
+    import optuna
+
+    from robtrack.study_storage import UntrustedStudyError
+
+    out = tmp_path / "study"
+    settings, _ = _tiny_study(out)
+    db = out / "study.db"
+    if case == "settings deleted":
+        with sqlite3.connect(db) as connection:
+            connection.execute("DELETE FROM study_user_attributes WHERE key = 'settings'")
+        connection.close()
+    elif case == "no study.json":
+        (out / "study.json").unlink()
+    else:
+        optuna.create_study(storage=f"sqlite:///{db}", study_name="someone-else")
+    with pytest.raises(UntrustedStudyError):
+        tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+
+
+def test_a_folder_named_study_json_exits_2(tmp_path):
+    out = tmp_path / "study"
+    settings, _ = _tiny_study(out)
+    (out / "study.json").unlink()
+    (out / "study.json").mkdir()
+    with pytest.raises(InputError, match=r"study\.json"):
+        tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)

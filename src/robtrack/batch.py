@@ -373,13 +373,14 @@ def run_sweep(
     :data:`robtrack.shards.SHARD_THRESHOLD` runs). summary.csv, the statistics, the table and
     the figures are the same from either.
 
-    The sweep holds the writer lock of ``out_dir`` (:func:`robtrack.io.writer_lock`) throughout:
-    a second sweep into the same folder fails at once (exit 2), in either layout.
+    ``out_dir`` must be robtrack's (absent, empty or a sweep's folder:
+    :func:`robtrack.io.owned_folder`), and the sweep holds its writer lock throughout: a second
+    sweep into the same folder fails at once (exit 2), in either layout.
     """
-    from robtrack.io import writer_lock
+    from robtrack.io import owned_folder
 
-    with writer_lock(out_dir):
-        return _run_sweep_locked(sweep, runs, Path(out_dir), workers, resume, keep_traces,
+    with owned_folder(out_dir, "sweep") as out:
+        return _run_sweep_locked(sweep, runs, out, workers, resume, keep_traces,
                                  executor, scheduler, stop_after, progress, figures, command,
                                  layout)  # fmt: skip
 

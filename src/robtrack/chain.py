@@ -55,10 +55,20 @@ JOINT_KINDS = {"revolute": 0, "prismatic": 1}
 MAX_JOINTS = 12
 
 
+#: the ceilings no scenario can raise a description limit past, compiled into robtrack: what
+#: keeps it alive whatever the file. pinocchio's URDF parser recurses along the chain and dies of
+#: a stack overflow (SIGSEGV) on a serial URDF of 10,000 links; 3,000 parse, so 2,048 elements
+#: leave a margin (tests/test_security.py runs both); robtrack builds at most MAX_JOINTS joints.
+CEILING_BYTES = 64_000_000
+CEILING_LINKS = 2_048
+CEILING_DEPTH = 256
+
+
 @dataclass(frozen=True)
 class DescriptionLimits:
     """What robtrack reads of a robot description before refusing it (exit 2). Each can be
-    raised deliberately (``robot.description_limits`` in a scenario)."""
+    raised deliberately (``robot.description_limits`` in a scenario), but only up to its
+    ceiling (:data:`CEILING_BYTES`, :data:`CEILING_LINKS`, :data:`CEILING_DEPTH`)."""
 
     #: the file's size [bytes]
     bytes: int = 4_000_000
@@ -66,6 +76,14 @@ class DescriptionLimits:
     links: int = 256
     #: the XML elements' nesting depth
     depth: int = 32
+
+    def __post_init__(self) -> None:
+        ceilings = {"bytes": CEILING_BYTES, "links": CEILING_LINKS, "depth": CEILING_DEPTH}
+        for name, ceiling in ceilings.items():
+            value = getattr(self, name)
+            if not 0 < value <= ceiling:
+                raise ValueError(f"description_limits.{name}: {value} is outside 1 … {ceiling}, "
+                                 "the ceiling robtrack is built with")  # fmt: skip
 
 
 #: the sane ranges of a description's numbers: a robot arm is not 1 km long or 10⁷ kg heavy

@@ -145,13 +145,16 @@ def run(
         # the scenario is validated before the simulator (numba) is imported: an invalid input
         # costs a fraction of a second
         sc = _in_file(scenario, lambda: load_scenario(scenario, given))
-        from robtrack.experiment import run_scenario
+        from robtrack.experiment import default_out_dir, run_scenario
+        from robtrack.ownership import claim_output
 
+        # robtrack replaces only a folder it wrote: refused before the simulator is imported
+        target = claim_output(out if out is not None else default_out_dir(sc), "run")
         outcome = _in_file(
             scenario,
             lambda: run_scenario(
                 sc,
-                out,
+                target,
                 plots=False if no_plots else None,
                 announce=True,
                 overrides=given,
@@ -285,7 +288,9 @@ def compare(
         from robtrack.batch import resolve_layout, run_sweep
 
         resolve_layout(layout, len(runs))  # a bad --layout fails before anything runs
-        target = out or Path("results") / slug(sweep.name)
+        from robtrack.ownership import claim_output
+
+        target = claim_output(out or Path("results") / slug(sweep.name), "sweep")
         if not quiet:
             typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
         outcome = run_sweep(
@@ -379,7 +384,10 @@ def tune(
                                 workers=workers or os.cpu_count() or 1,
                                 round_size=round_size)  # fmt: skip
         settings.check()  # before anything heavy
-        target = out or Path("results") / "tune" / f"{slug(scenario.stem)}-{slug(law)}"
+        from robtrack.ownership import claim_output
+
+        target = claim_output(out or Path("results") / "tune" /
+                              f"{slug(scenario.stem)}-{slug(law)}", "tune")  # fmt: skip
         study = _in_file(scenario, lambda: tune(scenario, settings, target, given,
                                                 progress=not quiet, executor=executor,
                                                 scheduler=scheduler))  # fmt: skip
@@ -416,6 +424,9 @@ def report(
     """
 
     def body() -> int:
+        from robtrack.ownership import claim_output
+
+        claim_output(out, "report")  # before the report's heavy imports
         from robtrack.report import build_report
 
         # progress on stderr: a bar on a terminal, plain lines in a log (-q: none)
@@ -486,19 +497,26 @@ def plot(
 
     def body() -> int:
         from robtrack.errors import InputError
+        from robtrack.ownership import claim_output
+
+        if not trace.is_file():
+            raise InputError(f"{trace}: file not found")
+        # robtrack writes its figures only into a folder of figures it wrote (or a new one)
+        folder = claim_output(out or trace.parent / "figures", "figures")
         from robtrack.io import read_trace
         from robtrack.plots import FORMATS, plot_run
 
         if fmt not in FORMATS:
             raise InputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
-        if not trace.is_file():
-            raise InputError(f"{trace}: file not found")
         try:
             data = read_trace(trace)
         except (OSError, KeyError) as exc:
             raise InputError(f"{trace}: not a robtrack trace ({exc})") from None
+        from robtrack.ownership import mark_figures
+
         name = trace.parent.name
-        for path in plot_run(data, out or trace.parent / "figures", name, fmt):
+        mark_figures(folder)
+        for path in plot_run(data, folder, name, fmt):
             typer.echo(f"wrote {path}")
         return EXIT_OK
 

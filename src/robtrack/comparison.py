@@ -113,7 +113,11 @@ def tune_every_law(
                     except OtherStudyError:
                         # a study of other code or settings in the report's own folder: as the
                         # report's sweeps re-run their runs after a change of code, its tuning
-                        # starts over
+                        # starts over (only a folder robtrack's tune wrote is removed)
+                        from robtrack.ownership import marker_kind
+
+                        if marker_kind(folder) != "tune":
+                            raise
                         shutil.rmtree(folder)
                         found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
     return studies

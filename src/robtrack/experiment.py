@@ -131,9 +131,11 @@ def run_scenario(
 
 def _figures(result: SimulationResult, folder: Path, name: str, fmt: str) -> list[Path]:
     """The run's figures; a figure that fails is reported, never the run's failure."""
+    from robtrack.ownership import mark_figures
     from robtrack.plots import plot_run
 
     try:
+        mark_figures(folder / "figures")  # robtrack plot may draw into it again
         return plot_run(result.trace, folder / "figures", name, fmt)
     except Exception as exc:  # the simulation's status, not the plotting's, is the run's
         print(f"robtrack: warning: figures not drawn ({type(exc).__name__}: {exc})",

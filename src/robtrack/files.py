@@ -25,10 +25,14 @@ def read_regular_file(path: str | Path, max_bytes: int, limit_key: str | None = 
         raise InputError(f"{path}: file not found") from None
     except OSError as exc:
         raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    # checked on the descriptor before it becomes a file object (io refuses a folder's with an
+    # IsADirectoryError that names the descriptor, not the file)
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        what = " (a folder)" if stat.S_ISDIR(info.st_mode) else ""
+        raise InputError(f"{path}: not a regular file{what}")
     with os.fdopen(fd, "rb") as f:
-        info = os.fstat(f.fileno())
-        if not stat.S_ISREG(info.st_mode):
-            raise InputError(f"{path}: not a regular file")
         if info.st_size > max_bytes:
             raise InputError(
                 f"{path}: {info.st_size} bytes, over the limit of {max_bytes}{raise_with}"

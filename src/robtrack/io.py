@@ -77,8 +77,9 @@ def writer_lock(target: str | Path) -> Iterator[None]:
     import time
 
     from robtrack.errors import InputError
+    from robtrack.ownership import absolute
 
-    target = Path(target)
+    target = absolute(target)
     parent = target.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -109,6 +110,29 @@ def writer_lock(target: str | Path) -> Iterator[None]:
         os.close(fd)
 
 
+@contextmanager
+def owned_folder(target: str | Path, kind: str, option: str = "--out") -> Iterator[Path]:
+    """Hold ``target`` as an output folder of ``kind`` that robtrack fills file by file (a
+    sweep, a tuning study, a report): checked to be robtrack's
+    (:func:`robtrack.ownership.claim_output`) before anything is written, locked
+    (:func:`writer_lock`), checked again under the lock, created and marked. Yields it absolute.
+    """
+    from robtrack.errors import InputError
+    from robtrack.ownership import claim_output, marker_kind, write_marker
+
+    path = claim_output(target, kind, option)
+    with writer_lock(path):
+        claim_output(path, kind, option)
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            if marker_kind(path) is None:
+                write_marker(path, kind)
+        except OSError as exc:
+            raise InputError(f"{option} {path}: cannot write the output folder "
+                             f"({exc.strerror})") from None  # fmt: skip
+        yield path
+
+
 def _recorded_pid(fd: int) -> int | None:
     try:
         text = os.pread(fd, 32, 0).decode("ascii").strip()
@@ -126,8 +150,12 @@ def tidy_leftovers(parent: str | Path, name: str | None = None) -> None:
     """Undo what killed writers of :func:`replaced_folder` left in ``parent`` (of the target
     ``name`` only, or of every target): a swap cut short puts its old run back, stale staging
     folders and older runs are removed. One listing of ``parent``, so a sweep tidies its
-    ``runs/`` once when it starts rather than once per run."""
+    ``runs/`` once when it starts rather than once per run. Only folders robtrack wrote (its
+    marker, :mod:`robtrack.ownership`) or empty ones are moved or removed: a user's folder that
+    happens to match the pattern, a file or a link is left as it is."""
     import shutil
+
+    from robtrack.ownership import marker_kind, may_delete
 
     parent = Path(parent)
     found: dict[str, tuple[list[Path], list[Path]]] = {}
@@ -136,40 +164,51 @@ def tidy_leftovers(parent: str | Path, name: str | None = None) -> None:
             match = _LEFTOVER.fullmatch(entry.name)
             if match is None or (name is not None and match["name"] != name):
                 continue
+            if not may_delete(parent / entry.name):
+                continue
             olds, stagings = found.setdefault(match["name"], ([], []))
             (olds if match["kind"] == "old" else stagings).append(parent / entry.name)
     for target, (olds, stagings) in found.items():
         olds.sort(key=lambda path: path.stat().st_mtime)
-        if olds and not (parent / target).exists():
+        if olds and marker_kind(olds[-1]) is not None and not os.path.lexists(parent / target):
             os.rename(olds.pop(), parent / target)  # a swap was cut short: the old run comes back
         for stale in [*olds, *stagings]:
             shutil.rmtree(stale, ignore_errors=True)
 
 
 @contextmanager
-def replaced_folder(target: str | Path, lock: bool = True, tidy: bool = True) -> Iterator[Path]:
+def replaced_folder(
+    target: str | Path, lock: bool = True, tidy: bool = True, kind: str = "run"
+) -> Iterator[Path]:
     """Yield an empty staging folder; when the block succeeds it replaces ``target`` whole.
 
-    The staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
+    ``target`` must be robtrack's to replace (:func:`robtrack.ownership.claim_output`: absent,
+    empty, or marked as a folder of ``kind``), checked before anything is written and again
+    just before the swap; the staging folder carries the marker from its first moment. The
+    staging folder ``.<name>.tmp-*`` and, during the swap, the old run ``.<name>.old-*`` are
     siblings of ``target``: a reader sees the old run or the new one, never a mix. If the process
     dies between the two renames of the swap, the next writer puts the old run back before
     anything else; leftovers of killed writers are removed (:func:`tidy_leftovers`; ``tidy=False``
-    when the caller tidied the parent already, as a sweep does its ``runs/``). With ``lock`` the
-    writer holds :func:`writer_lock`, so a second writer into the same folder fails at once with
-    an InputError.
+    when the caller tidied the parent already, as a sweep does its ``runs/``). An empty folder
+    at ``target`` is filled in place (it stays the same folder), ``summary.json`` last. With
+    ``lock`` the writer holds :func:`writer_lock`, so a second writer into the same folder fails
+    at once with an InputError.
     """
     import shutil
     import uuid
 
     from robtrack.errors import InputError
+    from robtrack.ownership import claim_output, is_empty_folder, write_marker
 
-    target = Path(target)
+    target = claim_output(target, kind, option="")
     parent = target.parent
     with writer_lock(target) if lock else _no_lock(parent):
         if tidy:
             tidy_leftovers(parent, target.name)
+        claim_output(target, kind, option="")  # again, now that no other writer can change it
         try:
             staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
+            write_marker(staging, kind)
         except OSError as exc:
             raise InputError(f"{target}: cannot write the output folder ({exc.strerror})") from None
         os.chmod(staging, 0o777 & ~current_umask())
@@ -178,13 +217,31 @@ def replaced_folder(target: str | Path, lock: bool = True, tidy: bool = True) ->
         except BaseException:
             shutil.rmtree(staging, ignore_errors=True)
             raise
-        if target.exists():
+        claim_output(target, kind, option="")
+        if is_empty_folder(target):
+            _fill_in_place(staging, target)
+        elif os.path.lexists(target):
             old = parent / f".{target.name}.old-{uuid.uuid4().hex[:8]}"
             os.rename(target, old)
             os.rename(staging, target)
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.rename(staging, target)
+
+
+#: written last when a staging folder's entries are moved one by one: its presence says done
+_LAST = "summary.json"
+
+
+def _fill_in_place(staging: Path, target: Path) -> None:
+    """Move the staging folder's entries into the empty folder ``target``: the marker first
+    (so a crash midway leaves a folder robtrack may replace), ``summary.json`` last."""
+    from robtrack.ownership import MARKER
+
+    names = sorted(os.listdir(staging), key=lambda n: (n != MARKER, n == _LAST, n))
+    for name in names:
+        os.rename(staging / name, target / name)
+    os.rmdir(staging)
 
 
 @contextmanager

@@ -1631,9 +1631,16 @@ def build_report(
     ``overrides`` are applied to every run (``--set`` syntax), e.g. to see how a verdict moves;
     the report's header lists them with the horizons the runs really had.
     """
+    from robtrack.io import owned_folder
+
+    with owned_folder(out, "report") as folder:
+        return _build_report(folder, quick, overrides, workers, progress)
+
+
+def _build_report(out: Path, quick: bool, overrides: Sequence[str], workers: int | None,
+                  progress: bool) -> Path:  # fmt: skip
     from robtrack.io import write_text
 
-    out = Path(out)
     (out / "studies").mkdir(parents=True, exist_ok=True)
     h = QUICK if quick else FULL
     if quick and workers is None:

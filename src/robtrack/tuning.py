@@ -148,6 +148,35 @@ def suggested_values(
     return values
 
 
+def checked_overrides(trial: Any, law: str, n: int, db: Path) -> dict[str, Any]:
+    """The scenario keys (``controller.<key>``) of ``trial``, rebuilt from its Optuna
+    parameters: exactly the law's declared tunables for ``n`` joints, each a finite number
+    within its range and drawn from the distribution robtrack asks with."""
+    from optuna.distributions import FloatDistribution
+
+    from robtrack.study_storage import UntrustedStudyError
+
+    used: set[str] = set()
+
+    def value(name: str, low: float, high: float, log: bool) -> float:
+        found = trial.params.get(name)
+        distribution = trial.distributions.get(name)
+        if (not isinstance(found, int | float) or isinstance(found, bool)
+                or not math.isfinite(found) or not low <= found <= high
+                or distribution != FloatDistribution(low, high, log=log)):  # fmt: skip
+            raise UntrustedStudyError(f"{db}: trial {trial.number}'s parameter {name} is "
+                                      f"not within {law}'s declared range "
+                                      f"[{low:g}, {high:g}]")  # fmt: skip
+        used.add(name)
+        return float(found)
+
+    overrides = suggested_values(value, law, n)
+    if set(trial.params) != used:
+        raise UntrustedStudyError(f"{db}: trial {trial.number} holds parameters that are not "
+                                  f"{law}'s tunables")  # fmt: skip
+    return overrides
+
+
 def trial_metrics(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """A trial's outcome from its training runs' results (as the sweep's workers return them):
     ``error`` [rad] (median over seeds of max_j RMS e_j over the final window), ``peak_torque``
@@ -203,6 +232,10 @@ def _constraints(metrics: dict[str, Any], settings: TuneSettings) -> list[float]
             over(metrics["torque_variation"], settings.variation_budget)]  # fmt: skip
 
 
+#: the trial metrics trials.csv shows (what :func:`trial_metrics` measures)
+_METRIC_COLUMNS = ("diverged", "failed", "error", "peak_torque", "torque_variation")
+
+
 def _feasible(trial: Any) -> bool:
     return all(c <= 0.0 for c in trial.user_attrs.get("constraints", [1.0]))
 
@@ -235,7 +268,7 @@ def tune(
     import warnings
 
     from robtrack import provenance
-    from robtrack.io import write_json, write_text, writer_lock
+    from robtrack.io import write_json, write_text
     from robtrack.scenario import parse_override, scenario_from_dict
     from robtrack.sweep import scenario_hash
     from robtrack.yaml_files import dump_yaml, read_yaml
@@ -268,19 +301,20 @@ def tune(
         # the study's storage is an SQLite URL: these would be read as its query or fragment
         raise InputError(f"--out: a study folder's path cannot hold '?', '#' or '%' "
                          f"({out.name!r})")  # fmt: skip
-    out.mkdir(parents=True, exist_ok=True)
 
     import optuna
+
+    from robtrack.io import owned_folder
+    from robtrack.study_storage import check_binding, open_study
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
 
     directions = ["minimize"] * (2 if settings.objective in FRONT_EFFORT else 1)
-    with writer_lock(out):
-        study = optuna.create_study(storage=f"sqlite:///{out / 'study.db'}",
-                                    study_name="robtrack", directions=directions,
-                                    sampler=_sampler(settings, settings.sampler_seed),
-                                    load_if_exists=True)  # fmt: skip
+    with owned_folder(out, "tune") as out:
+        db = out / "study.db"
+        study = open_study(db, directions, _sampler(settings, settings.sampler_seed))
+        check_binding(db, out / "study.json", study, key, slack=settings.round_size)
         stored = study.user_attrs.get("settings")
         if stored is None:
             study.set_user_attr("settings", key)
@@ -298,11 +332,16 @@ def tune(
         if stop_after is not None:
             remaining = min(remaining, stop_after)
         start = time.perf_counter()
+
+        def record() -> dict[str, Any]:
+            # after every round: study.json vouches for the storage's trials (a resume checks)
+            return _write_outputs(study, settings, out, seeds, scenario_path, overrides, key,
+                                  spec, provenance.code_hash(), n, write_json, write_text,
+                                  dump_yaml)  # fmt: skip
+
         _run_trials(study, remaining, settings, base, applied, seeds, n, where,
-                    progress, done, start, executor, scheduler, pool)  # fmt: skip
-        summary = _write_outputs(study, settings, out, seeds, scenario_path, overrides,
-                                 key, spec, provenance.code_hash(), write_json, write_text,
-                                 dump_yaml)  # fmt: skip
+                    progress, done, start, executor, scheduler, pool, record)  # fmt: skip
+        summary = record()
     return summary
 
 
@@ -329,8 +368,10 @@ def _sampler(settings: TuneSettings, seed: int) -> Any:
 def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, Any],
                 applied: list[tuple[str, Any]], seeds: list[int], n: int, where: str,
                 progress: bool, done_before: int, start: float, executor: str,
-                scheduler: str | None, pool: Any = None) -> None:  # fmt: skip
-    """Ask, run and tell ``count`` trials, ``settings.workers`` at a time."""
+                scheduler: str | None, pool: Any = None,
+                after_round: Callable[[], Any] | None = None) -> None:  # fmt: skip
+    """Ask, run and tell ``count`` trials, ``settings.workers`` at a time; ``after_round`` is
+    called once each round's trials are all told."""
     from robtrack import provenance
     from robtrack.batch import RunTask, _refuse_other_code, execute_batch
 
@@ -396,6 +437,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 finish(trial, result)
                 told += 1
                 report()
+            if after_round is not None:
+                after_round()
         return
 
     def run_rounds(workers: Any) -> None:
@@ -409,6 +452,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 finish(trial, future.result())
                 told += 1
                 report()
+            if after_round is not None:
+                after_round()
 
     if pool is not None:
         run_rounds(pool)
@@ -421,20 +466,26 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
 
 def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[int],
                    scenario_path: str | Path, overrides: Sequence[str], key: dict[str, Any],
-                   spec: Any, code_hash: str, write_json: Any, write_text: Any,
+                   spec: Any, code_hash: str, n: int, write_json: Any, write_text: Any,
                    dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
     import optuna
 
     from robtrack import __version__
     from robtrack.rows import write_csv
+    from robtrack.study_storage import binding
 
     complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    db = out / "study.db"
+    # every trial's keys rebuilt from its parameters, checked against the law's tunables: what
+    # the outputs say comes from the declared ranges, never from what the storage holds besides
+    keys = {t.number: checked_overrides(t, settings.law, n, db) for t in complete}
     rows = []
     for trial in complete:
         metrics = trial.user_attrs.get("metrics", {})
+        metrics = metrics if isinstance(metrics, dict) else {}
         rows.append({"trial": trial.number, "feasible": _feasible(trial),
-                     **{k: v for k, v in metrics.items() if k != "first_error"},
-                     **{f"param_{k}": v for k, v in trial.params.items()}})  # fmt: skip
+                     **{k: v for k, v in metrics.items() if k in _METRIC_COLUMNS},
+                     **{f"param_{k}": v for k, v in sorted(trial.params.items())}})  # fmt: skip
     write_csv(out / "trials.csv", rows)
     feasible = [t for t in complete if _feasible(t)]
     best = min(feasible, key=lambda t: t.values[0], default=None)
@@ -444,10 +495,10 @@ def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[in
         front = sorted((t for t in study.best_trials if _feasible(t)), key=lambda t: t.values[0])
         write_csv(out / "front.csv", [{"trial": t.number, "error": t.values[0],
                                        effort: t.values[1],
-                                       **t.user_attrs["overrides"]} for t in front])  # fmt: skip
+                                       **keys[t.number]} for t in front])  # fmt: skip
         # tuned.yaml: the front's smallest error (its members all meet the budgets)
     if best is not None:
-        tuned = {"controller.type": settings.law, **best.user_attrs["overrides"]}
+        tuned = {"controller.type": settings.law, **keys[best.number]}
         if spec.needs_P:
             tuned["controller.P"] = "solve"
         header = (f"# robtrack tune: {settings.law}, trial {best.number} of {len(complete)}, "
@@ -479,9 +530,10 @@ def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[in
         else {
             "trial": best.number,
             "values": list(best.values),
-            "overrides": best.user_attrs["overrides"],
+            "overrides": keys[best.number],
             "metrics": best.user_attrs["metrics"],
         },
+        "storage": binding(key, complete),
         "front_size": len(front),
         "provenance": {"robtrack_version": __version__, "code_hash": code_hash},
     }

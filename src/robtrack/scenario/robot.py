@@ -13,6 +13,7 @@ from pydantic import (
     model_validator,
 )
 
+from robtrack.chain import CEILING_BYTES, CEILING_DEPTH, CEILING_LINKS
 from robtrack.errors import InputError
 from robtrack.scenario.fields import NonNegative, Strict, Vector, _check_physical
 
@@ -66,9 +67,11 @@ class Payload(Strict):
 class DescriptionLimits(Strict):
     """Limits on a robot description file (:class:`robtrack.chain.DescriptionLimits`)."""
 
-    bytes: int = Field(4_000_000, gt=0, le=1_000_000_000, description="file size [bytes]")
-    links: int = Field(256, gt=0, le=1_000_000, description="URDF <link> and <joint> elements")
-    depth: int = Field(32, gt=0, le=10_000, description="XML nesting depth")
+    # a scenario may lower a limit, and raise it only up to robtrack's compiled-in ceiling
+    bytes: int = Field(4_000_000, gt=0, le=CEILING_BYTES, description="file size [bytes]")
+    links: int = Field(256, gt=0, le=CEILING_LINKS,
+                       description="URDF <link> and <joint> elements")  # fmt: skip
+    depth: int = Field(32, gt=0, le=CEILING_DEPTH, description="XML nesting depth")
 
     def as_chain_limits(self) -> Any:
         from robtrack.chain import DescriptionLimits as ChainLimits

@@ -1,0 +1,177 @@
+"""A tuning study's storage (``study.db``) checked before it is trusted, and bound to its
+``study.json``.
+
+``robtrack tune`` keeps its study in Optuna's SQLite storage so that it resumes after a kill.
+That file is an input like any other: it may be damaged (truncated, garbage, a folder, a FIFO),
+foreign (another program's Optuna study) or edited. So:
+
+- :func:`check_storage_file` opens nothing that is not a regular file starting with SQLite's
+  header and passing SQLite's own ``quick_check`` (read-only, before Optuna sees it);
+- :func:`storage_digest` is a SHA-256 over the settings and every completed trial (number,
+  parameters with their distributions, values, user attributes), which ``study.json`` records
+  after every round (``storage``); a resume trusts ``study.db`` only when ``study.json`` vouches
+  for its trials (:func:`check_binding`);
+- :func:`robtrack.tuning.checked_overrides` rebuilds a trial's scenario keys from its Optuna
+  parameters, each checked to be one of the law's declared tunables, within its range: what
+  reaches ``tuned.yaml`` is never a key or value the storage made up.
+
+Every refusal is an :class:`robtrack.errors.InputError` (exit 2) naming the file, never quoting
+it. What is out of scope (docs/security.md): a user who rewrites both files consistently can
+forge a study; robtrack has no secret to sign them with.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import stat
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from robtrack.errors import InputError
+
+#: the first 16 bytes of every SQLite 3 database file
+SQLITE_HEADER = b"SQLite format 3\x00"
+#: the study's name inside its storage
+STUDY_NAME = "robtrack"
+
+
+class UntrustedStudyError(InputError):
+    """study.db holds what its study.json does not vouch for (or is not robtrack's study)."""
+
+
+def check_storage_file(db: Path) -> None:
+    """Refuse a ``study.db`` that is not a sound SQLite database (an absent or empty file is a
+    new study). Opens it read-only and without blocking."""
+    try:
+        info = os.lstat(db)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise InputError(f"{db}: cannot read the study's storage ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise InputError(f"{db}: the study's storage is not a regular file; nothing was changed")
+    if info.st_size == 0:
+        return
+    try:
+        fd = os.open(db, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0))
+        with os.fdopen(fd, "rb") as f:
+            header = f.read(len(SQLITE_HEADER))
+    except OSError as exc:
+        raise InputError(f"{db}: cannot read the study's storage ({exc.strerror})") from None
+    if header != SQLITE_HEADER:
+        raise InputError(f"{db}: not an SQLite database (a tuning study's storage); "
+                         "nothing was changed")  # fmt: skip
+    import sqlite3
+
+    try:
+        with sqlite3.connect(f"{db.as_uri()}?mode=ro", uri=True, timeout=5.0) as connection:
+            result = connection.execute("PRAGMA quick_check").fetchall()
+        connection.close()
+    except sqlite3.Error:
+        raise InputError(f"{db}: a damaged SQLite database; nothing was changed") from None
+    if result != [("ok",)]:
+        raise InputError(f"{db}: a damaged SQLite database (SQLite's quick_check fails); "
+                         "nothing was changed")  # fmt: skip
+
+
+def open_study(db: Path, directions: list[str], sampler: Any) -> Any:
+    """The Optuna study ``robtrack`` in ``db`` (created when absent), refusing a storage that
+    Optuna cannot open or that holds any other study."""
+    import optuna
+
+    check_storage_file(db)
+    url = f"sqlite:///{db}"
+    try:
+        names = optuna.study.get_all_study_names(storage=url)
+        if any(name != STUDY_NAME for name in names):
+            raise UntrustedStudyError(f"{db}: holds a study robtrack did not create; "
+                                      "nothing was changed (tune into another folder)")  # fmt: skip
+        return optuna.create_study(storage=url, study_name=STUDY_NAME, directions=directions,
+                                   sampler=sampler, load_if_exists=True)  # fmt: skip
+    except InputError:
+        raise
+    except Exception as exc:  # sqlalchemy's and Optuna's errors quote SQL and URLs: not shown
+        raise InputError(f"{db}: not a tuning study robtrack can open "
+                         f"({type(exc).__name__}); nothing was changed") from None  # fmt: skip
+
+
+def _trial_record(trial: Any) -> dict[str, Any]:
+    from optuna.distributions import distribution_to_json
+
+    return {
+        "number": trial.number,
+        "params": {k: trial.params[k] for k in sorted(trial.params)},
+        "distributions": {
+            k: distribution_to_json(trial.distributions[k]) for k in sorted(trial.distributions)
+        },
+        "values": list(trial.values or []),
+        "user_attrs": trial.user_attrs,
+    }
+
+
+def storage_digest(settings: dict[str, Any], trials: Sequence[Any]) -> str:
+    """SHA-256 over the study's settings and ``trials`` (completed, in number order)."""
+    text = json.dumps({"settings": settings, "trials": [_trial_record(t) for t in trials]},
+                      sort_keys=True, allow_nan=True, default=str)  # fmt: skip
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def binding(settings: dict[str, Any], complete: Sequence[Any]) -> dict[str, Any]:
+    """study.json's ``storage`` entry for a study whose completed trials are ``complete``."""
+    ordered = sorted(complete, key=lambda t: t.number)
+    return {"trials": len(ordered), "sha256": storage_digest(settings, ordered)}
+
+
+def check_binding(db: Path, record: Path, study: Any, settings: dict[str, Any],
+                  slack: int) -> None:  # fmt: skip
+    """Refuse to resume ``study`` (stored in ``db``) unless ``record`` (study.json) vouches for
+    it: the settings recorded in the storage, and the storage's completed trials, the first
+    ``storage.trials`` of which must have the recorded digest. At most ``slack`` completed
+    trials may follow them (a kill between a round's tells and its study.json)."""
+    import optuna
+
+    complete = sorted(study.get_trials(deepcopy=False,
+                                       states=(optuna.trial.TrialState.COMPLETE,)),
+                      key=lambda t: t.number)  # fmt: skip
+    stored = study.user_attrs.get("settings")
+    if stored is None:
+        if study.get_trials(deepcopy=False):
+            raise UntrustedStudyError(f"{db}: its trials have no settings record (not a study "
+                                      "robtrack wrote, or an edited one); nothing was changed "
+                                      "(tune into another folder)")  # fmt: skip
+        return
+    if stored != settings:
+        return  # the caller tells of other settings (OtherStudyError)
+    if not complete:
+        return
+    vouched = _read_record(record, db)
+    entry = vouched.get("storage") if isinstance(vouched, dict) else None
+    if (not isinstance(entry, dict) or not isinstance(entry.get("trials"), int)
+            or not isinstance(entry.get("sha256"), str)):  # fmt: skip
+        raise UntrustedStudyError(f"{record}: does not vouch for the trials of {db.name} (no "
+                                  "storage digest); nothing was changed (tune into another "
+                                  "folder)")  # fmt: skip
+    count = entry["trials"]
+    if (vouched.get("settings") != settings or not 0 <= count <= len(complete)
+            or len(complete) - count > slack
+            or storage_digest(settings, complete[:count]) != entry["sha256"]):  # fmt: skip
+        raise UntrustedStudyError(f"{db}: its trials are not the ones {record.name} vouches "
+                                  "for (edited or foreign); nothing was changed (tune into "
+                                  "another folder)")  # fmt: skip
+
+
+def _read_record(record: Path, db: Path) -> Any:
+    from robtrack.files import read_regular_file
+
+    if not os.path.lexists(record):
+        raise UntrustedStudyError(f"{db}: has trials but no {record.name} beside it to vouch "
+                                  "for them; nothing was changed (tune into another "
+                                  "folder)")  # fmt: skip
+    text = read_regular_file(record, 64_000_000)
+    try:
+        return json.loads(text)
+    except ValueError:
+        raise InputError(f"{record}: not JSON; nothing was changed") from None

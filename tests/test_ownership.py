@@ -1,0 +1,160 @@
+"""robtrack replaces or deletes only what it wrote: every existing path at ``--out`` that is not
+a robtrack output of the same kind is refused (exit 2, one line naming it) and left
+byte-identical."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from tests.conftest import CONFIGS
+from tests.test_cli import robtrack
+
+RUN = ("run", str(CONFIGS / "case1.yaml"), "--no-plots", "--set", "simulation.t_final=0.2")
+
+
+def snapshot(root: Path) -> dict[str, tuple]:
+    """Every entry under ``root`` (links not followed): its kind, bytes or link target, mode,
+    inode and modification time: what "byte-identical, nothing touched" compares."""
+    found: dict[str, tuple] = {}
+    for folder, dirs, files in os.walk(root, followlinks=False):
+        for name in [".", *dirs, *files]:
+            path = Path(folder) / name if name != "." else Path(folder)
+            info = os.lstat(path)
+            if os.path.islink(path):
+                content: object = os.readlink(path)
+            elif path.is_file():
+                content = path.read_bytes()
+            else:
+                content = None
+            found[str(path.relative_to(root.parent))] = (content, info.st_mode, info.st_ino,
+                                                          info.st_mtime_ns)  # fmt: skip
+    return found
+
+
+def refused(proc, path: Path) -> None:
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert str(path) in lines[0] and "nothing was changed" in lines[0], lines[0]
+
+
+def user_folder(tmp_path: Path) -> Path:
+    folder = tmp_path / "mine"
+    (folder / "sub").mkdir(parents=True)
+    (folder / "notes.txt").write_text("keep")
+    (folder / "sub" / "data.csv").write_text("1,2\n")
+    return folder
+
+
+def test_run_into_a_folder_robtrack_did_not_write_is_refused_and_leaves_it_untouched(tmp_path):
+    folder = user_folder(tmp_path)
+    before = snapshot(tmp_path)
+    refused(robtrack(*RUN, "--out", folder), folder)
+    assert snapshot(tmp_path) == before  # not even a lock file beside it
+
+
+def test_a_folder_holding_only_robtrack_like_files_but_no_marker_is_refused(tmp_path):
+    folder = tmp_path / "old"
+    folder.mkdir()
+    (folder / "summary.json").write_text("{}")
+    before = snapshot(tmp_path)
+    refused(robtrack(*RUN, "--out", folder), folder)
+    assert snapshot(tmp_path) == before
+
+
+def test_run_onto_a_file_is_refused_and_the_file_kept(tmp_path):
+    path = tmp_path / "results.txt"
+    path.write_text("keep")
+    before = snapshot(tmp_path)
+    refused(robtrack(*RUN, "--out", path), path)
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("points_to", ["user folder", "robtrack run", "nothing"])
+def test_a_symlink_at_out_is_refused_never_renamed(tmp_path, points_to):
+    link = tmp_path / "link"
+    if points_to == "user folder":
+        target = user_folder(tmp_path)
+    elif points_to == "robtrack run":
+        target = tmp_path / "run"
+        assert robtrack(*RUN, "--out", target).returncode == 0
+    else:
+        target = tmp_path / "gone"
+    link.symlink_to(target)
+    before = snapshot(tmp_path)
+    refused(robtrack(*RUN, "--out", link), link)
+    assert snapshot(tmp_path) == before
+
+
+def test_out_dot_in_a_users_folder_is_refused(tmp_path):
+    folder = user_folder(tmp_path)
+    before = snapshot(tmp_path)
+    proc = robtrack(*RUN, "--out", ".", cwd=folder)
+    refused(proc, folder)
+    assert snapshot(tmp_path) == before
+
+
+def test_out_home_is_refused(tmp_path, monkeypatch):
+    home = tmp_path / "home"
+    (home / ".config").mkdir(parents=True)
+    (home / ".bashrc").write_text("export A=1\n")
+    monkeypatch.setenv("HOME", str(home))
+    before = snapshot(tmp_path)
+    proc = robtrack(*RUN, "--out", os.path.expanduser("~"))
+    refused(proc, home)
+    assert snapshot(tmp_path) == before
+
+
+def test_an_empty_folder_is_filled_in_place_and_a_robtrack_run_replaced(tmp_path):
+    folder = tmp_path / "empty"
+    folder.mkdir()
+    inode = os.lstat(folder).st_ino
+    assert robtrack(*RUN, "--out", folder).returncode == 0
+    assert os.lstat(folder).st_ino == inode  # the same folder (a shell's cwd stays valid)
+    assert {".robtrack", "summary.json", "scenario.yaml", "trace.h5"} <= set(os.listdir(folder))
+    (folder / "stale.txt").write_text("from an earlier run of robtrack's")
+    assert robtrack(*RUN, "--out", folder).returncode == 0  # a robtrack run: replaced whole
+    assert not (folder / "stale.txt").exists()
+    assert [p for p in tmp_path.iterdir() if ".old-" in p.name or ".tmp-" in p.name] == []
+
+
+def test_an_output_of_another_kind_is_refused(tmp_path):
+    folder = tmp_path / "run"
+    assert robtrack(*RUN, "--out", folder).returncode == 0
+    before = snapshot(tmp_path)
+    sweep = CONFIGS / "sweeps" / "case1_seeds.yaml"
+    proc = robtrack("compare", sweep, "--out", folder, "--workers", "1")
+    assert proc.returncode == 2 and "holds a robtrack run output" in proc.stderr, proc.stderr
+    assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("command", ["compare", "tune", "report", "plot"])
+def test_every_command_refuses_a_users_folder(tmp_path, command):
+    folder = user_folder(tmp_path)
+    if command == "compare":
+        args = ("compare", CONFIGS / "sweeps" / "case1_seeds.yaml", "--workers", "1")
+    elif command == "tune":
+        args = ("tune", CONFIGS / "case1.yaml", "--law", "slotine_li", "--trials", "1")
+    elif command == "report":
+        args = ("report", "--quick")
+    else:
+        run = tmp_path / "run"
+        assert robtrack(*RUN, "--out", run).returncode == 0
+        args = ("plot", run / "trace.h5")
+    before = snapshot(tmp_path)
+    refused(robtrack(*args, "--out", folder), folder)
+    assert snapshot(tmp_path) == before
+
+
+def test_leftovers_that_are_not_robtrack_folders_are_never_removed(tmp_path):
+    from robtrack.io import tidy_leftovers
+
+    (tmp_path / ".x.old-1").mkdir()
+    (tmp_path / ".x.old-1" / "notes.txt").write_text("mine")
+    (tmp_path / ".x.tmp-2").write_text("a file")
+    (tmp_path / ".y.old-3").symlink_to(tmp_path / ".x.old-1")
+    before = snapshot(tmp_path)
+    tidy_leftovers(tmp_path)
+    assert snapshot(tmp_path) == before
