@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from robtrack import provenance
+from robtrack.errors import DiskFullError
 from robtrack.io import atomic_path, write_text
 from robtrack.rows import comparison_table, summary_row, summary_stats, write_csv
 from robtrack.shards import SHARD_THRESHOLD
@@ -74,7 +75,7 @@ def execute_run(task: RunTask) -> dict[str, Any]:
     With a ``run_dir`` the run writes its folder as ``robtrack run`` does (plus curve.npy);
     without, nothing is written and the summary's JSON text and the curve come back.
     """
-    from robtrack.errors import InputError
+    from robtrack.errors import DiskFullError, InputError, disk_full_path
     from robtrack.experiment import run_scenario, simulate_summarized
     from robtrack.io import json_text
 
@@ -107,8 +108,13 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         row["status"] = summary["status"]
     except InputError as exc:
         row["error"] = str(exc)
-    except Exception as exc:  # a failing run must not stop the sweep
-        row["error"] = f"{type(exc).__name__}: {exc}"
+    except Exception as exc:  # a failing run must not stop the sweep, but a full disk does
+        full = disk_full_path(exc)
+        if full is not None:
+            row["disk_full"] = full
+            row["error"] = str(DiskFullError(full))
+        else:
+            row["error"] = f"{type(exc).__name__}: {exc}"
     return row
 
 
@@ -411,6 +417,11 @@ def _run_sweep_locked(
 
     def on_done(batch_rows: list[dict[str, Any]]) -> None:
         for row in batch_rows:
+            if row.get("disk_full"):
+                # the sweep stops: its finished runs are on disk, a --resume goes on from them
+                # (the failed run wrote nothing under its final name)
+                raise DiskFullError(row["disk_full"])
+        for row in batch_rows:
             _refuse_other_code(row, expected_code)
         store.take(batch_rows, sweep.name)
         for row in batch_rows:
@@ -428,6 +439,10 @@ def _run_sweep_locked(
         _prefetch_finishers(figures)
     try:
         _run_batches(batches, executor, scheduler, workers, on_done)
+    except DiskFullError:
+        # the batch's finished runs are kept in the folder layout (each its own summary.json);
+        # no partial summary: there is no space to write it
+        raise
     except KeyboardInterrupt:
         # what finished is kept: the partial summary, then the interruption goes on
         for run_id, result in store.recover(runs, rows).items():

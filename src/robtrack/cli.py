@@ -68,7 +68,7 @@ def _guard(action: Callable[[], int | None]) -> None:
     """Run a command body, mapping robtrack's errors to one-line messages and exit statuses."""
     import warnings
 
-    from robtrack.errors import InputError, one_line
+    from robtrack.errors import InputError, disk_full_path, one_line
 
     try:
         # Library warnings (numpy's RuntimeWarnings, a solver's "may be inaccurate") are held
@@ -90,12 +90,39 @@ def _guard(action: Callable[[], int | None]) -> None:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         raise typer.Exit(EXIT_OK) from None
+    except OSError as exc:
+        _fail_os(exc)
     except Exception as exc:  # anything unexpected: one line, status 1
+        full = disk_full_path(exc)
+        if full is not None:
+            _fail(_disk_full_line(full), EXIT_ERROR)
         _fail(f"{exc.__class__.__name__}: {exc}", EXIT_ERROR)
     else:
         for message in dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught):
             typer.echo(f"robtrack: warning: {one_line(message)}", err=True)
         raise typer.Exit(status or EXIT_OK)
+
+
+def _disk_full_line(path: str) -> str:
+    return (f"{path}: no space left on device; robtrack stopped, and what it finished is "
+            "kept (nothing half-written): free some space, then run again (compare: "
+            "--resume)")  # fmt: skip
+
+
+def _fail_os(exc: OSError) -> None:
+    """An error of the file system in one line naming the path: a full disk (status 1), a
+    folder robtrack may not write (status 2, as an unwritable --out), anything else (1)."""
+    import errno
+
+    from robtrack.errors import disk_full_path
+
+    full = disk_full_path(exc)
+    if full is not None:
+        _fail(_disk_full_line(full), EXIT_ERROR)
+    if exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS) and exc.filename is not None:
+        _fail(f"{exc.filename}: cannot write ({exc.strerror})", EXIT_INVALID)
+    where = f"{exc.filename}: " if exc.filename is not None else ""
+    _fail(f"{where}{exc.__class__.__name__}: {exc.strerror or exc}", EXIT_ERROR)
 
 
 def _in_file(path: Path, action: Callable[[], Any]) -> Any:

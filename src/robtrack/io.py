@@ -42,6 +42,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield Path(tmp)
         os.chmod(tmp, 0o666 & ~current_umask())
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        if exc.filename is None:  # a write's error names no file: this is the one
+            raise type(exc)(exc.errno, exc.strerror, str(path)) from exc
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -285,20 +290,35 @@ def _json_safe(data: Any) -> Any:
     return data
 
 
+@contextmanager
+def hdf5_file(path: str | Path) -> Iterator[Any]:
+    """An HDF5 file (h5py) built in memory and written to ``path`` atomically when the block
+    succeeds. HDF5 itself never writes to the disk: on a full disk its error path can crash
+    the process (SIGSEGV, seen on a full tmpfs), while a write of bytes from Python raises a
+    plain OSError (ENOSPC) that robtrack reports in one line."""
+    import io
+
+    import h5py
+
+    buffer = io.BytesIO()
+    with h5py.File(buffer, "w") as f:
+        yield f
+    with atomic_path(path) as tmp, open(tmp, "wb") as out:
+        out.write(buffer.getbuffer())
+
+
 def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> None:
     """Write ``trace.h5`` (datasets at the root, each with a ``units`` attribute) atomically.
 
     ``compression``: ``none``, ``gzip`` (level 1, with shuffle; readable by any HDF5 reader) or
     ``lzf`` (h5py's fast filter); the time series only, the small datasets stay plain.
     """
-    import h5py
-
     options: dict[str, Any] = {}
     if compression == "gzip":
         options = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
     elif compression == "lzf":
         options = {"compression": "lzf", "shuffle": True}
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+    with hdf5_file(path) as f:
         for name, units in TRACE_UNITS.items():
             data = np.asarray(getattr(trace, name))
             big = data.size > 1024 and not name.startswith("switch")

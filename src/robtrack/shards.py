@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from robtrack.io import atomic_path
+from robtrack.io import hdf5_file
 
 #: above this many runs a sweep writes shards unless ``--layout folders`` is asked
 SHARD_THRESHOLD = 2000
@@ -153,7 +153,7 @@ class ShardStore:
         offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
         stacked = [c for c in curves if c is not None and len(c)]
         curve = np.concatenate(stacked) if stacked else np.zeros((0, 2))
-        with atomic_path(self.folder / name) as tmp, h5py.File(tmp, "w") as f:
+        with hdf5_file(self.folder / name) as f:
             f.attrs["format"] = FORMAT
             f.attrs["sweep"] = sweep_name
             for key in ("run_id", "scenario_hash", "status", "error"):

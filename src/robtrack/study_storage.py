@@ -94,6 +94,10 @@ def open_study(db: Path, directions: list[str], sampler: Any) -> Any:
     except InputError:
         raise
     except Exception as exc:  # sqlalchemy's and Optuna's errors quote SQL and URLs: not shown
+        from robtrack.errors import DiskFullError, disk_full_path
+
+        if disk_full_path(exc) is not None:
+            raise DiskFullError(str(db)) from None
         raise InputError(f"{db}: not a tuning study robtrack can open "
                          f"({type(exc).__name__}); nothing was changed") from None  # fmt: skip
 
