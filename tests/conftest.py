@@ -179,3 +179,29 @@ def free_motion_energies(model_id, theta, q, dq, energy, h, steps, model_data=No
         dq = dq + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
         energies.append(energy(q, dq))
     return np.array(energies), dq
+
+
+def in_a_process_of_its_own(test):
+    """Run ``test`` in a pytest process of its own, in a session of its own: what the test
+    starts (a Dask cluster's nanny and workers) can neither take the suite's worker down with
+    it nor be reached by a signal sent to the suite's process group. A newcomer's first suite
+    on a loaded machine once lost its xdist worker ("node down") in the Dask loopback test;
+    isolated, a failure is the test's own, reported with its output."""
+    import functools
+    import subprocess
+    import sys
+
+    @functools.wraps(test)
+    def wrapper(*args, **kwargs):
+        if os.environ.get("ROBTRACK_ISOLATED_TEST") == test.__name__:
+            return test(*args, **kwargs)
+        module = sys.modules[test.__module__].__file__
+        proc = subprocess.run(
+            [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "no:xdist",
+             f"{module}::{test.__name__}"],
+            env={**os.environ, "ROBTRACK_ISOLATED_TEST": test.__name__}, cwd=ROOT,
+            start_new_session=True, capture_output=True, text=True, timeout=900,
+        )  # fmt: skip
+        assert proc.returncode == 0, (proc.stdout + proc.stderr)[-4000:]
+
+    return wrapper

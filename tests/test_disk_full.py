@@ -46,6 +46,9 @@ def disk_full_after(monkeypatch):
                         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
         monkeypatch.setattr(io_module, "hdf5_file", failing)
+        import robtrack.shards
+
+        monkeypatch.setattr(robtrack.shards, "hdf5_file", failing)  # its own reference
 
     return arm
 

@@ -158,3 +158,30 @@ def test_leftovers_that_are_not_robtrack_folders_are_never_removed(tmp_path):
     before = snapshot(tmp_path)
     tidy_leftovers(tmp_path)
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("command", ["tune", "plot"])
+def test_a_dangling_symlink_or_a_read_only_folder_at_out_exits_2(tmp_path, command):
+    run = tmp_path / "run"
+    assert robtrack(*RUN, "--out", run).returncode == 0
+    if command == "tune":
+        args = ("tune", CONFIGS / "case1.yaml", "--law", "adrc", "--trials", "1", "--seeds", "1",
+                "--set", "simulation.t_final=0.2")  # fmt: skip
+    else:
+        args = ("plot", run / "trace.h5")
+    link = tmp_path / "dangling"
+    link.symlink_to(tmp_path / "nowhere")
+    proc = robtrack(*args, "--out", link)
+    refused(proc, link)
+    assert os.readlink(link) == str(tmp_path / "nowhere")
+    if os.geteuid() == 0:
+        return  # root writes into read-only folders: the rest cannot be shown as root
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        proc = robtrack(*args, "--out", locked / "inside")
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert str(locked) in proc.stderr
+    finally:
+        locked.chmod(0o755)

@@ -104,6 +104,8 @@ def test_a_plugin_disturbance_kind_and_the_registration_rules(tmp_path):
     for entry, needle in (
         ("sine = cosine_plugin:COSINE", "taken by robtrack's own registry"),
         ("odd = cosine_plugin:NOT_A_SPEC", "is not a DisturbanceKind"),
+        # a quote in a name would reach the generated dispatch source: refused, not shown
+        ('co"sine = cosine_plugin:COSINE', "must be a lower-case identifier"),
     ):
         env = install(tmp_path / f"site-{entry[:3]}", f"[robtrack.disturbances]\n{entry}\n",
                       "cosine_plugin")  # fmt: skip
@@ -111,6 +113,32 @@ def test_a_plugin_disturbance_kind_and_the_registration_rules(tmp_path):
         bad = subprocess.run([sys.executable, "-c", "import robtrack.signal_kinds"], env=env,
                              capture_output=True, text=True, timeout=120)  # fmt: skip
         assert bad.returncode != 0 and needle in bad.stderr, bad.stderr[-500:]
+
+
+def test_a_plugin_cannot_claim_a_shipped_laws_id(tmp_path):
+    """A plug-in law that gives its own kind (a shipped law's) is refused; robtrack's own laws
+    keep their numbers whatever is installed."""
+    from robtrack.controllers import CONTROLLERS
+
+    module = tmp_path / "mods" / "claiming_plugin.py"
+    module.parent.mkdir()
+    module.write_text("import dataclasses\nfrom robtrack_example_plugin import CONTROLLER\n"
+                      "CLAIMS = dataclasses.replace(CONTROLLER, kind=0)\n")  # fmt: skip
+    env = install(tmp_path / "site", "[robtrack.controllers]\nclaimer = claiming_plugin:CLAIMS\n",
+                  "claiming_plugin")  # fmt: skip
+    env["PYTHONPATH"] = os.pathsep.join([str(module.parent), env["PYTHONPATH"]])
+    bad = subprocess.run([sys.executable, "-c", "import robtrack.controllers"], env=env,
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert bad.returncode != 0 and "gives its own kind" in bad.stderr, bad.stderr[-500:]
+    env = install(tmp_path / "site2", "[robtrack.controllers]\n"
+                  "pi_velocity = robtrack_example_plugin:CONTROLLER\n")  # fmt: skip
+    code = ("from robtrack.controllers import CONTROLLERS\n"
+            "print({k: s.kind for k, s in CONTROLLERS.items() if k != 'pi_velocity'})")  # fmt: skip
+    ok = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                        timeout=120)  # fmt: skip
+    assert ok.returncode == 0, ok.stderr[-500:]
+    assert ok.stdout.strip() == str({k: s.kind for k, s in CONTROLLERS.items()
+                                     if k != "pi_velocity"})  # fmt: skip
 
 
 def test_installed_plugins_are_part_of_the_kernel_cache_key(tmp_path):

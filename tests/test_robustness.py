@@ -18,7 +18,7 @@ import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from tests.conftest import CONFIGS
+from tests.conftest import CONFIGS, in_a_process_of_its_own
 from typer.testing import CliRunner
 
 from robtrack.cli import app
@@ -236,6 +236,21 @@ def test_sweep_budgets_collisions_and_duplicates_exit_2(tmp_path):
     path = write_sweep(tmp_path, seeds=1_000_000_000)
     code, output = invoke("compare", path)  # refused from the count, before any expansion
     assert code == 2 and "over the budget max_runs" in output
+    # 97,336 cells of one seed each: under max_runs, but validating every cell took about 15
+    # CPU-minutes; the cell budget refuses it from the counts, at once
+    grid = {f"controller.{key}": [0.1 * (k + 1) for k in range(46)]
+            for key in ("gamma", "delta", "upsilon")}  # fmt: skip
+    path = write_sweep(tmp_path, seeds=1, grid=grid)
+    from unittest import mock
+
+    import robtrack.sweep
+
+    def no_cell(*args, **kwargs):
+        raise AssertionError("a cell was validated before the budget was checked")
+
+    with mock.patch.object(robtrack.sweep, "build_run_scenario", no_cell):
+        code, output = invoke("validate", path)
+    assert code == 2 and "over the budget max_cells" in output, output
     path = write_sweep(tmp_path, seeds=2, grid={"controller.gamma": [0.7, 0.7]})
     code, output = invoke("compare", path)
     assert code == 2 and "grid: controller.gamma: the value 0.7 is given twice" in output
@@ -390,6 +405,7 @@ def test_compare_exits_1_when_a_run_fails(tmp_path, monkeypatch):
     assert "seed001: failed: disk full" in (tmp_path / "out" / "table.md").read_text()
 
 
+@in_a_process_of_its_own
 def test_dask_listens_on_loopback_only_without_a_dashboard(tmp_path, monkeypatch):
     import distributed
 

@@ -155,6 +155,90 @@ def test_a_hanging_compiler_is_stopped_and_the_generic_model_runs(cache, tmp_pat
         chain_code.compile_timeout()
 
 
+def test_a_huge_compile_timeout_is_refused_in_one_line(monkeypatch):
+    monkeypatch.setenv(chain_code.TIMEOUT_ENVIRONMENT, "1e308")  # it overflowed the timers
+    with pytest.raises(InputError, match="at most 86400"):
+        chain_code.compile_timeout()
+
+
+def test_a_compiler_that_leaves_a_process_holding_its_output_cannot_hang_robtrack(tmp_path):
+    """A driver that exits at once but leaves a background child holding its stdout and
+    stderr (which kept robtrack's read of a pipe waiting past the timeout, 300 s seen): the
+    call returns when the driver exits, and nothing of the compile's group survives it."""
+    import time
+
+    from robtrack.c_build import _run_bounded
+
+    pid_file = tmp_path / "child.pid"
+    fake = tmp_path / "forkcc"
+    fake.write_text(f"#!/bin/sh\n(sleep 300; echo late) &\necho $! > {pid_file}\n"
+                    "echo driver done\nexit 0\n")  # fmt: skip
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    start = time.monotonic()
+    result = _run_bounded([str(fake)], timeout=60.0)
+    assert result.returncode == 0 and "driver done" in result.stdout
+    assert time.monotonic() - start < 30.0  # far below both the 60 s limit and the sleep
+    child = int(pid_file.read_text())
+    for _ in range(100):  # SIGKILL is delivered at once; reaping by init may take a moment
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            break
+        if _is_zombie(child):
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail("the compiler's background child outlived it")
+
+
+def _is_zombie(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def test_killing_robtrack_mid_compile_leaves_no_compiler_and_no_build_folder(cache, tmp_path):
+    """SIGKILL of a robtrack compiling: the kernel kills the compiler with it (its death
+    signal), and the next compile removes the dead build's folder."""
+    import signal
+    import textwrap
+    import time
+
+    pid_file = tmp_path / "cc.pid"
+    fake = tmp_path / "slowcc"
+    fake.write_text('#!/bin/sh\nif [ "$1" = "--version" ]; then echo "slowcc 1"; exit 0; fi\n'
+                    f"echo $$ > {pid_file}\nexec sleep 300\n")  # fmt: skip
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    script = textwrap.dedent("""
+        from robtrack.c_build import compile_source
+        compile_source("int robtrack_probe(void) { return 1; }")
+    """)
+    env = {**os.environ, "CC": str(fake), "ROBTRACK_CACHE_DIR": str(cache)}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env)
+    for _ in range(400):
+        if pid_file.exists() and pid_file.read_text().strip():
+            break
+        time.sleep(0.05)
+    compiler = int(pid_file.read_text())
+    builds = list((cache / "chains").glob(".build-*"))
+    assert builds, "the compile had started"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    for _ in range(100):
+        if _is_zombie(compiler) or not Path(f"/proc/{compiler}").exists():
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail("the compiler outlived robtrack")
+    from robtrack import c_build
+
+    c_build._compiler.cache_clear()
+    _, fd = c_build.compile_source("int robtrack_probe2(void) { return 2; }")
+    os.close(fd)
+    assert list((cache / "chains").glob(".build-*")) == []  # the dead build tidied
+
+
 def test_cc_with_arguments_is_split_as_a_shell_would(cache, monkeypatch):
     monkeypatch.setenv("CC", "gcc -O0")
     command, _ = chain_code._compiler()

@@ -6,7 +6,7 @@ import re
 
 import pytest
 import yaml
-from tests.conftest import CONFIGS
+from tests.conftest import CONFIGS, in_a_process_of_its_own
 from tests.test_cli import robtrack
 
 from robtrack.batch import run_sweep
@@ -159,6 +159,7 @@ def test_resume_reexecutes_after_a_code_change(tmp_path, monkeypatch):
     assert (again.executed, again.reused) == (2, 0)
 
 
+@in_a_process_of_its_own
 def test_dask_gives_the_same_summary(tmp_path):
     path = write_sweep(tmp_path, overrides=SHORT, seeds=2, grid={"observer.eps": [0.005, 0.01]})
     sweep, runs = load_sweep(path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from tests.conftest import CONFIGS, ROOT
+from tests.conftest import CONFIGS, ROOT, in_a_process_of_its_own
 
 from robtrack.controllers import CONTROLLERS
 from robtrack.errors import InputError
@@ -149,6 +149,7 @@ def test_a_study_killed_mid_trial_resumes_to_its_full_budget(tmp_path):
     assert reloaded.trials[orphan.number].state == optuna.trial.TrialState.FAIL
 
 
+@in_a_process_of_its_own
 def test_trials_run_on_a_dask_cluster_too(tmp_path):
     """The same worker pool as the sweeps' (robtrack.batch.worker_pool): a local cluster on
     loopback, each trial's training runs one batch."""

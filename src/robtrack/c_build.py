@@ -23,11 +23,13 @@ import shutil
 import signal
 import stat
 import subprocess
+import sys
 import tempfile
 import warnings
 from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from robtrack.cache import trusted_folder
 from robtrack.errors import InputError
@@ -47,9 +49,14 @@ def library_dir(folder: str = "chains") -> Path:
 TIMEOUT_ENVIRONMENT, DEFAULT_TIMEOUT_S = "ROBTRACK_CC_TIMEOUT", 120.0
 
 
+#: the longest compile a setting may ask for [s] (one day): a larger value is refused, not
+#: handed to the OS's timers (1e308 overflowed them)
+MAX_TIMEOUT_S = 86_400.0
+
+
 def compile_timeout() -> float:
-    """Seconds a compile may take (``ROBTRACK_CC_TIMEOUT``, default 120 s); then it is
-    stopped (and the numba code runs instead)."""
+    """Seconds a compile may take (``ROBTRACK_CC_TIMEOUT``, default 120 s, at most
+    :data:`MAX_TIMEOUT_S`); then it is stopped (and the numba code runs instead)."""
     text = os.environ.get(TIMEOUT_ENVIRONMENT, "").strip()
     if not text:
         return DEFAULT_TIMEOUT_S
@@ -57,26 +64,60 @@ def compile_timeout() -> float:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"environment: {TIMEOUT_ENVIRONMENT}: needs a positive number of seconds")
+    if not (math.isfinite(value) and 0 < value <= MAX_TIMEOUT_S):
+        raise InputError(f"environment: {TIMEOUT_ENVIRONMENT}: needs a number of seconds above "
+                         f"0 and at most {MAX_TIMEOUT_S:g}")  # fmt: skip
     return value
 
 
+def _death_signal_setter() -> Any:
+    """A function for the compiler's process to call before it starts (None off Linux): the
+    kernel then kills it (SIGKILL) when robtrack dies, even by SIGKILL, so no compile outlives
+    the run that asked for it. libc's prctl is looked up here, in robtrack's process: the
+    forked child only calls it."""
+    if not sys.platform.startswith("linux"):
+        return None
+    prctl = ctypes.CDLL(None, use_errno=True).prctl
+
+    def set_death_signal() -> None:
+        prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+
+    return set_death_signal
+
+
+def _kill_group(pid: int) -> None:
+    try:
+        os.killpg(pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
 def _run_bounded(argv: Sequence[str], timeout: float) -> subprocess.CompletedProcess[str]:
-    """Run a compiler command in a session of its own, killing the whole process group (the
-    driver and the cc1 it started) when it exceeds ``timeout``."""
-    with subprocess.Popen(list(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                          stdin=subprocess.DEVNULL, start_new_session=True) as process:  # fmt: skip
+    """Run a compiler command in a process group of its own, bounded by ``timeout``.
+
+    Its output goes to unnamed temporary files, not pipes, so a process the compiler leaves in
+    the background holding them cannot keep robtrack waiting; the time limit is on the driver
+    itself. When the driver exits, exceeds ``timeout`` or robtrack is interrupted, the whole
+    group is killed (the driver, the cc1 it started, anything it left behind)."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        process = subprocess.Popen(list(argv), stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+                                   start_new_session=True,
+                                   preexec_fn=_death_signal_setter(), close_fds=True)  # fmt: skip
         try:
-            out, err = process.communicate(timeout=timeout)
+            process.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            try:
-                os.killpg(process.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            process.communicate()
+            _kill_group(process.pid)
+            process.wait()
             raise subprocess.TimeoutExpired(argv[0], timeout) from None
-    return subprocess.CompletedProcess(list(argv), process.returncode, out, err)
+        except BaseException:
+            _kill_group(process.pid)
+            process.wait()
+            raise
+        _kill_group(process.pid)  # what the driver left running in its group
+        out.seek(0)
+        err.seek(0)
+        text = [f.read(1 << 20).decode(errors="replace") for f in (out, err)]
+    return subprocess.CompletedProcess(list(argv), process.returncode, *text)
 
 
 @lru_cache(maxsize=1)
@@ -157,7 +198,11 @@ def compile_source(source: str, folder: str = "chains") -> tuple[Path, int]:
     if target.exists() or target.is_symlink():
         warnings.warn(f"compiled library {target.name}: its digest does not check (damaged or not "
                       "robtrack's); rebuilding it", RuntimeWarning, stacklevel=2)  # fmt: skip
-    with tempfile.TemporaryDirectory(dir=directory, prefix=".build-") as work:  # mode 0700
+    _tidy_builds(directory)
+    # the builder's pid in the name: a killed build's folder is removed by the next build
+    with tempfile.TemporaryDirectory(
+        dir=directory, prefix=f".build-{os.getpid()}-"
+    ) as work:  # mode 0700
         c_file = Path(work) / "source.c"
         c_file.write_text(source, encoding="utf-8")
         built = Path(work) / "library.so"
@@ -186,6 +231,30 @@ def compile_source(source: str, folder: str = "chains") -> tuple[Path, int]:
     if fd is None:
         raise RuntimeError(f"compiled library {target.name} changed while it was written")
     return target, fd
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _tidy_builds(directory: Path) -> None:
+    """Remove the build folders (``.build-<pid>-*``) of robtrack processes that died while
+    compiling (a folder of a live process is left: it may be building now)."""
+    try:
+        with os.scandir(directory) as found:
+            entries = [entry.name for entry in found if entry.name.startswith(".build-")]
+    except OSError:
+        return
+    for name in entries:
+        pid = name.split("-")[1] if name.count("-") >= 2 else ""
+        if pid.isdigit() and not _pid_alive(int(pid)):
+            shutil.rmtree(directory / name, ignore_errors=True)
 
 
 def _load_verified(path: Path, fd: int) -> ctypes.CDLL:

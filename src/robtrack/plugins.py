@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib.util
+import re
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -57,11 +58,21 @@ def entry_points(group: str) -> list[metadata.EntryPoint]:
     return sorted(_installed().select(group=group), key=lambda ep: ep.name)
 
 
+#: what an entry's name may be: it becomes a registry key, a scenario value and a name in the
+#: generated dispatch source, so a lower-case identifier (no quote, no space, no dot)
+ENTRY_NAME = re.compile(r"[a-z][a-z0-9_]{0,39}")
+
+
 def load(group: str, registry: dict[str, Any]) -> dict[str, Any]:
     """The objects the entry points of ``group`` name, by entry name (a name the registry has
-    already, or an entry that fails to load, is an error naming the plug-in)."""
+    already, a name that is not a lower-case identifier, or an entry that fails to load, is an
+    error naming the plug-in)."""
     found = {}
     for ep in entry_points(group):
+        if not ENTRY_NAME.fullmatch(ep.name):
+            # the name itself is not shown: it is what failed the check
+            raise RuntimeError(f"a plug-in entry of {group} ({ep.value}): its name must be a "
+                               "lower-case identifier (letters, digits, _; ≤ 40)")  # fmt: skip
         if ep.name in registry:
             raise RuntimeError(f"plug-in entry {group}:{ep.name} ({ep.value}): the name is "
                                "taken by robtrack's own registry")  # fmt: skip
@@ -76,10 +87,17 @@ def load(group: str, registry: dict[str, Any]) -> dict[str, Any]:
 def register(group: str, registry: dict[str, Any], spec_type: type,
              id_field: str | None = None) -> None:  # fmt: skip
     """Add the entries of ``group`` to ``registry``, each checked to be a ``spec_type``, then
-    (with ``id_field``) number every entry that gives :data:`AUTO_ID` (:func:`assign_ids`)."""
+    (with ``id_field``) number every entry that gives :data:`AUTO_ID` (:func:`assign_ids`).
+    robtrack's own entries are numbered first, so no plug-in can move them; a plug-in must
+    leave its id to robtrack (:data:`AUTO_ID`)."""
+    if id_field is not None:
+        assign_ids(registry, id_field)
     for name, spec in load(group, registry).items():
         if not isinstance(spec, spec_type):
             raise RuntimeError(f"plug-in entry {group}:{name} is not a {spec_type.__name__}")
+        if id_field is not None and getattr(spec, id_field) != AUTO_ID:
+            raise RuntimeError(f"plug-in entry {group}:{name} gives its own {id_field}: robtrack "
+                               f"numbers every entry (leave {id_field} at AUTO_ID)")  # fmt: skip
         registry[name] = spec
     if id_field is not None:
         assign_ids(registry, id_field)

@@ -67,11 +67,26 @@ class SweepFile(BaseModel):
         100_000, gt=0, description="refuse sweeps of more runs (a budget; raise it deliberately)"
     )
 
+    max_cells: int = Field(
+        5_000,
+        gt=0,
+        description="refuse sweeps of more distinct scenarios (variants × grid "
+        "cells), each validated and built once (about 10 ms each); raise it deliberately",
+    )
+
     @model_validator(mode="after")
     def _check_size(self) -> SweepFile:
-        count = max(1, len(self.variants)) * len(self.seed_list_lazy())
+        # both budgets from the counts alone, before a single cell is expanded or validated
+        cells = max(1, len(self.variants))
         for values in self.grid.values():
-            count *= len(values)
+            cells *= len(values)
+        if cells > self.max_cells:
+            raise ValueError(
+                f"the sweep has {cells:g} distinct scenarios (variants × grid cells), over the "
+                f"budget max_cells = {self.max_cells:g} (raise max_cells in the sweep file to "
+                "run it)"
+            )
+        count = cells * len(self.seed_list_lazy())
         if count > self.max_runs:
             raise ValueError(
                 f"the sweep has {count:g} runs, over the budget max_runs = {self.max_runs:g} "
