@@ -9,12 +9,12 @@ from tests.conftest import CONFIGS, ROOT, in_a_process_of_its_own
 
 from robtrack.controllers import CONTROLLERS
 from robtrack.errors import InputError
+from robtrack.search_space import suggested_values
 from robtrack.tuning import (
     TRAINING_SEED_BASE,
     OtherStudyError,
     TuneSettings,
     check_held_out,
-    suggested_values,
     training_seeds,
     tune,
 )
@@ -26,22 +26,29 @@ QUICK = ["simulation.t_final=0.5", "simulation.record_dt=0.001"]
 @pytest.mark.parametrize("law", sorted(CONTROLLERS))
 def test_every_registered_law_declares_what_to_tune_and_its_midpoint_is_a_valid_scenario(law):
     from robtrack.scenario import load_scenario
+    from robtrack.search_space import search_space
 
     spec = CONTROLLERS[law]
     assert spec.tunables, law
-    for key, tunable in spec.tunables.items():
-        assert 0.0 < tunable.low < tunable.high, (law, key)
+    space = search_space(law, "hgo")
+    for key, tunable in space.items():
+        # a log range lies above 0; a linear one may start at 0 (a floor)
+        assert tunable.low < tunable.high, key
+        assert tunable.low > 0.0 if tunable.log else tunable.low >= 0.0, key
+    # a law on the observer's velocity searches the observer's ε too, as ADRC does its ESO's
+    assert ("observer.eps" in space) == spec.uses_observer
 
     def midpoint(name: str, low: float, high: float, log: bool) -> float:
         return (low * high) ** 0.5 if log else (low + high) / 2
 
-    values = suggested_values(midpoint, law, 2)
+    values = suggested_values(midpoint, space, 2)
     overrides = [f"controller.type={law}", *(f"{k}={json.dumps(v)}" for k, v in values.items())]
     if spec.needs_P:
         overrides.append("controller.P=solve")
     scenario = load_scenario(CONFIGS / "case1.yaml", overrides)
     for key, value in values.items():
-        assert getattr(scenario.controller, key.split(".")[1]) == value
+        section, name = key.split(".")
+        assert getattr(getattr(scenario, section), name) == value
 
 
 def test_training_seeds_are_disjoint_from_every_seed_a_result_is_reported_on():
@@ -259,6 +266,14 @@ def test_a_resumed_study_asks_what_the_uninterrupted_one_asked(tmp_path):
     assert len(through) == 12 and trials(out) == through
 
 
+def _context(settings, summary):
+    from robtrack.search_space import search_space
+    from robtrack.tuning import _StudyContext
+
+    ranges = {k: tuple(v) for k, v in summary["settings"]["ranges"].items()}
+    return _StudyContext(settings, search_space(settings.law, "hgo"), ranges, 2, None)
+
+
 def _tiny_study(out):
     settings = TuneSettings(law="adrc", trials=2, seeds=1)
     return settings, tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
@@ -322,8 +337,9 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     from robtrack.io import write_json, write_text
     from robtrack.yaml_files import dump_yaml
 
-    _write_outputs(study, settings, out, [0], "case1.yaml", [], first["settings"],
-                   CONTROLLERS["adrc"], "x", 2, write_json, write_text, dump_yaml)  # fmt: skip
+    context = _context(settings, first)
+    _write_outputs(study, context, out, [0], "case1.yaml", [], first["settings"],
+                   CONTROLLERS["adrc"], "x", write_json, write_text, dump_yaml)  # fmt: skip
     text = (out / "tuned.yaml").read_text()
     assert "passwd" not in text and "t_final" not in text
     assert set(json.loads((out / "study.json").read_text())["best"]["overrides"]) == {
@@ -334,8 +350,8 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     connection.close()
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     with pytest.raises(UntrustedStudyError, match="declared range"):
-        _write_outputs(study, settings, out, [0], "case1.yaml", [], first["settings"],
-                       CONTROLLERS["adrc"], "x", 2, write_json, write_text, dump_yaml)  # fmt: skip
+        _write_outputs(study, context, out, [0], "case1.yaml", [], first["settings"],
+                       CONTROLLERS["adrc"], "x", write_json, write_text, dump_yaml)  # fmt: skip
 
 
 @pytest.mark.parametrize("case", ["settings deleted", "no study.json", "foreign study"])
@@ -368,3 +384,89 @@ def test_a_folder_named_study_json_exits_2(tmp_path):
     (out / "study.json").mkdir()
     with pytest.raises(InputError, match=r"study\.json"):
         tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+
+
+def test_every_study_starts_from_the_scenarios_own_values(tmp_path):
+    """Trial 0 is the scenario's gains (a value outside the declared range widens it), so the
+    tuned law is never worse than the file on its training runs, and the outputs say when no
+    trial beat it."""
+    import optuna
+
+    gains = ["controller.omega_o=600", "controller.omega_c=12"]  # ω_o above its range's 300
+    settings = TuneSettings(law="adrc", trials=3, seeds=1)
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "s", [*QUICK, *gains],
+                 progress=False)  # fmt: skip
+    assert study["start"]["trial"] == 0
+    assert study["start"]["parameters"] == {"omega_o": 600.0, "omega_c": 12.0}
+    assert study["search_space"]["omega_o"] == {"low": 5.0, "high": 600.0, "log": True}
+    assert study["settings"]["ranges"]["omega_c"] == [1.0, 60.0]  # inside: as declared
+    storage = f"sqlite:///{tmp_path / 's' / 'study.db'}"
+    trials = optuna.load_study(study_name="robtrack", storage=storage).trials
+    assert trials[0].params == {"omega_o": 600.0, "omega_c": 12.0}
+    best = study["best"]["values"][0]
+    assert best <= study["start"]["values"][0]
+    # one trial: the scenario's own values are the best, and tuned.yaml says so
+    one = tune(CONFIGS / "case1.yaml", TuneSettings(law="adrc", trials=1, seeds=1),
+               tmp_path / "one", [*QUICK, *gains], progress=False)  # fmt: skip
+    assert one["best_is_start"] and one["best"]["trial"] == 0
+    assert "the scenario's own values" in (tmp_path / "one" / "tuned.yaml").read_text()
+
+
+def test_a_start_killed_mid_trial_is_queued_again(tmp_path):
+    import optuna
+
+    out = tmp_path / "s"
+    settings = TuneSettings(law="adrc", trials=2, seeds=1)
+    tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False, stop_after=0)
+    storage = f"sqlite:///{out / 'study.db'}"
+    orphan = optuna.load_study(study_name="robtrack", storage=storage).ask()  # the start, killed
+    assert orphan.params == {} and orphan.user_attrs.get("scenario_start")
+    study = tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    assert study["start"] is not None and study["start"]["trial"] == 1
+    assert study["trials_complete"] == 2
+
+
+def test_the_convergence_rule():
+    from robtrack.tuning import converged
+
+    assert not converged([None, None, None], 1, 0.01)
+    assert not converged([1.0, 0.5], 2, 0.01)  # fewer trials than the window
+    assert converged([1.0, 0.5, 0.5, 0.4999], 2, 0.01)  # 0.02 % over the last 2
+    assert not converged([1.0, 0.5, 0.5, 0.45], 2, 0.01)  # 10 %
+    assert not converged([None, None, 0.5], 2, 0.01)  # not feasible over the whole window
+
+
+def test_a_study_stops_when_it_converges_and_says_whether_a_fixed_budget_did(tmp_path):
+    # a loose tolerance and a short window: it stops long before the 40 trials it may take
+    settings = TuneSettings(law="adrc", trials=40, seeds=1, tolerance=0.9,
+                            patience_per_parameter=1)  # fmt: skip
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "c", QUICK, progress=False)
+    assert study["convergence"]["converged"] and study["convergence"]["patience"] == 2
+    assert study["trials_complete"] < 10
+    curve = study["convergence_curve"]
+    assert len(curve) == study["trials_complete"]
+    import itertools
+
+    assert all(b <= a for a, b in itertools.pairwise(curve) if a is not None)
+    # resumed, a converged study runs nothing more
+    again = tune(CONFIGS / "case1.yaml", settings, tmp_path / "c", QUICK, progress=False)
+    assert again["trials_complete"] == study["trials_complete"]
+    fixed = tune(CONFIGS / "case1.yaml", TuneSettings(law="adrc", trials=2, seeds=1),
+                 tmp_path / "f", QUICK, progress=False)  # fmt: skip
+    assert fixed["convergence"]["stopping"] is False
+    assert fixed["convergence"]["converged"] is False  # 2 trials are less than the window (20)
+
+
+def test_an_incumbent_at_an_end_of_its_range_is_flagged():
+    from robtrack.search_space import limited_by_range, near_bound
+    from robtrack.tunable import Tunable
+
+    assert near_bound(297.6, 5.0, 300.0, log=True) == "high"  # ADRC's ω_o in the issue
+    assert near_bound(5.1, 5.0, 300.0, log=True) == "low"
+    assert near_bound(40.0, 5.0, 300.0, log=True) is None
+    space = {"controller.omega_o": Tunable(5.0, 300.0),
+             "controller.boundary_floor": Tunable(0.0, 1.0, log=False)}  # fmt: skip
+    ranges = {"omega_o": (5.0, 300.0), "boundary_floor": (0.0, 1.0)}
+    # a linear floor at 0 is where δ0 is off, not a limit
+    found = limited_by_range({"omega_o": 297.6, "boundary_floor": 0.0}, space, 2, ranges)
+    assert found == {"omega_o": "high"}

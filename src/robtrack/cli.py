@@ -388,6 +388,19 @@ def tune(
             "the workers.",
         ),
     ] = 2,
+    tolerance: Annotated[
+        float | None,
+        typer.Option(
+            "--tolerance",
+            help="Stop once the best feasible error improved by less than this fraction over "
+            "the last --patience-per-parameter × (parameters) trials; --trials is then the most "
+            "it may take (default: the fixed budget --trials).",
+        ),
+    ] = None,
+    patience_per_parameter: Annotated[
+        int,
+        typer.Option("--patience-per-parameter", help="The convergence window per parameter."),
+    ] = 10,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -396,7 +409,8 @@ def tune(
     set_file: SetFileOption = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress output.")] = False,
 ) -> None:
-    """Tune a law's declared gains (Optuna; resumable): tuned.yaml, study.json, trials.csv."""
+    """Tune a law's declared gains (Optuna; resumable), starting from the scenario's own:
+    tuned.yaml, study.json, trials.csv."""
 
     def body() -> int:
         import os
@@ -409,7 +423,8 @@ def tune(
                                 torque_budget=torque_budget,
                                 variation_budget=variation_budget, sampler_seed=sampler_seed,
                                 workers=workers or os.cpu_count() or 1,
-                                round_size=round_size)  # fmt: skip
+                                round_size=round_size, tolerance=tolerance,
+                                patience_per_parameter=patience_per_parameter)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 
@@ -427,6 +442,14 @@ def tune(
             return EXIT_ERROR
         typer.echo(f"best: trial {best['trial']}, error {best['values'][0]:.4g} rad; "
                    f"wrote {target / 'tuned.yaml'}")  # fmt: skip
+        if study["best_is_start"]:
+            typer.echo("note: the scenario's own values are the best found (no trial beat them "
+                       "on the training runs)")  # fmt: skip
+        if study["limited_by_range"]:
+            typer.echo(f"note: limited by its range: {', '.join(sorted(study['limited_by_range']))}"
+                       " at an end of the searched range")  # fmt: skip
+        if not study["convergence"]["converged"]:
+            typer.echo(f"note: not converged by the rule ({study['convergence']['rule']})")
         return EXIT_OK
 
     _guard(body)

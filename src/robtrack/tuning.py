@@ -47,7 +47,7 @@ import math
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -85,10 +85,18 @@ class TuneSettings:
     #: the sequence of trials depends on the sampler's seed and this, never on the workers'
     #: count or timing (more workers than this idle)
     round_size: int = 2
+    #: stop once the best feasible objective improved by less than this fraction over the last
+    #: ``patience_per_parameter`` × (parameters searched) trials, ``trials`` being then the most
+    #: it may take (None: the fixed budget ``trials``; the outputs say whether it converged by
+    #: the rule at :data:`CONVERGENCE_TOLERANCE`)
+    tolerance: float | None = None
+    #: the convergence rule's window per parameter searched (a 7-parameter law looks back
+    #: further than a 2-parameter one)
+    patience_per_parameter: int = 10
 
     @property
     def budget(self) -> int:
-        """Simulations the study runs: trials × training seeds."""
+        """Simulations the study runs at most: trials × training seeds."""
         return self.trials * self.seeds
 
     def check(self) -> None:
@@ -103,7 +111,9 @@ class TuneSettings:
         if self.objective not in OBJECTIVES:
             raise InputError(f"--objective: expected one of {', '.join(OBJECTIVES)}, "
                              f"got {self.objective!r}")  # fmt: skip
-        for name in ("trials", "seeds", "workers", "round_size"):
+        if self.tolerance is not None and not 0 < self.tolerance < 1:
+            raise InputError("--tolerance: needs a fraction between 0 and 1")
+        for name in ("trials", "seeds", "workers", "round_size", "patience_per_parameter"):
             if getattr(self, name) < 1:
                 raise InputError(f"--{name.replace('_', '-')}: needs a positive number")
         if self.torque_budget is not None and not self.torque_budget > 0:
@@ -130,30 +140,15 @@ def check_held_out(test_seeds: Sequence[int], seeds_per_trial: int) -> None:
                          "must be reported on held-out seeds")  # fmt: skip
 
 
-def suggested_values(
-    suggest: Callable[[str, float, float, bool], float], law: str, n: int
-) -> dict[str, Any]:
-    """The law's tunable keys (``controller.<key>``) → values, each drawn by ``suggest(name,
-    low, high, log)``; a per-joint key gets one draw per joint (``<key>_<j>``), as a list."""
-    from robtrack.controllers import CONTROLLERS
-
-    values: dict[str, Any] = {}
-    for key, tunable in CONTROLLERS[law].tunables.items():
-        if tunable.per_joint:
-            values[f"controller.{key}"] = [
-                suggest(f"{key}_{j + 1}", tunable.low, tunable.high, tunable.log) for j in range(n)
-            ]
-        else:
-            values[f"controller.{key}"] = suggest(key, tunable.low, tunable.high, tunable.log)
-    return values
-
-
-def checked_overrides(trial: Any, law: str, n: int, db: Path) -> dict[str, Any]:
-    """The scenario keys (``controller.<key>``) of ``trial``, rebuilt from its Optuna
-    parameters: exactly the law's declared tunables for ``n`` joints, each a finite number
-    within its range and drawn from the distribution robtrack asks with."""
+def checked_overrides(trial: Any, space: Mapping[str, Any], n: int,
+                      ranges: Mapping[str, tuple[float, float]], law: str,
+                      db: Path) -> dict[str, Any]:  # fmt: skip
+    """The scenario keys of ``trial``, rebuilt from its Optuna parameters: exactly the study's
+    search space for ``n`` joints (:mod:`robtrack.search_space`), each a finite number within
+    the study's range and drawn from the distribution robtrack asks with."""
     from optuna.distributions import FloatDistribution
 
+    from robtrack.search_space import suggested_values
     from robtrack.study_storage import UntrustedStudyError
 
     used: set[str] = set()
@@ -170,11 +165,39 @@ def checked_overrides(trial: Any, law: str, n: int, db: Path) -> dict[str, Any]:
         used.add(name)
         return float(found)
 
-    overrides = suggested_values(value, law, n)
+    overrides = suggested_values(value, space, n, ranges)
     if set(trial.params) != used:
         raise UntrustedStudyError(f"{db}: trial {trial.number} holds parameters that are not "
                                   f"{law}'s tunables")  # fmt: skip
     return overrides
+
+
+#: the relative improvement under which a study's best is taken as settled (the convergence
+#: rule's default tolerance, also used to say whether a fixed budget converged)
+CONVERGENCE_TOLERANCE = 0.01
+
+
+def best_curve(trials: Sequence[Any]) -> list[float | None]:
+    """The best feasible objective after each of ``trials`` (completed, in number order):
+    None until a trial is feasible."""
+    best = math.inf
+    curve: list[float | None] = []
+    for trial in trials:
+        if trial.values and _feasible(trial):
+            best = min(best, trial.values[0])
+        curve.append(None if math.isinf(best) else best)
+    return curve
+
+
+def converged(curve: Sequence[float | None], patience: int, tolerance: float) -> bool:
+    """Whether the best objective improved by less than ``tolerance`` (relative) over the last
+    ``patience`` trials of ``curve`` (and there were that many after the first feasible one)."""
+    if len(curve) <= patience:
+        return False
+    now, then = curve[-1], curve[-1 - patience]
+    if now is None or then is None:
+        return False
+    return now >= (1.0 - tolerance) * then
 
 
 def trial_metrics(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
@@ -240,10 +263,13 @@ def _feasible(trial: Any) -> bool:
     return all(c <= 0.0 for c in trial.user_attrs.get("constraints", [1.0]))
 
 
-def _study_key(settings: TuneSettings, scenario_hash: str) -> dict[str, Any]:
-    # what a resumed study must share with the stored one (the worker count may change)
+def _study_key(settings: TuneSettings, scenario_hash: str,
+               ranges: Mapping[str, tuple[float, float]]) -> dict[str, Any]:  # fmt: skip
+    # what a resumed study must share with the stored one (the worker count may change); the
+    # ranges searched, so that a resume searches the same space
     key = {k: v for k, v in asdict(settings).items() if k != "workers"}
-    return {**key, "scenario_hash": scenario_hash}
+    return {**key, "scenario_hash": scenario_hash,
+            "ranges": {name: list(bounds) for name, bounds in ranges.items()}}  # fmt: skip
 
 
 def tune(
@@ -295,7 +321,13 @@ def tune(
     base = scenario.model_dump()
     n = scenario.robot.joints
     seeds = training_seeds(settings.seeds)
-    key = _study_key(settings, scenario_hash(scenario))
+    from robtrack.search_space import search_space, start_point, study_ranges
+
+    space = search_space(settings.law, scenario.observer.type)
+    # the scenario's own values are the first trial; the ranges are widened to hold them
+    start = start_point(scenario, space, n)
+    ranges = study_ranges(space, n, start)
+    key = _study_key(settings, scenario_hash(scenario), ranges)
     out = Path(out)
     if any(c in str(out.absolute()) for c in "?#%"):
         # the study's storage is an SQLite URL: these would be read as its query or fragment
@@ -326,23 +358,91 @@ def tune(
         for trial in study.get_trials(deepcopy=False,
                                       states=(optuna.trial.TrialState.RUNNING,)):  # fmt: skip
             study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
+        _enqueue_start(study, start)
         done = len(study.get_trials(deepcopy=False,
                                     states=(optuna.trial.TrialState.COMPLETE,)))  # fmt: skip
         remaining = max(0, settings.trials - done)
         if stop_after is not None:
             remaining = min(remaining, stop_after)
-        start = time.perf_counter()
+
+        context = _StudyContext(settings, space, ranges, n, start)
+        if stop_after is None and _should_stop(study, context):
+            remaining = 0  # converged before (a resume of a finished study runs nothing)
 
         def record() -> dict[str, Any]:
             # after every round: study.json vouches for the storage's trials (a resume checks)
-            return _write_outputs(study, settings, out, seeds, scenario_path, overrides, key,
-                                  spec, provenance.code_hash(), n, write_json, write_text,
+            return _write_outputs(study, context, out, seeds, scenario_path, overrides, key,
+                                  spec, provenance.code_hash(), write_json, write_text,
                                   dump_yaml)  # fmt: skip
 
-        _run_trials(study, remaining, settings, base, applied, seeds, n, where,
-                    progress, done, start, executor, scheduler, pool, record)  # fmt: skip
+        def after_round() -> bool:
+            record()
+            return _should_stop(study, context)
+
+        _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
+                    done, time.perf_counter(), executor, scheduler, pool, after_round,
+                    context)  # fmt: skip
         summary = record()
     return summary
+
+
+@dataclass(frozen=True)
+class _StudyContext:
+    """What a study searches: its settings, space, ranges and joints, and its start point."""
+
+    settings: TuneSettings
+    space: Mapping[str, Any]
+    ranges: Mapping[str, tuple[float, float]]
+    n: int
+    start: Mapping[str, float] | None
+
+    @property
+    def dimensions(self) -> int:
+        return len(self.ranges)
+
+    @property
+    def patience(self) -> int:
+        return self.settings.patience_per_parameter * self.dimensions
+
+
+def _tunable_of(context: _StudyContext, name: str) -> Any:
+    from robtrack.search_space import parameter_names
+
+    for path, names in parameter_names(context.space, context.n).items():
+        if name in names:
+            return context.space[path]
+    raise KeyError(name)
+
+
+def _complete(study: Any) -> list[Any]:
+    import optuna
+
+    return sorted(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)),
+                  key=lambda t: t.number)  # fmt: skip
+
+
+def _should_stop(study: Any, context: _StudyContext) -> bool:
+    tolerance = context.settings.tolerance
+    return tolerance is not None and converged(best_curve(_complete(study)), context.patience,
+                                               tolerance)  # fmt: skip
+
+
+#: the user attribute that marks the trial of the scenario's own values
+START_ATTRIBUTE = "scenario_start"
+
+
+def _enqueue_start(study: Any, start: Mapping[str, float] | None) -> None:
+    """Queue the scenario's own values as the next trial, unless a completed or queued trial
+    holds them already (a resume after a kill during it queues them again)."""
+    import optuna
+
+    if start is None:
+        return
+    states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.WAITING)
+    if any(t.user_attrs.get(START_ATTRIBUTE) for t in study.get_trials(deepcopy=False,
+                                                                       states=states)):  # fmt: skip
+        return
+    study.enqueue_trial(dict(start), user_attrs={START_ATTRIBUTE: True})
 
 
 def trial_sampler_seed(sampler_seed: int, index: int) -> int:
@@ -369,19 +469,29 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 applied: list[tuple[str, Any]], seeds: list[int], n: int, where: str,
                 progress: bool, done_before: int, start: float, executor: str,
                 scheduler: str | None, pool: Any = None,
-                after_round: Callable[[], Any] | None = None) -> None:  # fmt: skip
-    """Ask, run and tell ``count`` trials, ``settings.workers`` at a time; ``after_round`` is
-    called once each round's trials are all told."""
+                after_round: Callable[[], bool] | None = None,
+                context: _StudyContext | None = None) -> None:  # fmt: skip
+    """Ask, run and tell at most ``count`` trials, ``settings.workers`` at a time, over the
+    search space of ``context``; ``after_round`` is called once each round's trials are all
+    told, and no further round starts once it returns True (the study converged)."""
     from robtrack import provenance
     from robtrack.batch import RunTask, _refuse_other_code, execute_batch
+    from robtrack.search_space import search_space, suggested_values
 
     expected = provenance.code_hash()
+    space = context.space if context is not None else search_space(settings.law, None)
+    ranges = context.ranges if context is not None else None
+    stop = [False]
+
+    def end_round() -> None:
+        if after_round is not None and after_round():
+            stop[0] = True
 
     def tasks_of(trial: Any) -> list[RunTask]:
         def suggest(name: str, low: float, high: float, log: bool) -> float:
             return trial.suggest_float(name, low, high, log=log)
 
-        values = suggested_values(suggest, settings.law, n)
+        values = suggested_values(suggest, space, n, ranges)
         trial.set_user_attr("overrides", values)
         return [RunTask(f"trial{trial.number:05d}__seed{seed}", base,
                         (*applied, *values.items(), ("switching.seed", seed)),
@@ -409,9 +519,10 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         eta = "?" if math.isnan(left) else f"{left:.0f} s"
         feasible = [t for t in study.get_trials(deepcopy=False) if t.values and _feasible(t)]
         best = min((t.values[0] for t in feasible), default=math.nan)
+        shown = "no feasible trial yet" if math.isnan(best) else f"best error {best:.4g} rad"
         sys.stderr.write(
             f"robtrack tune {settings.law}: trial {done_before + told}/"
-            f"{done_before + count}, best error {best:.4g} rad, left {eta}\n"
+            f"{done_before + count}, {shown}, left {eta}\n"
         )
         sys.stderr.flush()
 
@@ -425,7 +536,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     def rounds() -> Iterator[list[Any]]:
         # each round's trials are asked before any of them is told, and told in trial order
         asked = 0
-        while asked < count:
+        while asked < count and not stop[0]:
             size = min(settings.round_size, count - asked)
             yield [ask(done_before + asked + k) for k in range(size)]
             asked += size
@@ -437,8 +548,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 finish(trial, result)
                 told += 1
                 report()
-            if after_round is not None:
-                after_round()
+            end_round()
         return
 
     def run_rounds(workers: Any) -> None:
@@ -452,8 +562,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 finish(trial, future.result())
                 told += 1
                 report()
-            if after_round is not None:
-                after_round()
+            end_round()
 
     if pool is not None:
         run_rounds(pool)
@@ -464,21 +573,24 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         run_rounds(opened)
 
 
-def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[int],
+def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[int],
                    scenario_path: str | Path, overrides: Sequence[str], key: dict[str, Any],
-                   spec: Any, code_hash: str, n: int, write_json: Any, write_text: Any,
+                   spec: Any, code_hash: str, write_json: Any, write_text: Any,
                    dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
     import optuna
 
     from robtrack import __version__
     from robtrack.rows import write_csv
+    from robtrack.search_space import limited_by_range
     from robtrack.study_storage import binding
 
-    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    settings, n = context.settings, context.n
+    complete = _complete(study)
     db = out / "study.db"
-    # every trial's keys rebuilt from its parameters, checked against the law's tunables: what
-    # the outputs say comes from the declared ranges, never from what the storage holds besides
-    keys = {t.number: checked_overrides(t, settings.law, n, db) for t in complete}
+    # every trial's keys rebuilt from its parameters, checked against the study's space and
+    # ranges: what the outputs say never comes from what the storage holds besides
+    keys = {t.number: checked_overrides(t, context.space, n, context.ranges, settings.law, db)
+            for t in complete}  # fmt: skip
     rows = []
     for trial in complete:
         metrics = trial.user_attrs.get("metrics", {})
@@ -497,12 +609,22 @@ def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[in
                                        effort: t.values[1],
                                        **keys[t.number]} for t in front])  # fmt: skip
         # tuned.yaml: the front's smallest error (its members all meet the budgets)
+    start = next((t for t in complete if t.user_attrs.get(START_ATTRIBUTE)), None)
+    curve = best_curve(complete)
+    tolerance = settings.tolerance or CONVERGENCE_TOLERANCE
+    limited = {} if best is None else limited_by_range(best.params, context.space, n,
+                                                        context.ranges)  # fmt: skip
     if best is not None:
         tuned = {"controller.type": settings.law, **keys[best.number]}
         if spec.needs_P:
             tuned["controller.P"] = "solve"
         header = (f"# robtrack tune: {settings.law}, trial {best.number} of {len(complete)}, "
                   f"objective {settings.objective}; use with --set-file\n")  # fmt: skip
+        if start is not None and best.number == start.number:
+            header += "# the scenario's own values: no trial was better on the training runs\n"
+        if limited:
+            header += (f"# limited by its range: {', '.join(sorted(limited))} at an end of the "
+                       "searched range\n")  # fmt: skip
         write_text(out / "tuned.yaml", header + dump_yaml(tuned, sort_keys=False))
     elif (out / "tuned.yaml").exists():
         (out / "tuned.yaml").unlink()  # no feasible trial: no stale gains either
@@ -534,6 +656,39 @@ def _write_outputs(study: Any, settings: TuneSettings, out: Path, seeds: list[in
             "metrics": best.user_attrs["metrics"],
         },
         "storage": binding(key, complete),
+        "search_space": {
+            name: {"low": low, "high": high, "log": _tunable_of(context, name).log}
+            for name, (low, high) in context.ranges.items()
+        },
+        "start": None
+        if start is None
+        else {
+            "trial": start.number,
+            "parameters": dict(start.params),
+            "feasible": _feasible(start),
+            "values": list(start.values),
+            "metrics": start.user_attrs.get("metrics"),
+        },
+        "start_unavailable": (
+            None
+            if context.start is not None
+            else "a scenario value is not a point of the search space (a full "
+            "matrix gain, an unset value, or ≤ 0 on a log scale)"
+        ),
+        "best_is_start": best is not None and start is not None and best.number == start.number,
+        "limited_by_range": limited,
+        "convergence": {
+            "rule": (
+                f"best feasible objective improved by less than {tolerance:g} (relative) "
+                f"over the last {context.patience} trials "
+                f"({settings.patience_per_parameter} per parameter searched)"
+            ),
+            "tolerance": tolerance,
+            "patience": context.patience,
+            "stopping": settings.tolerance is not None,
+            "converged": converged(curve, context.patience, tolerance),
+        },
+        "convergence_curve": curve,
         "front_size": len(front),
         "provenance": {"robtrack_version": __version__, "code_hash": code_hash},
     }

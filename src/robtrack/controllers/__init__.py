@@ -39,6 +39,7 @@ import numpy as np
 
 from robtrack.abi import Segment
 from robtrack.plugins import AUTO_ID, register
+from robtrack.tunable import Tunable
 
 
 @dataclass(frozen=True)
@@ -61,18 +62,6 @@ class Setting:
     #: a number for every column of the full regressor [Y, f(q̇)] (m + 3n: θ, then each
     #: joint's three friction coefficients), or one number for them all
     per_parameter: bool = False
-
-
-@dataclass(frozen=True)
-class Tunable:
-    """A scenario key of a law (``controller.<name>``) that ``robtrack tune`` searches, with its
-    range: ``log`` for gains, bandwidths and rates (their effect is multiplicative);
-    ``per_joint`` for a value per joint (the key takes the diagonal, as ``kp: [a, b]``)."""
-
-    low: float
-    high: float
-    log: bool = True
-    per_joint: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -171,7 +160,13 @@ _GAINS = {"kp": Tunable(1.0, 400.0, per_joint=True), "kv": Tunable(1.0, 60.0, pe
 #: the nominal inertia's diagonal M0 [kg·m²] (the paper's M0 = I; the case-1 arm's link
 #: inertias are 1.3–9.3 kg·m²)
 _M0 = {"M0": Tunable(0.1, 20.0, per_joint=True)}
-_PAPER_TUNABLES = {**_GAINS, **_M0, "gamma": Tunable(0.05, 20.0)}
+#: the paper's robust term and its boundary layer b(t) = max(δ e^{−υt}, δ0): what sets the
+#: law's chattering and robustness, tuned as its designer would (δ0 linear: its default is 0)
+_BOUNDARY = {"delta": Tunable(1e-3, 5.0), "upsilon": Tunable(1e-3, 10.0),
+             "boundary_floor": Tunable(0.0, 1.0, log=False)}  # fmt: skip
+#: Theorem 1's ρ and r (inequality (13) and its linear term z/(2ρ²); P is solved per trial)
+_THEOREM1 = {"rho": Tunable(0.1, 5.0), "r": Tunable(0.1, 5.0)}
+_PAPER_TUNABLES = {**_GAINS, **_M0, "gamma": Tunable(0.05, 20.0), **_BOUNDARY}
 
 
 def _hinf_check(controller: Any) -> str | None:
@@ -190,7 +185,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "theorem1": ControllerSpec(
         module="paper", law="theorem1", summary="Theorem 1: adaptive H∞ (eqs. 11–12)",
         states=(_ESTIMATE,), estimate="estimate", inequality="13", settings=_PAPER_SETTINGS,
-        tunables=_PAPER_TUNABLES,
+        tunables={**_PAPER_TUNABLES, **_THEOREM1},
     ),
     "theorem2": ControllerSpec(
         module="paper", law="theorem2", summary="Theorem 2: adaptive bound (22–23)",

@@ -23,7 +23,7 @@ This module compiles nothing, so that validating a scenario does not load numba.
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any, NamedTuple
 
@@ -31,6 +31,7 @@ import numpy as np
 
 from robtrack.abi import Segment
 from robtrack.plugins import AUTO_ID, register
+from robtrack.tunable import Tunable
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -44,6 +45,9 @@ class ObserverSpec:
     kind: int = AUTO_ID
     #: False for a reference that needs what the paper does not measure (the true velocity)
     realizable: bool = True
+    #: the keys ``robtrack tune`` searches with a law that uses this observer
+    #: (``observer.<key>``)
+    tunables: dict[str, Tunable] = field(default_factory=dict)
 
     def implementation(self) -> ModuleType:
         """The module with ``velocity``, ``rhs``, ``build_params`` and ``initial_state``."""
@@ -65,7 +69,12 @@ OBSERVERS: dict[str, ObserverSpec] = {
                          states=_ERROR_STATES, realizable=False),
     "hgo": ObserverSpec(module="high_gain",
                         summary="the high-gain observer of Remark 1 (eq. 10)",
-                        states=_ERROR_STATES),
+                        states=_ERROR_STATES,
+                        # ε sets the observer's bandwidth (its double pole at −1/ε with the
+                        # default κ) and its peaking: the knob ADRC's ω_o is to its ESO. At
+                        # 0.5 ms the pole times case 1's RK4 step (0.2 ms) is 0.4, well inside
+                        # RK4's stability region (2.78), so a trial's divergence is the loop's
+                        tunables={"eps": Tunable(5e-4, 0.05)}),
 }  # fmt: skip
 
 # the observers installed packages declare (entry points ``robtrack.observers``)
