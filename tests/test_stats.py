@@ -57,3 +57,55 @@ def test_the_table_shows_the_final_error_with_its_interval():
         assert f"{mid:.4g} [{low:.3g}, {high:.3g}]" in text
     single = comparison_table(rows[:1])
     assert "[" not in single.split("\n")[2]  # one run: no interval
+
+
+def test_probability_of_improvement_against_a_plain_count():
+    import itertools
+
+    import numpy as np
+
+    from robtrack.stats import probability_of_improvement
+
+    rng = np.random.default_rng(3)
+    a = rng.integers(0, 4, (3, 5)).astype(float)  # small integers: many ties
+    b = rng.integers(0, 4, (4, 5)).astype(float)
+    a[1, 2] = np.inf  # a loss
+    count = 0.0
+    for i, j, k in itertools.product(range(3), range(4), range(5)):
+        count += 1.0 if a[i, k] < b[j, k] else 0.5 if a[i, k] == b[j, k] else 0.0
+    assert probability_of_improvement(a, b) == pytest.approx(count / 60)
+
+
+def test_restart_comparisons_say_when_the_sign_is_the_tuning_runs():
+    from robtrack.stats import compare_restarts
+
+    seeds = 12
+    base = [1.0 + 0.01 * k for k in range(seeds)]
+    better = [[0.5 * v for v in base]] * 5
+    clear = compare_restarts("a vs b", better, [base] * 5)
+    assert clear.verdict == "smaller" and clear.probability == 1.0 and clear.low > 0.5
+    assert clear.pairs_smaller == clear.pairs == 25
+    assert compare_restarts("b vs a", [base] * 5, better).verdict == "larger"
+    # one tuning run of a is better than b, another worse: the sign is the tuning's
+    flipping = [[0.5 * v for v in base], [2.0 * v for v in base]]
+    mixed = compare_restarts("a vs b", flipping, [base])
+    assert mixed.verdict == "undecided: depends on the tuning run"
+    assert (mixed.pairs_smaller, mixed.pairs_larger, mixed.pairs) == (1, 1, 2)
+    # a diverged run is a loss, not a dropped pair
+    diverged = compare_restarts("a vs b", [[None] * seeds], [base])
+    assert diverged.verdict == "larger" and diverged.probability == 0.0
+    # too few seeds to decide, however clear
+    few = compare_restarts("a vs b", [[0.5, 0.5, 0.5]] * 2, [[1.0, 1.0, 1.0]] * 2)
+    assert few.probability == 1.0 and few.verdict == "undecided (fewer than 12 seeds)"
+    # identical laws: one half, undecided
+    same = compare_restarts("a vs a", [base] * 3, [base] * 3)
+    assert same.probability == 0.5 and same.verdict == "undecided"
+    with pytest.raises(ValueError, match="same seeds"):
+        compare_restarts("x", [[1.0, 2.0]], [[1.0]])
+
+
+def test_performance_profile():
+    from robtrack.stats import performance_profile
+
+    assert performance_profile([0.1, 0.2, None, 0.4], [0.0, 0.15, 0.2, 1.0]) == [
+        0.0, 0.25, 0.5, 0.75]  # fmt: skip

@@ -55,6 +55,14 @@ class TuningPlan:
     #: each law is tuned once per sampler seed: seed 0's gains are the report's tuned laws, the
     #: others replicate the tuning to test whether a comparison's verdict survives another run
     sampler_seeds: tuple[int, ...] = (0,)
+    #: equal in effect, not in count: a law searching d parameters gets at least this many
+    #: trials per parameter (TPE's ten random start-up trials leave a 13-parameter law few
+    #: guided ones at 30); 0: ``trials`` for every law
+    trials_per_parameter: int = 0
+
+    def trials_for(self, parameters: int) -> int:
+        """The trials of a law that searches ``parameters`` parameters."""
+        return max(self.trials, self.trials_per_parameter * parameters)
 
 
 def label(law: str, budget: float) -> str:
@@ -92,7 +100,7 @@ def tune_every_law(
                 for budget in plan.budgets:
                     settings = TuneSettings(
                         law=law,
-                        trials=plan.trials,
+                        trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
                         seeds=plan.seeds,
                         torque_budget=budget,
                         variation_budget=VARIATION_BUDGET,
@@ -100,7 +108,7 @@ def tune_every_law(
                         workers=count,
                     )
                     if progress:
-                        print(f"robtrack report: tuning {label(law, budget)} ({plan.trials} "
+                        print(f"robtrack report: tuning {label(law, budget)} ({settings.trials} "
                               f"trials × {plan.seeds} seeds, sampler seed {seed})",
                               file=sys.stderr, flush=True)  # fmt: skip
                     folder = out / f"{law}-{budget:g}"
@@ -121,6 +129,17 @@ def tune_every_law(
                         shutil.rmtree(folder)
                         found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
     return studies
+
+
+def _parameters(scenario: Path, law: str) -> int:
+    """The parameters a study of ``law`` on ``scenario`` searches (per-joint keys count once
+    per joint)."""
+    from robtrack.scenario import load_scenario
+    from robtrack.search_space import parameter_names, search_space
+
+    loaded = load_scenario(scenario)
+    names = parameter_names(search_space(law, loaded.observer.type), loaded.robot.joints)
+    return sum(len(v) for v in names.values())
 
 
 def tuned_variants(studies: Mapping[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -211,6 +230,52 @@ def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
                         [b[s]["rms_error_final"][j] for s in seeds],
                     )
     return compare_paired(family) if family else []
+
+
+def restart_comparisons(by_restart: Mapping[int, Sequence[dict[str, Any]]]) -> list[Any]:
+    """Each paper law against each other law at the same budget, per joint, on final-window
+    RMS e over every restart (tuning run: sampler seed → its held-out runs) × the held-out seeds
+    all of them ran; a diverged run is a loss (:func:`robtrack.stats.compare_restarts`)."""
+    from robtrack.stats import compare_restarts
+
+    # variant → restart → seed → the joint's metrics (None: diverged)
+    by: dict[str, dict[int, dict[int, list[float | None] | None]]] = {}
+    for restart, runs in by_restart.items():
+        for run in runs:
+            summary = run["summary"]
+            metric = None if summary["diverged"] else list(summary["rms_error_final"])
+            by.setdefault(run["variant"], {}).setdefault(restart, {})[run["seed"]] = metric
+    found = []
+    budgets = dict.fromkeys(float(name.partition("@")[2]) for name in by if "@" in name)
+    for budget in budgets:
+        for index, paper in enumerate(PAPER_LAWS):
+            a = by.get(label(paper, budget))
+            if a is None:
+                continue
+            for other in TUNED_LAWS:
+                b = by.get(label(other, budget))
+                if other in PAPER_LAWS[: index + 1] or b is None:
+                    continue
+                seeds = sorted(set.intersection(*(set(v) for v in [*a.values(), *b.values()])))
+                if len(seeds) < 2:
+                    continue
+                joints = _joints(a, b)
+                for j in range(joints):
+                    found.append(compare_restarts(f"{label(paper, budget)} vs {other}, joint "
+                                                  f"{j + 1}", _rows(a, seeds, j),
+                                                  _rows(b, seeds, j)))  # fmt: skip
+    return found
+
+
+def _joints(*laws: Mapping[int, Mapping[int, Any]]) -> int:
+    """The joints of the metrics of ``laws`` (restart → seed → per-joint list, or None)."""
+    return next((len(metric) for law in laws for runs in law.values()
+                 for metric in runs.values() if metric is not None), 0)  # fmt: skip
+
+
+def _rows(law: Mapping[int, Mapping[int, Any]], seeds: Sequence[int], j: int) -> list[list[Any]]:
+    """Joint ``j``'s metric per restart (in order) and seed (None: diverged)."""
+    return [[None if law[r][s] is None else law[r][s][j] for s in seeds] for r in sorted(law)]
 
 
 def effort_points(runs: Sequence[dict[str, Any]]) -> dict[str, list[tuple[float, float]]]:

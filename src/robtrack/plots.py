@@ -619,3 +619,62 @@ def plot_long_horizon(curves: dict[str, tuple[np.ndarray, np.ndarray, float | No
         ax.legend(fontsize=6, ncol=3, loc="upper left")
     fig.tight_layout()
     return _save(fig, path, fmt)
+
+
+def plot_convergence_curves(curves: dict[str, list[list[float | None]]], path: Path,
+                            fmt: str = "png") -> Path:  # fmt: skip
+    """Each tuning's best feasible training error [rad] against trials, one panel per torque
+    budget, one colour per law, one line per tuning run (``curves``: ``<law>@<budget>`` → its
+    runs' curves, None before the first feasible trial)."""
+    plt = _pyplot()
+    budgets = list(dict.fromkeys(name.partition("@")[2] for name in curves))
+    fig, axes = plt.subplots(1, max(1, len(budgets)), figsize=(COLUMN_WIDTH * 2.0, 3.0),
+                             sharey=True, squeeze=False)  # fmt: skip
+    styles = _law_styles(list(curves))
+    for name, runs in curves.items():
+        ax = axes[0][budgets.index(name.partition("@")[2])]
+        for k, curve in enumerate(runs):
+            trials = [i + 1 for i, v in enumerate(curve) if v is not None]
+            values = [v for v in curve if v is not None]
+            if values:
+                ax.plot(trials, values, color=styles[name]["color"], lw=0.8, alpha=0.8,
+                        drawstyle="steps-post",
+                        label=name.split("@")[0] if k == 0 else None)  # fmt: skip
+    for ax, budget in zip(axes[0], budgets or [""], strict=False):
+        ax.set_yscale("log")
+        ax.set_xlabel("trials")
+        ax.set_title(f"peak |τ| ≤ {budget} N·m" if budget else "", fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].set_ylabel("best feasible training error [rad]")
+    if curves:
+        axes[0][-1].legend(fontsize=6, ncol=2, loc="upper right")
+    fig.suptitle("tuning convergence: one line per tuning run (sampler seed)", fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path, fmt)
+
+
+def plot_performance_profiles(values: dict[str, list[float | None]], path: Path,
+                              fmt: str = "png") -> Path:  # fmt: skip
+    """Each law's performance profile: the fraction of its runs (every tuning run and seed)
+    whose metric [rad] is at most τ, against τ on a log axis; a diverged run (None) never
+    counts (rliable's profiles, for a metric where smaller is better)."""
+    from robtrack.stats import performance_profile
+
+    plt = _pyplot()
+    finite = [v for runs in values.values() for v in runs if v is not None and np.isfinite(v)]
+    fig, ax = plt.subplots(figsize=(COLUMN_WIDTH * 1.6, 3.2))
+    if finite:
+        taus = np.geomspace(min(finite) * 0.9, max(finite) * 1.1, 200)
+        styles = _law_styles(list(values))
+        for name, runs in values.items():
+            ax.plot(taus, performance_profile(runs, taus), color=styles[name]["color"], lw=0.9,
+                    ls="-" if styles[name]["marker"] == "o" else "--", label=name)  # fmt: skip
+        ax.set_xscale("log")
+        ax.legend(fontsize=6, ncol=2, loc="lower right")
+    ax.set_xlabel("τ: RMS e final, largest joint [rad]")
+    ax.set_ylabel("fraction of runs ≤ τ")
+    ax.set_ylim(0, 1.02)
+    ax.set_title("performance profiles, held out (every tuning run × seed)", fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return _save(fig, path, fmt)

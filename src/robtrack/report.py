@@ -106,6 +106,7 @@ class Horizons:
     tune_horizon: float  # [s] … of this length (robtrack.comparison) …
     tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m] …
     tune_sampler_seeds: tuple[int, ...]  # … once per sampler seed (the first: the tuned laws)
+    tune_trials_per_parameter: int  # at least this many trials per parameter a law searches
     tuned_seeds: int  # held-out seeds per tuned law, short horizon, case 1 and case 2
     tuned_long_seeds: int  # held-out seeds per tuned law, long horizon and realistic sensing
     tuned_full: bool  # the tuned laws also on case 2 and under realistic sensing
@@ -118,6 +119,7 @@ FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, co
                 baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
                 divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizon=10.0,
                 tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2),
+                tune_trials_per_parameter=6,
                 tuned_seeds=20, tuned_long_seeds=5, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
                 checked=(300.0, 1000.0, 3000.0))  # fmt: skip
@@ -125,6 +127,7 @@ QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compar
                  baseline_seeds=2, sensing_seeds=1, divergence=6.0,
                  divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizon=1.0,
                  tune_budgets=(300.0,), tune_sampler_seeds=(0, 1),
+                 tune_trials_per_parameter=0,
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
                  chain_seeds=1, chain_robots=("puma560",),
                  checked=(2.0, 4.0, 6.0))  # fmt: skip
@@ -408,7 +411,7 @@ def run_studies(
     from robtrack.comparison import TuningPlan, tune_every_law, tuned_variants
 
     plan = TuningPlan(h.tune_trials, h.tune_seeds, h.tune_horizon, h.tune_budgets,
-                      h.tune_sampler_seeds)  # fmt: skip
+                      h.tune_sampler_seeds, h.tune_trials_per_parameter)  # fmt: skip
     tunings = tune_every_law(CONFIGS, out / "tuning", plan, TRANSIENT_S, list(overrides),
                              workers, progress)  # fmt: skip
     first, *others = h.tune_sampler_seeds
@@ -586,6 +589,10 @@ def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     from robtrack.comparison import label, paired_comparisons
 
     by_seed = {seed: paired_comparisons(runs) for seed, runs in tuning_runs(m).items()}
+    from robtrack.comparison import restart_comparisons
+
+    restarts = tuning_runs(m)
+    over_restarts = restart_comparisons(restarts) if len(restarts) > 1 else []
     first = m["horizons"]["tune_sampler_seeds"][0]
     runs = m["studies"].get("tuned_case1", [])
     comparisons = by_seed[first]
@@ -620,6 +627,16 @@ def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
         if len(set(statuses.values())) > 1:
             status = "undecided"
             evidence += "; so the verdict depends on the tuning run"
+        over = [c for c in over_restarts if c.label.split(" vs ")[0].split("@")[0] == law]
+        if over:
+            counts = {v: sum(c.verdict == v for c in over)
+                      for v in ("smaller", "larger", "undecided: depends on the tuning run")}  # fmt: skip
+            evidence += (f"; over all {len(by_seed)} tuning runs × seeds (probability of "
+                         f"improvement): smaller in {counts['smaller']}, larger in "
+                         f"{counts['larger']}, depending on the tuning run in "
+                         f"{counts['undecided: depends on the tuning run']} of {len(over)}")  # fmt: skip
+            if counts["undecided: depends on the tuning run"] and status == "shown":
+                status = "undecided"
         rows.append((claim, status, evidence))
     return rows
 
@@ -1441,25 +1458,36 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     lines += ["## 10. Every law tuned by the same procedure", "",
               f"Each law of {', '.join(TUNED_LAWS)} tuned on case 1 by `robtrack tune` "
               f"({any_study['sampler']['library']}, {any_study['sampler']['name']}, seed "
-              f"{any_study['sampler']['seed']}): {h['tune_trials']} trials × {h['tune_seeds']} "
-              f"training seeds of {h['tune_horizon']:g} s per law and torque budget "
+              f"{any_study['sampler']['seed']}): at least {h['tune_trials']} trials"
+              + (f", {h['tune_trials_per_parameter']} per parameter searched"
+                 if h.get("tune_trials_per_parameter") else "")
+              + f", × {h['tune_seeds']} training seeds of {h['tune_horizon']:g} s per law and "
+              "torque budget, the first trial the config's own gains "
               f"(peak \\|τ_j\\| ≤ {', '.join(f'{b:g}' for b in h['tune_budgets'])} N·m; torque "
               f"variation after the transient ≤ {VARIATION_BUDGET:g} N·m/s), minimising the "
               "median final-window RMS e of the largest joint; the training seeds are 10¹² + k, "
               "every result below is on seeds 0 … N−1 (`robtrack.comparison`, docs/recipes.md). "
               "The defaults-only comparison is section 8.", "",
-              "| law @ budget | feasible trials | training error [rad] | tuned keys |",
-              "|---|---|---|---|"]  # fmt: skip
+              "| law @ budget | feasible trials | training error [rad] | converged | "
+              "limited by its range | tuned keys |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
     for name, study in tuning.items():
         best = study["best"]
         if best is None:
-            lines.append(f"| {name} | 0 of {study['trials_complete']} | – | no feasible gains |")
+            lines.append(f"| {name} | 0 of {study['trials_complete']} | – | – | – | no feasible "
+                         "gains |")  # fmt: skip
             continue
         keys = ", ".join(f"{k.split('.')[-1]} = " + (" / ".join(f"{x:.3g}" for x in v)
                          if isinstance(v, list) else f"{v:.3g}")
                          for k, v in best["overrides"].items())  # fmt: skip
+        if study.get("best_is_start"):
+            keys += " (the config's own)"
+        convergence = study.get("convergence") or {}
+        converged = "yes" if convergence.get("converged") else "no"
+        limited = ", ".join(f"{k} ({side})" for k, side in
+                            sorted((study.get("limited_by_range") or {}).items())) or "no"  # fmt: skip
         lines.append(f"| {name} | {study['trials_feasible']} of {study['trials_complete']} | "
-                     f"{best['values'][0]:.3g} | {keys} |")  # fmt: skip
+                     f"{best['values'][0]:.3g} | {converged} | {limited} | {keys} |")  # fmt: skip
     lines.append("")
     titles = {"tuned_case1": "case 1", "tuned_case2": "case 2 (gains tuned on case 1)",
               "tuned_long": "case 1, long horizon",
@@ -1504,7 +1532,9 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
                              f"{c.verdict} |")  # fmt: skip
         lines.append("")
     _replicates_table(m, lines)
+    _restarts_table(m, lines)
     _replicates_long_table(m, lines)
+    _tuning_figures(out, m, lines)
     fronts = {label(law, b): front_points(out / "tuning" / f"{law}-{b:g}")
               for law in TUNED_LAWS for b in h["tune_budgets"]}  # fmt: skip
     figures = out / "figures"
@@ -1549,6 +1579,80 @@ def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
               "| law @ budget vs law | " + " | ".join(f"sampler seed {seed}" for seed in seeds)
               + " | the same with every seed |",
               "|---|" + "---|" * len(seeds) + "---|", *rows, ""]  # fmt: skip
+
+
+def _restarts_table(m: dict[str, Any], lines: list[str]) -> None:
+    """The tuned case-1 comparison with the tuning run as a unit of inference: every restart
+    (sampler seed) × held-out seed, its probability of improvement with a stratified bootstrap
+    interval, and whether the sign depends on the tuning run."""
+    from robtrack.comparison import restart_comparisons
+
+    by_restart = tuning_runs(m)
+    if len(by_restart) < 2 or not by_restart[next(iter(by_restart))]:
+        return
+    found = restart_comparisons(by_restart)
+    if not found:
+        return
+    depends = sum(c.verdict.startswith("undecided: depends") for c in found)
+    decided = sum(c.verdict in ("smaller", "larger") for c in found)
+    restarts = len(by_restart)
+    lines += ["### The tuned comparison over tuning runs × seeds", "",
+              f"The same runs as above, every one of the {restarts} tuning runs (sampler seeds) "
+              "of each law taken together with the held-out seeds they share: P(a < b) is the "
+              "probability that a random tuning run of the paper's law a has a smaller "
+              "final-window RMS e than one of law b on a random held-out seed (ties ½, a "
+              "diverged run a loss), with its 95 % stratified bootstrap interval (tuning runs "
+              "of each law and seeds resampled; Agarwal et al. 2021). \"smaller\" / "
+              "\"larger\": the interval lies above / below ½; \"undecided: depends on the "
+              "tuning run\": some pair of tuning runs has a's median paired difference below "
+              "−5 % of b's median and another above +5 %, so the sign is the tuning's, not the "
+              "law's; fewer than 12 shared seeds decide nothing. Each interval is at 95 % on "
+              f"its own, not adjusted over the {len(found)} comparisons. {decided} of "
+              f"{len(found)} comparisons are decided; {depends} depend on the tuning run.", "",
+              "| law @ budget vs law, joint | tuning runs × seeds | P(a < b) [95 % CI] | "
+              "pairs of tuning runs a smaller / larger | verdict |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    for c in found:
+        lines.append(f"| {c.label} | {c.restarts[0]} and {c.restarts[1]} × {c.seeds} | "
+                     f"{c.probability:.2f} [{c.low:.2f}, {c.high:.2f}] | {c.pairs_smaller} / "
+                     f"{c.pairs_larger} of {c.pairs} | {c.verdict} |")  # fmt: skip
+    lines.append("")
+
+
+def _tuning_figures(out: Path, m: dict[str, Any], lines: list[str]) -> None:
+    """Each tuning's convergence curve (best feasible training error against trials, one line
+    per tuning run) and each tuned law's performance profile on the held-out case-1 runs."""
+    from robtrack.plots import plot_convergence_curves, plot_performance_profiles
+
+    curves: dict[str, list[list[float | None]]] = {}
+    for tunings in [m["tuning"], *m.get("tuning_replicates", {}).values()]:
+        for name, study in tunings.items():
+            if study.get("convergence_curve") is not None:
+                curves.setdefault(name, []).append(study["convergence_curve"])
+    figures = out / "figures"
+    if curves:
+        path = plot_convergence_curves(curves, figures / "tuning_convergence.png")
+        converged = sum(s.get("convergence", {}).get("converged", False)
+                        for tunings in [m["tuning"], *m.get("tuning_replicates", {}).values()]
+                        for s in tunings.values())  # fmt: skip
+        total = sum(len(v) for v in curves.values())
+        lines += [f"Convergence: {converged} of {total} tunings meet the rule (best feasible "
+                  "error improved by less than 1 % over the last 10 trials per parameter "
+                  "searched); the rest did not converge within their budget.", "",
+                  f"![convergence of every tuning]({path.relative_to(out)})", ""]  # fmt: skip
+    by_law: dict[str, list[float | None]] = {}
+    for runs in tuning_runs(m).values():
+        for run in runs:
+            summary = run["summary"]
+            by_law.setdefault(run["variant"], []).append(
+                None if summary["diverged"] else max(summary["rms_error_final"])
+            )
+    if by_law:
+        path = plot_performance_profiles(by_law, figures / "tuned_profiles.png")
+        lines += ["Performance profiles (case 1, held out, every tuning run and seed): the "
+                  "fraction of runs whose largest joint's final-window RMS e is at most τ; a "
+                  "diverged run never is.", "",
+                  f"![performance profiles]({path.relative_to(out)})", ""]  # fmt: skip
 
 
 def _replicates_long_table(m: dict[str, Any], lines: list[str]) -> None:

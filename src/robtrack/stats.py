@@ -131,3 +131,119 @@ def compare_paired(
             verdict = "undecided"
         out.append(PairedComparison(**row, p_value=p, p_adjusted=p_adj, verdict=verdict))
     return out
+
+
+# --- the tuning run as a unit of inference ------------------------------------------------------
+
+#: the confidence level of the probability of improvement's interval (per comparison, not
+#: adjusted over a family: the report says so)
+IMPROVEMENT_CONFIDENCE = 0.95
+#: the fewest shared seeds on which a restart comparison may decide: below, a bootstrap over a
+#: handful of seeds gives intervals narrower than the data support
+MIN_RESTART_SEEDS = 12
+
+
+@dataclass(frozen=True)
+class RestartComparison:
+    """Law a against law b when each was tuned several times (restarts: sampler seeds) and every
+    tuning was run on the same held-out seeds: a metric where smaller is better (a diverged run
+    counts as +∞, a loss)."""
+
+    label: str
+    #: restarts of a and of b, and held-out seeds
+    restarts: tuple[int, int]
+    seeds: int
+    #: P(a's metric < b's): a random restart of each on a random shared seed (ties count ½)
+    probability: float
+    #: its stratified bootstrap interval (restarts of each law and seeds resampled)
+    low: float
+    high: float
+    #: restart pairs (i, j) whose median paired difference over the seeds is below / above
+    #: −/+ TOLERANCE of b's median (the practical-equivalence band), of all pairs
+    pairs_smaller: int
+    pairs_larger: int
+    pairs: int
+    verdict: str
+
+
+def probability_of_improvement(a: np.ndarray, b: np.ndarray) -> float:
+    """P(A < B) + ½ P(A = B) for A a random row (restart) of ``a`` and B a random row of ``b``
+    on the same random column (seed): the two arrays are (restarts, seeds), ∞ for a loss."""
+    smaller = a[:, None, :] < b[None, :, :]
+    tied = a[:, None, :] == b[None, :, :]
+    return float(np.mean(smaller + 0.5 * tied))
+
+
+def compare_restarts(label: str, a: Sequence[Sequence[float]], b: Sequence[Sequence[float]],
+                     seed: int = 0, resamples: int = RESAMPLES) -> RestartComparison:  # fmt: skip
+    """Compare two laws over restarts × seeds (``a``: restarts × seeds of law a's metric, NaN or
+    None for a diverged run, which is a loss; ``b`` likewise, on the same seeds in the same
+    order). The verdict:
+
+    - ``undecided: depends on the tuning run`` when some restart pair has a smaller and another
+      a larger median paired difference (beyond the equivalence band): the sign is the tuning's;
+    - ``undecided (fewer than 12 seeds)`` on fewer than :data:`MIN_RESTART_SEEDS` shared seeds;
+    - ``smaller`` / ``larger`` when the interval of the probability of improvement lies above /
+      below ½;
+    - ``undecided`` otherwise.
+
+    The interval is a stratified bootstrap (Agarwal et al. 2021, rliable's reporting):
+    restarts of each law and the shared seeds are resampled with replacement, ``resamples``
+    times, seeded; percentile interval at :data:`IMPROVEMENT_CONFIDENCE`."""
+    x = _losses(a)
+    y = _losses(b)
+    if x.shape[1] != y.shape[1] or x.shape[1] < 1 or min(len(x), len(y)) < 1:
+        raise ValueError(f"{label}: needs restarts × seeds of both laws on the same seeds")
+    probability = probability_of_improvement(x, y)
+    rng = np.random.default_rng(seed)
+    draws = np.empty(resamples)
+    for k in range(resamples):
+        ia = rng.integers(0, len(x), len(x))
+        ib = rng.integers(0, len(y), len(y))
+        ks = rng.integers(0, x.shape[1], x.shape[1])
+        draws[k] = probability_of_improvement(x[ia][:, ks], y[ib][:, ks])
+    tail = (1.0 - IMPROVEMENT_CONFIDENCE) / 2
+    low, high = (float(v) for v in np.quantile(draws, [tail, 1.0 - tail]))
+    smaller = larger = 0
+    for row_a in x:
+        for row_b in y:
+            difference = _median_difference(row_a, row_b)
+            band = TOLERANCE * abs(float(np.median(row_b))) if np.isfinite(row_b).all() else 0.0
+            smaller += difference < -band
+            larger += difference > band
+    pairs = len(x) * len(y)
+    if smaller and larger:
+        verdict = "undecided: depends on the tuning run"
+    elif x.shape[1] < MIN_RESTART_SEEDS:
+        verdict = f"undecided (fewer than {MIN_RESTART_SEEDS} seeds)"
+    elif low > 0.5:
+        verdict = "smaller"
+    elif high < 0.5:
+        verdict = "larger"
+    else:
+        verdict = "undecided"
+    return RestartComparison(label, (len(x), len(y)), x.shape[1], probability, low, high,
+                             smaller, larger, pairs, verdict)  # fmt: skip
+
+
+def _losses(values: Sequence[Sequence[float | None]]) -> np.ndarray:
+    array = np.array([[math.inf if v is None else float(v) for v in row] for row in values],
+                     dtype=float)  # fmt: skip
+    return np.where(np.isnan(array), math.inf, array)
+
+
+def _median_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """The median of a − b over the seeds, a loss on either side counted as ±∞ (both: 0)."""
+    with np.errstate(invalid="ignore"):
+        difference = a - b
+    difference[np.isinf(a) & np.isinf(b)] = 0.0
+    return float(np.median(difference))
+
+
+def performance_profile(values: Sequence[float | None],
+                        thresholds: Sequence[float]) -> list[float]:  # fmt: skip
+    """The fraction of runs (every restart and seed of a law) whose metric is at most each of
+    ``thresholds`` (a diverged run, None or NaN, never is): rliable's performance profile for a
+    metric where smaller is better."""
+    x = _losses([list(values)])[0]
+    return [float(np.mean(x <= t)) for t in thresholds]
