@@ -360,7 +360,7 @@ def test_validate_shows_progress_over_a_sweeps_runs_unless_quiet(tmp_path):
     loud = robtrack("validate", sweep)
     assert loud.returncode == 0, loud.stderr
     # a sweep's cells are checked, not its runs: its three seeds share one scenario
-    assert "ok (sweep of 3 runs, 1 distinct scenarios checked)" in loud.stdout
+    assert "ok (sweep of 3 runs, 1 distinct scenario checked)" in loud.stdout
     assert "done" not in loud.stderr
     quiet = robtrack("validate", "-q", sweep)
     assert quiet.returncode == 0 and quiet.stderr == ""
@@ -390,3 +390,40 @@ def test_a_reader_that_leaves_early_ends_the_run_quietly(tmp_path):
     proc = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
     assert proc.stdout.strip() == "0" and proc.stderr == "", proc.stderr
     assert (tmp_path / "out" / "summary.json").is_file()
+
+
+@pytest.mark.parametrize(("command", "needle"), [
+    ("run", "nothing was written"),
+    ("tune", "the same command resumes the study"),
+])  # fmt: skip
+def test_ctrl_c_says_what_it_leaves_per_command(tmp_path, monkeypatch, command, needle):
+    """run and tune have no --resume: Ctrl-C must not advise it."""
+    from robtrack import experiment
+    from robtrack import tuning as tuning_module
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(experiment, "run_scenario", interrupted)
+    monkeypatch.setattr(tuning_module, "tune", interrupted)
+    extra = ("--law", "adrc") if command == "tune" else ()
+    proc = robtrack(command, CONFIGS / "case1.yaml", "--out", tmp_path / "x", *extra)
+    assert proc.returncode == 130 and needle in proc.stderr and "--resume" not in proc.stderr
+
+
+def test_a_sweeps_own_keys_can_be_set_and_a_law_name_gets_a_suggestion(tmp_path):
+    proc = robtrack("validate", CONFIGS / "sweeps" / "case1_seeds.yaml", "--set", "seeds=3")
+    assert proc.returncode == 0 and "sweep of 3 runs" in proc.stdout, proc.stderr
+    proc = robtrack("tune", CONFIGS / "case1.yaml", "--law", "slotine-li")
+    assert proc.returncode == 2 and "did you mean slotine_li?" in proc.stderr
+
+
+def test_rerunning_a_sweep_without_resume_says_its_runs_run_again(tmp_path):
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(f"name: s\nbase: {CONFIGS / 'case1.yaml'}\nseeds: 1\n"
+                     "overrides: {simulation.t_final: 0.1, output.plots: false}\n")  # fmt: skip
+    out = tmp_path / "out"
+    first = robtrack("compare", sweep, "--out", out, "--workers", "1")
+    assert first.returncode == 0 and "run again" not in first.stderr
+    again = robtrack("compare", sweep, "--out", out, "--workers", "1")
+    assert again.returncode == 0 and "its runs are run again (--resume" in again.stderr

@@ -363,3 +363,12 @@ def test_a_tuned_verdict_that_changes_with_the_sampler_seed_is_undecided(second,
         in evidence
     )
     assert ("depends on the tuning run" in evidence) == (expected == "undecided")
+
+
+def test_the_quick_reports_prose_has_no_nan_none_or_bad_plurals(quick_report):
+    import re
+
+    text = (quick_report / "REPORT.md").read_text()
+    assert not re.search(r"\bnan\b", text), "a NaN leaked into the report's prose"
+    assert "ε = none" not in text and not re.search(r"\b1 seeds\b", text)
+    assert "sampler seeds 1 " not in text

@@ -64,8 +64,19 @@ def _error_line(message: object) -> str:
     return f"robtrack: error: {one_line(message)}"
 
 
-def _guard(action: Callable[[], int | None]) -> None:
-    """Run a command body, mapping robtrack's errors to one-line messages and exit statuses."""
+#: what Ctrl-C leaves, per command (the line it prints)
+INTERRUPTED = {
+    "run": "interrupted: nothing was written (a run already in the folder is as it was)",
+    "compare": "interrupted (finished runs are kept; --resume goes on from them)",
+    "tune": "interrupted (finished trials are kept in study.db; the same command resumes the "
+    "study)",
+    "report": "interrupted (finished runs and studies are kept; the same command reuses them)",
+}
+
+
+def _guard(action: Callable[[], int | None], command: str = "") -> None:
+    """Run a command body, mapping robtrack's errors to one-line messages and exit statuses
+    (``command`` names what an interruption leaves)."""
     import warnings
 
     from robtrack.errors import InputError, disk_full_path, one_line
@@ -81,7 +92,7 @@ def _guard(action: Callable[[], int | None]) -> None:
     except typer.Exit:
         raise
     except KeyboardInterrupt:
-        _fail("interrupted (finished runs are kept; --resume goes on from them)", EXIT_INTERRUPTED)
+        _fail(INTERRUPTED.get(command, "interrupted"), EXIT_INTERRUPTED)
     except BrokenPipeError:
         # the reader of stdout left (`robtrack run … | head -1`): the work is done and written,
         # so end quietly and successfully; stdout goes nowhere from here (no second error at exit)
@@ -208,7 +219,7 @@ def run(
             return EXIT_DIVERGED
         return EXIT_OK
 
-    _guard(body)
+    _guard(body, "run")
 
 
 @app.command("solve-p")
@@ -318,6 +329,12 @@ def compare(
         from robtrack.ownership import claim_output
 
         target = claim_output(out or Path("results") / slug(sweep.name), "sweep")
+        from robtrack.ownership import marker_kind
+
+        earlier = any((target / part).is_dir() for part in ("runs", "shards"))
+        if not resume and not quiet and marker_kind(target) == "sweep" and earlier:
+            typer.echo(f"robtrack: note: {target} holds an earlier sweep; its runs are run "
+                       "again (--resume reuses the finished ones)", err=True)  # fmt: skip
         if not quiet:
             typer.echo(f"{sweep.name}: {len(runs)} runs into {target}/", err=True)
         outcome = run_sweep(
@@ -346,7 +363,7 @@ def compare(
             return EXIT_DIVERGED
         return EXIT_OK
 
-    _guard(body)
+    _guard(body, "compare")
 
 
 @app.command()
@@ -452,7 +469,7 @@ def tune(
             typer.echo(f"note: not converged by the rule ({study['convergence']['rule']})")
         return EXIT_OK
 
-    _guard(body)
+    _guard(body, "tune")
 
 
 @app.command()
@@ -469,8 +486,10 @@ def report(
 ) -> None:
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
-    The full report runs case 1 and case 2 over 300 s on 10 seeds each (a few minutes); its runs
-    are reused by content hash on the next call.
+    The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law three
+    times and runs the tuned laws on held-out seeds (about half an hour on 2 cores;
+    docs/results.md states the last one's wall and CPU time); its runs are reused by content
+    hash on the next call.
     """
 
     def body() -> int:
@@ -485,7 +504,7 @@ def report(
         typer.echo(f"wrote {path}")
         return EXIT_OK
 
-    _guard(body)
+    _guard(body, "report")
 
 
 @app.command()
@@ -513,7 +532,8 @@ def validate(
                 for cell in cells:
                     build_system(cell)
                     bar.update([{"status": "ok"}])
-                return f"sweep of {len(runs)} runs, {len(cells)} distinct scenarios checked"
+                scenarios = "scenario" if len(cells) == 1 else "scenarios"
+                return f"sweep of {len(runs)} runs, {len(cells)} distinct {scenarios} checked"
             scenario = load_scenario(path, set_ or [])
             from robtrack.simulation import build_system
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import re
 import statistics
 import sys
@@ -440,6 +441,11 @@ def run_studies(
 # --- verdicts ----------------------------------------------------------------------------------
 
 
+def _seeds(count: int) -> str:
+    """``count`` seeds, in words that read right for one."""
+    return f"{count} seed" if count == 1 else f"{count} seeds"
+
+
 def _fmt(values: Sequence[float], digits: int = 3) -> str:
     return " / ".join(f"{v:.{digits}g}" for v in values)
 
@@ -493,7 +499,7 @@ def verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
         runs = _runs(m, study, variant)
         ok, diverged = _split(runs)
         window = runs[0]["summary"]["final_window_s"]
-        horizon = f"over {long_t:g} s, {len(runs)} seeds"
+        horizon = f"over {long_t:g} s, {_seeds(len(runs))}"
         if diverged:
             rows.append((f"{case}: tracking error converges to zero", "not shown",
                          f"{horizon}: {_divergence_text(diverged, len(runs))}"
@@ -651,11 +657,15 @@ def _drift_text(summaries: list[dict[str, Any]]) -> str:
     drifting = _drifting(summaries)
     growing = sorted({name for s in drifting for name in s.get("drift_growing", [])})
     rates = [s.get(f"drift_rate_{name}") for s in drifting for name in s.get("drift_growing", [])]
-    fastest = max((r for r in rates if r is not None), default=float("nan"))
+    fastest = max((r for r in rates if r is not None and math.isfinite(r)), default=None)
     return (
         f"{len(drifting)} of {len(summaries)} runs are not settled by the drift diagnostic "
-        f"(growing: {', '.join(growing) or 'undetermined'}; fastest {fastest:.2g} /s against "
-        "2e-4 /s)"
+        f"(growing: {', '.join(growing) or 'undetermined'}; "
+        + (
+            f"fastest {fastest:.2g} /s against 2e-4 /s)"
+            if fastest is not None
+            else "no drift rate measurable: the runs are too short)"
+        )
     )
 
 
@@ -683,7 +693,7 @@ def _baseline_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
         study = f"baselines_{case}"
         table = _variant_medians(m, study)
         t_final = m["t_final"][study][0]
-        horizon = f"{case} over {t_final:g} s, {table['theorem1']['runs']} seeds per law"
+        horizon = f"{case} over {t_final:g} s, {_seeds(table['theorem1']['runs'])} per law"
         paper = [table[k] for k in PAPER_LAWS]
         if any(t["diverged"] for t in paper):
             rows.append((f"{case}: {claim}", "not shown",
@@ -741,7 +751,7 @@ def _baseline_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
                  for name, t in long_table.items() if not t["diverged"]]  # fmt: skip
     long_t = m["t_final"]["long_baselines"][0]
     runs = len(_runs(m, "long_case1", "observer"))
-    horizon = f"case 1 over {long_t:g} s, {runs} seeds"
+    horizon = f"case 1 over {long_t:g} s, {_seeds(runs)}"
     if paper_div:
         rows.append(("Theorem 1 stays bounded where the baselines do", "not shown",
                      f"{horizon}: Theorem 1 {_divergence_text(paper_div, runs)}; no run "
@@ -764,7 +774,7 @@ def _observer_verdict(m: dict[str, Any], long_t: float) -> tuple[str, str, str]:
     reference = _runs(m, "long_case1", "true_velocity")
     obs_ok, obs_div = _split(observer)
     ref_ok, ref_div = _split(reference)
-    horizon = f"case 1 over {long_t:g} s, {len(observer)} seeds"
+    horizon = f"case 1 over {long_t:g} s, {_seeds(len(observer))}"
     if obs_div and not ref_div:
         return (claim, "not shown", f"{horizon}: with the observer "
                 f"{_divergence_text(obs_div, len(observer))}; with true velocity none did")  # fmt: skip
@@ -825,7 +835,7 @@ def _sensing_verdict(m: dict[str, Any]) -> tuple[str, str, str]:
     every = [eps for eps, group in by_eps.items() if all(c["tracks"] for c in group)]
     tracking = [c for c in realistic if c["tracks"]]
     failing = [c for c in realistic if not c["tracks"]]
-    horizon = f"case 1 over {t_final:g} s, {realistic[0]['runs']} seeds per cell"
+    horizon = f"case 1 over {t_final:g} s, {_seeds(realistic[0]['runs'])} per cell"
 
     def describe(cell: dict[str, Any]) -> str:
         if cell["diverged"]:
@@ -836,8 +846,10 @@ def _sensing_verdict(m: dict[str, Any]) -> tuple[str, str, str]:
 
     verdict = "shown" if every else ("partly" if tracking else "not shown")
     evidence = (f"{horizon}; a cell tracks when no run diverged and max \\|e\\| over the last "
-                f"window stays below {SENSING_TRACKING_RAD} rad. Tracking in every realistic "
-                f"cell at ε = {', '.join(f'{e:g}' for e in every) or 'none'}. Tracking: "
+                f"window stays below {SENSING_TRACKING_RAD} rad. "
+                + (f"Tracking in every realistic cell at ε = {', '.join(f'{e:g}' for e in every)}"
+                   if every else "At no ε does it track in every realistic cell")
+                + ". Tracking: "
                 f"{'; '.join(map(describe, tracking)) or 'none'}. Not tracking: "
                 f"{'; '.join(map(describe, failing)) or 'none'}")  # fmt: skip
     return (claim, verdict, evidence)
@@ -851,7 +863,7 @@ def _comparison_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     ]
     left_out = len(thm2) - len(pairs)
     t_final = m["t_final"]["compare"][0]
-    horizon = (f"case 2 over {t_final:g} s, {len(pairs)} seeds"
+    horizon = (f"case 2 over {t_final:g} s, {_seeds(len(pairs))}"
                + (f" ({left_out} left out: a run diverged)" if left_out else ""))  # fmt: skip
     torque_claim = "torque range reduced versus the H∞ baseline (stand-in for ref 25)"
     error_claim = (
@@ -1103,7 +1115,7 @@ def _map_section(m: dict[str, Any], lines: list[str]) -> None:
         return "continuous" if period is None else f"T = {period * 1e3:g} ms"
 
     lines += [f"### Time to divergence against γ and the sample period (ε = 0.005, case 1, up to "
-              f"{horizon:g} s, {seeds} seeds per cell)", "",
+              f"{horizon:g} s, {_seeds(seeds)} per cell)", "",
               "Median time to divergence [s] of the runs that diverged (how many of the cell's), "
               "or the drift verdicts of the runs that reached the horizon.", "",
               "| γ | " + " | ".join(period_label(p) for p in periods) + " |",
@@ -1129,7 +1141,7 @@ def _p_scale_section(m: dict[str, Any], lines: list[str]) -> None:
     horizon = m["t_final"]["divergence_p_scale"][0]
     seeds = len({r["seed"] for r in runs})
     lines += [f"### Time to divergence against the scale of P (ε = 0.005, case 1, up to "
-              f"{horizon:g} s, {seeds} seeds per scale)", "",
+              f"{horizon:g} s, {_seeds(seeds)} per scale)", "",
               "P solved by `robtrack solve-p` (objective max_margin) under each cap λ_max(P) ≤ c: "
               "the scale of P is a gain of the robust term and of the adaptation "
               "(z = BᵀP[e; ŝ]). λ_max(P) is the solved P's, as the runs used it.", "",
@@ -1171,7 +1183,7 @@ def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
         runs = _runs(m, study)
         horizon = m["t_final"][study][0]
         seeds = len({r["seed"] for r in runs})
-        lines += [f"#### {label} ({horizon:g} s, {seeds} seeds each)", "",
+        lines += [f"#### {label} ({horizon:g} s, {_seeds(seeds)} each)", "",
                   "| remedy | runs | diverged (median time [s]) | "
                   + " | ".join(f"drift at {h:g} s" for h in horizons)
                   + " | max \\|e\\| final [rad] | peak \\|τ\\| [N·m] | τ power above the "
@@ -1221,7 +1233,7 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     runs = _runs(m, "divergence_eps")
     horizon = m["t_final"]["divergence_eps"][0]
     seeds = len({r["seed"] for r in runs})
-    lines += [f"### Time to divergence against ε (case 1, up to {horizon:g} s, {seeds} seeds "
+    lines += [f"### Time to divergence against ε (case 1, up to {horizon:g} s, {_seeds(seeds)} "
               "per ε)", "",
               "A run that does not diverge is censored at the horizon: no divergence was seen "
               "up to then, which is not convergence (its drift verdict says whether it had "
@@ -1249,9 +1261,13 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines.append(f"Fitted over the {fit['runs']} diverged runs: time to divergence ∝ "
                      f"ε^k with k = {fit['exponent']:.3g} (95 % interval {fit['low']:.3g} to "
                      f"{fit['high']:.3g}); the censored runs are left out of the fit.")  # fmt: skip
-    figure = plot_time_to_divergence(points, censored, fit, horizon,
-                                     out / "figures" / "time_to_divergence.png")  # fmt: skip
-    lines += ["", f"![time to divergence against ε](figures/{figure.name})", ""]
+    if points:
+        figure = plot_time_to_divergence(points, censored, fit, horizon,
+                                         out / "figures" / "time_to_divergence.png")  # fmt: skip
+        lines += ["", f"![time to divergence against ε](figures/{figure.name})", ""]
+    else:  # an empty figure says nothing: no run diverged within the horizon
+        lines += ["", f"No run diverged within {horizon:g} s: no figure of time to divergence.",
+                  ""]  # fmt: skip
     _horizons_table(out, runs, horizon, lines)
 
 
@@ -1570,7 +1586,8 @@ def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
         same, total = same + sum(agree), total + len(agree)
         rows.append(f"| {pair} | {' | '.join(cells)} | {'yes' if all(agree) else 'no'} |")
     lines += ["### Does a tuned verdict survive another tuning run?", "",
-              f"Every law tuned again by the same procedure and budget with sampler seeds "
+              "Every law tuned again by the same procedure and budget with sampler seed"
+              f"{'s' if len(seeds) > 2 else ''} "
               f"{', '.join(str(seed) for seed in seeds[1:])} (`robtrack tune --sampler-seed`), "
               f"then run on the same {held_out} held-out seeds of case 1 over {t_final:g} s and "
               "compared as above (Holm within each seed's table). Per pair, the verdict on joint "

@@ -206,22 +206,31 @@ def _run_hash(key: str, name: str, seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+#: the sweep file's own keys that ``--set`` may change (the rest of a --set is the runs')
+SWEEP_KEYS = ("seeds", "max_runs", "max_cells", "expect_divergence")
+
+
 def load_sweep(path: str | Path, overrides: Iterable[str] = ()) -> tuple[SweepFile, list[RunSpec]]:
     """Validate a sweep file and expand it into its runs (all validated before any runs).
 
     ``overrides`` (``--set`` texts) apply to every run, after the sweep's own ``overrides``
-    and before its variants and grid (which still set their own keys).
+    and before its variants and grid (which still set their own keys); those of the sweep's
+    own keys (:data:`SWEEP_KEYS`: ``seeds=5``) change the sweep file instead.
     """
     path = Path(path)
     raw = read_yaml(path)
     if "base" not in raw and "robot" in raw:
         raise InputError(f"{path}: a scenario file, not a sweep (it has 'robot' and no 'base'): "
                          "run it with robtrack run")  # fmt: skip
+    parsed = [(".".join(parts), value) for parts, value in map(parse_override, overrides)]
+    # the sweep's own keys (--set seeds=5: a shipped 100-seed sweep tried on 5) apply to the
+    # sweep file; every other key to every run's scenario
+    raw = {**raw, **{key: value for key, value in parsed if key in SWEEP_KEYS}}
     try:
         sweep = SweepFile.model_validate(raw)
     except ValidationError as exc:
         raise InputError(format_validation_error(str(path), exc, SweepFile)) from None
-    extra = {".".join(parts): value for parts, value in map(parse_override, overrides)}
+    extra = {key: value for key, value in parsed if key not in SWEEP_KEYS}
     if extra:
         sweep = sweep.model_copy(update={"overrides": {**sweep.overrides, **extra}})
     return sweep, expand_sweep(sweep, path.parent, str(path))

@@ -103,7 +103,13 @@ class TuneSettings:
         from robtrack.controllers import CONTROLLERS
 
         if self.law not in CONTROLLERS:
-            raise InputError(f"--law: unknown controller {self.law!r}; known: "
+            import difflib
+
+            from robtrack.chain import safe_label
+
+            close = difflib.get_close_matches(self.law, list(CONTROLLERS), n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise InputError(f"--law: unknown controller {safe_label(self.law)!r}{hint}; known: "
                              f"{', '.join(CONTROLLERS)}")  # fmt: skip
         if not CONTROLLERS[self.law].tunables:
             raise InputError(f"--law: {self.law} declares nothing to tune (its registry "
