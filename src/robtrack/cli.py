@@ -508,6 +508,47 @@ def report(
 
 
 @app.command()
+def threshold(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file (theorem1 or theorem2).")],
+    set_: SetOption = None,
+    set_file: SetFileOption = None,
+    horizon: Annotated[
+        float, typer.Option("--horizon", help="Each frozen run's length [s].")
+    ] = 20.0,
+    low: Annotated[float, typer.Option("--low", help="The bracket's low end.")] = 0.1,
+    high: Annotated[float, typer.Option("--high", help="The bracket's high end.")] = 1000.0,
+    tolerance: Annotated[
+        float, typer.Option("--tolerance", help="Stop once high/low ≤ 1 + this.")
+    ] = 0.05,
+    seeds: Annotated[
+        list[int] | None,
+        typer.Option(
+            "--seed", help="Switching seeds to run each φ on (repeat; default: the scenario's)."
+        ),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """The frozen-estimate stability threshold φ*: the estimate held at φ (its start and its
+    projection), the loop run for --horizon seconds at each trial φ, bisected on a log scale.
+    Prints the bracket and every run; writes nothing."""
+
+    def body() -> int:
+        from robtrack.threshold import describe, frozen_threshold
+
+        given = _overrides(set_file, set_)
+        result = _in_file(scenario, lambda: frozen_threshold(
+            scenario, given, low, high, tolerance, horizon, seeds))  # fmt: skip
+        if as_json:
+            typer.echo(result.as_json())
+        else:
+            for line in describe(result):
+                typer.echo(line)
+        return EXIT_OK
+
+    _guard(body)
+
+
+@app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
     set_: SetOption = None,
