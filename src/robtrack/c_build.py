@@ -33,6 +33,7 @@ from typing import Any
 
 from robtrack.cache import trusted_folder
 from robtrack.errors import InputError
+from robtrack.processes import pid_alive
 
 #: the flags of every generated library: ISO C99, so gcc contracts no a·b + c into a fused
 #: multiply-add (-ffp-contract=off says so twice) and every operation rounds as numba's does
@@ -233,16 +234,6 @@ def compile_source(source: str, folder: str = "chains") -> tuple[Path, int]:
     return target, fd
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _tidy_builds(directory: Path) -> None:
     """Remove the build folders (``.build-<pid>-*``) of robtrack processes that died while
     compiling (a folder of a live process is left: it may be building now)."""
@@ -253,7 +244,7 @@ def _tidy_builds(directory: Path) -> None:
         return
     for name in entries:
         pid = name.split("-")[1] if name.count("-") >= 2 else ""
-        if pid.isdigit() and not _pid_alive(int(pid)):
+        if pid.isdigit() and not pid_alive(int(pid)):
             shutil.rmtree(directory / name, ignore_errors=True)
 
 

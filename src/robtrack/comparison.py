@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import statistics
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -198,6 +198,24 @@ def _median(values: Sequence[float | None]) -> float:
     return statistics.median(finite) if finite else float("nan")
 
 
+def _law_pairs(by: Mapping[str, Any]) -> Iterator[tuple[float, str, str, Any, Any]]:
+    """(budget, paper law, other law, the paper law's entry, the other's) of ``by`` (variant
+    ``<law>@<budget>`` → anything), at the budgets the variants were tuned at, in order: each
+    paper law against every other tuned law once (Theorem 2 is not compared with Theorem 1 a
+    second time)."""
+    budgets = dict.fromkeys(float(name.partition("@")[2]) for name in by if "@" in name)
+    for budget in budgets:
+        for index, paper in enumerate(PAPER_LAWS):
+            a = by.get(label(paper, budget))
+            if a is None:
+                continue
+            for other in TUNED_LAWS:
+                b = by.get(label(other, budget))
+                if other in PAPER_LAWS[: index + 1] or b is None:
+                    continue
+                yield budget, paper, other, a, b
+
+
 def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
     """Each paper law against each other law at the same budget, per joint, on final-window
     RMS e over the seeds both ran without diverging: one family (Holm) for the whole study."""
@@ -208,27 +226,16 @@ def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
         if not run["summary"]["diverged"]:
             by.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
     family: dict[str, tuple[list[float], list[float]]] = {}
-    # the budgets the variants were tuned at, in order (``<law>@<budget>``)
-    budgets = dict.fromkeys(float(name.partition("@")[2]) for name in by if "@" in name)
-    for budget in budgets:
-        for index, paper in enumerate(PAPER_LAWS):
-            a = by.get(label(paper, budget))
-            if a is None:
-                continue
-            # each pair once: Theorem 2 is not compared with Theorem 1 a second time
-            for other in TUNED_LAWS:
-                b = by.get(label(other, budget))
-                if other in PAPER_LAWS[: index + 1] or b is None:
-                    continue
-                seeds = sorted(set(a) & set(b))
-                if len(seeds) < 2:
-                    continue
-                joints = len(a[seeds[0]]["rms_error_final"])
-                for j in range(joints):
-                    family[f"{label(paper, budget)} vs {other}, joint {j + 1}"] = (
-                        [a[s]["rms_error_final"][j] for s in seeds],
-                        [b[s]["rms_error_final"][j] for s in seeds],
-                    )
+    for budget, paper, other, a, b in _law_pairs(by):
+        seeds = sorted(set(a) & set(b))
+        if len(seeds) < 2:
+            continue
+        joints = len(a[seeds[0]]["rms_error_final"])
+        for j in range(joints):
+            family[f"{label(paper, budget)} vs {other}, joint {j + 1}"] = (
+                [a[s]["rms_error_final"][j] for s in seeds],
+                [b[s]["rms_error_final"][j] for s in seeds],
+            )
     return compare_paired(family) if family else []
 
 
@@ -246,24 +253,13 @@ def restart_comparisons(by_restart: Mapping[int, Sequence[dict[str, Any]]]) -> l
             metric = None if summary["diverged"] else list(summary["rms_error_final"])
             by.setdefault(run["variant"], {}).setdefault(restart, {})[run["seed"]] = metric
     found = []
-    budgets = dict.fromkeys(float(name.partition("@")[2]) for name in by if "@" in name)
-    for budget in budgets:
-        for index, paper in enumerate(PAPER_LAWS):
-            a = by.get(label(paper, budget))
-            if a is None:
-                continue
-            for other in TUNED_LAWS:
-                b = by.get(label(other, budget))
-                if other in PAPER_LAWS[: index + 1] or b is None:
-                    continue
-                seeds = sorted(set.intersection(*(set(v) for v in [*a.values(), *b.values()])))
-                if len(seeds) < 2:
-                    continue
-                joints = _joints(a, b)
-                for j in range(joints):
-                    found.append(compare_restarts(f"{label(paper, budget)} vs {other}, joint "
-                                                  f"{j + 1}", _rows(a, seeds, j),
-                                                  _rows(b, seeds, j)))  # fmt: skip
+    for budget, paper, other, a, b in _law_pairs(by):
+        seeds = sorted(set.intersection(*(set(v) for v in [*a.values(), *b.values()])))
+        if len(seeds) < 2:
+            continue
+        for j in range(_joints(a, b)):
+            found.append(compare_restarts(f"{label(paper, budget)} vs {other}, joint {j + 1}",
+                                          _rows(a, seeds, j), _rows(b, seeds, j)))  # fmt: skip
     return found
 
 

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from robtrack.processes import pid_alive
 from robtrack.trace import TRACE_DIMS, TRACE_LONG_NAMES, TRACE_UNITS, Trace
 
 
@@ -57,16 +58,6 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 ORPHAN_WAIT_S = 10.0
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 @contextmanager
 def writer_lock(target: str | Path) -> Iterator[None]:
     """Hold the exclusive writer lock of the output folder ``target`` (flock on the sibling
@@ -99,7 +90,7 @@ def writer_lock(target: str | Path) -> Iterator[None]:
                 break
             except BlockingIOError:
                 holder = _recorded_pid(fd)
-                if holder is not None and not _pid_alive(holder):
+                if holder is not None and not pid_alive(holder):
                     deadline = deadline or time.monotonic() + ORPHAN_WAIT_S
                     if time.monotonic() < deadline:
                         time.sleep(0.05)
