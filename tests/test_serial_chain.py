@@ -495,3 +495,36 @@ def test_the_content_hash_follows_the_robot_file(tmp_path):
     second = load_scenario(tmp_path / "s.yaml")
     assert first.to_yaml() == second.to_yaml()
     assert description_digest(second) != digest and scenario_hash(second) != before
+
+
+def test_a_prismatic_joint_is_reported_in_metres_and_newtons_with_its_urdf_name(tmp_path):
+    """A URDF's joint names label the trace's joints, and a prismatic joint's position, velocity
+    and force are in m, m/s and N, in trace.h5, summary.json and on the console."""
+    import json
+
+    import h5py
+    import yaml
+    from tests.test_cli import robtrack
+
+    links = "".join(f'<link name="{name}"><inertial><origin xyz="0.1 0 0" rpy="0 0 0"/>'
+                    '<mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" '
+                    'izz="0.1"/></inertial></link>'
+                    for name in ("l1", "l2", "l3", "tool", "l4"))  # fmt: skip
+    (tmp_path / "arm.urdf").write_text(URDF_ARM.format(links=links))
+    tree = json.loads(json.dumps(chain_scenario(str(tmp_path / "arm.urdf"))))  # no aliases
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(tree))
+    out = tmp_path / "out"
+    proc = robtrack("run", tmp_path / "s.yaml", "--out", out, "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    line = proc.stdout.splitlines()[0]
+    assert " m, " in line and " N, " in line and "rad" in line, line
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["joint_names"] == ["j1", "j2", "j3", "j4"]
+    assert summary["joint_units"]["position"] == ["rad", "rad", "m", "rad"]
+    assert summary["joint_units"]["effort"] == ["N*m", "N*m", "N", "N*m"]
+    with h5py.File(out / "trace.h5") as f:
+        assert list(f["joint_name"].asstr()[()]) == ["j1", "j2", "j3", "j4"]
+        assert list(f["joint_kind"].asstr()[()])[2] == "prismatic"
+        assert list(f["q"].attrs["units_per_joint"]) == ["rad", "rad", "m", "rad"]
+        assert f["tau"].attrs["units"] == "N*m | N*m | N | N*m"
+        assert f["time"].attrs["units"] == "s"

@@ -114,6 +114,13 @@ def _guard(action: Callable[[], int | None], command: str = "") -> None:
         raise typer.Exit(status or EXIT_OK)
 
 
+def _per_joint(values: list[float], units: list[str]) -> str:
+    """``[0.332, 0.3] rad``, or with mixed units ``[0.332 rad, 0.003 m]`` (a prismatic joint)."""
+    if len(set(units)) == 1:
+        return f"[{', '.join(f'{v:.4g}' for v in values)}] {units[0]}"
+    return "[" + ", ".join(f"{v:.4g} {u}" for v, u in zip(values, units, strict=True)) + "]"
+
+
 def _disk_full_line(path: str) -> str:
     return (f"{path}: no space left on device; robtrack stopped, and what it finished is "
             "kept (nothing half-written): free some space, then run again (compare: "
@@ -200,12 +207,13 @@ def run(
             ),
         )
         s = outcome.summary
-        err = ", ".join(f"{v:.4g}" for v in s["max_abs_error_final"])
-        torque = ", ".join(f"{v:.4g}" for v in s["peak_torque"])
+        units = s["joint_units"]
         typer.echo(
             f"{sc.name}: {s['steps']} steps in {s['wall_time_s']:.3f} s; "
-            f"max|e| over the last {s['final_window_s']:g} s = [{err}] rad; "
-            f"peak |tau| = [{torque}] N*m; estimate(end) = {s['final_estimate']:.4g}"
+            f"max|e| over the last {s['final_window_s']:g} s = "
+            f"{_per_joint(s['max_abs_error_final'], units['position'])}; "
+            f"peak |tau| = {_per_joint(s['peak_torque'], units['effort'])}; "
+            f"estimate(end) = {s['final_estimate']:.4g}"
         )
         for label in s["non_realizable"] + s["notes"]:
             typer.echo(f"note: {label}")

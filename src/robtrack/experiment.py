@@ -38,6 +38,14 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     summary = summarize(result, output.final_window, output.transient, output.chatter_frequency,
                         output.drift_horizons)  # fmt: skip
     summary["scenario"] = scenario.name
+    n = trace.joints
+    from robtrack.trace import joint_units
+
+    summary["joint_names"] = trace.joint_names or [f"joint {j}" for j in range(1, n + 1)]
+    # per joint: rad, rad/s, N·m for a revolute joint; m, m/s, N for a prismatic one
+    summary["joint_units"] = {"position": joint_units("q", trace.joint_kinds, n),
+                              "velocity": joint_units("dq", trace.joint_kinds, n),
+                              "effort": joint_units("tau", trace.joint_kinds, n)}  # fmt: skip
     summary["controller"] = scenario.controller.type
     summary["realizable"] = not trace.non_realizable
     summary["non_realizable"] = trace.non_realizable

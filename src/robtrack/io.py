@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from robtrack.processes import pid_alive
-from robtrack.trace import TRACE_DIMS, TRACE_LONG_NAMES, TRACE_UNITS, Trace
+from robtrack.trace import TRACE_DIMS, TRACE_LONG_NAMES, TRACE_UNITS, Trace, joint_units
 
 
 def current_umask() -> int:
@@ -310,11 +310,18 @@ def write_trace(path: str | Path, trace: Trace, compression: str = "none") -> No
     elif compression == "lzf":
         options = {"compression": "lzf", "shuffle": True}
     with hdf5_file(path) as f:
+        n = trace.joints
         for name, units in TRACE_UNITS.items():
             data = np.asarray(getattr(trace, name))
             big = data.size > 1024 and not name.startswith("switch")
             ds = f.create_dataset(name, data=data, **(options if big else {}))
-            ds.attrs["units"] = units
+            per_joint = joint_units(name, trace.joint_kinds, n)
+            if TRACE_DIMS[name] == ("time", "joint") and len(set(per_joint)) > 1:
+                # a chain with prismatic joints: one unit per joint (m, m/s, N for those)
+                ds.attrs["units"] = " | ".join(per_joint)
+                ds.attrs["units_per_joint"] = per_joint
+            else:
+                ds.attrs["units"] = units
             ds.attrs["long_name"] = TRACE_LONG_NAMES[name]
         if trace.P is not None:
             ds = f.create_dataset("P", data=trace.P)
@@ -356,7 +363,11 @@ def _dimension_scales(f: Any, trace: Trace) -> None:
         scales["P_row"] = scales["P_col"] = np.arange(1, 2 * n + 1)
     for name, values in scales.items():
         f.create_dataset(name, data=values).make_scale(name)
-    f.create_dataset("joint_name", data=[f"joint {j}".encode() for j in range(1, n + 1)])
+    names = trace.joint_names or [f"joint {j}" for j in range(1, n + 1)]
+    f.create_dataset("joint_name", data=[name.encode() for name in names])
+    f.create_dataset("joint_kind", data=[kind.encode() for kind in
+                                         (trace.joint_kinds or ["revolute"] * n)])  # fmt: skip
+    f["joint_kind"].dims[0].attach_scale(f["joint"])
     f["joint_name"].dims[0].attach_scale(f["joint"])
     for name, dims in TRACE_DIMS.items():
         if name == "time":
@@ -435,6 +446,8 @@ def read_trace(path: str | Path) -> Trace:
                     f["controller_state_name"].asstr()[()],
                     f["controller_state_units"].asstr()[()], strict=True)
             ] if "controller_state" in f else [],
+            joint_names=(list(f["joint_name"].asstr()[()]) if "joint_name" in f else None),
+            joint_kinds=(list(f["joint_kind"].asstr()[()]) if "joint_kind" in f else None),
         )  # fmt: skip
 
 

@@ -303,7 +303,11 @@ def simulate(
         ),
         controller_state=own,
         controller_state_names=labels,
-    )
+        joint_names=None if system.plant.chain is None else
+        [joint.name for joint in system.plant.chain.joints],
+        joint_kinds=None if system.plant.chain is None else
+        [joint.kind for joint in system.plant.chain.joints],
+    )  # fmt: skip
     if diverged:
         trace.divergence_reason = DIVERGENCE_REASONS[int(reason_code)]
         trace.divergence_time = float(t_end)

@@ -25,6 +25,18 @@ TRACE_UNITS: dict[str, str] = {
     "switch_loads": "1",
 }
 
+#: a prismatic joint's units for the datasets whose revolute units are these
+PRISMATIC_UNITS = {"rad": "m", "rad/s": "m/s", "N*m": "N"}
+
+
+def joint_units(name: str, kinds: list[str] | None, n: int) -> list[str]:
+    """The units of dataset ``name`` per joint: its revolute units (:data:`TRACE_UNITS`), a
+    prismatic joint's linear ones (m, m/s, N)."""
+    unit = TRACE_UNITS[name]
+    kinds = kinds or ["revolute"] * n
+    return [PRISMATIC_UNITS.get(unit, unit) if kind == "prismatic" else unit for kind in kinds]
+
+
 #: dataset name → its dimensions (HDF5 dimension scales in trace.h5)
 TRACE_DIMS: dict[str, tuple[str, ...]] = {
     "time": ("time",),
@@ -95,6 +107,10 @@ class Trace:
     #: extended state observer, labelled by ``controller_state_names`` ("eso_position_1", …)
     controller_state: np.ndarray | None = None
     controller_state_names: list[str] = field(default_factory=list)
+    #: the joints' names (a robot description's, as sanitised labels; None: "joint 1" …) and
+    #: kinds (``revolute`` or ``prismatic``; None: all revolute)
+    joint_names: list[str] | None = None
+    joint_kinds: list[str] | None = None
 
     @functools.cached_property
     def scenario(self) -> dict[str, Any]:
