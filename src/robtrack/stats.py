@@ -195,15 +195,21 @@ def compare_restarts(label: str, a: Sequence[Sequence[float]], b: Sequence[Seque
     if x.shape[1] != y.shape[1] or x.shape[1] < 1 or min(len(x), len(y)) < 1:
         raise ValueError(f"{label}: needs restarts × seeds of both laws on the same seeds")
     probability = probability_of_improvement(x, y)
-    rng = np.random.default_rng(seed)
-    draws = np.empty(resamples)
-    for k in range(resamples):
-        ia = rng.integers(0, len(x), len(x))
-        ib = rng.integers(0, len(y), len(y))
-        ks = rng.integers(0, x.shape[1], x.shape[1])
-        draws[k] = probability_of_improvement(x[ia][:, ks], y[ib][:, ks])
-    tail = (1.0 - IMPROVEMENT_CONFIDENCE) / 2
-    low, high = (float(v) for v in np.quantile(draws, [tail, 1.0 - tail]))
+    seeds = x.shape[1]
+    low = high = math.nan
+    if seeds >= MIN_RESTART_SEEDS:  # below, no interval is worth its cost: nothing is decided
+        rng = np.random.default_rng(seed)
+        ia = rng.integers(0, len(x), (resamples, len(x)))
+        ib = rng.integers(0, len(y), (resamples, len(y)))
+        ks = rng.integers(0, seeds, (resamples, seeds))
+        # every resample at once: (resamples, restarts, seeds) of each law on the same seeds
+        xa = x[ia[:, :, None], ks[:, None, :]]
+        yb = y[ib[:, :, None], ks[:, None, :]]
+        wins = (xa[:, :, None, :] < yb[:, None, :, :]) + 0.5 * (xa[:, :, None, :] ==
+                                                               yb[:, None, :, :])  # fmt: skip
+        draws = wins.mean(axis=(1, 2, 3))
+        tail = (1.0 - IMPROVEMENT_CONFIDENCE) / 2
+        low, high = (float(v) for v in np.quantile(draws, [tail, 1.0 - tail]))
     smaller = larger = 0
     for row_a in x:
         for row_b in y:

@@ -85,12 +85,16 @@ def open_study(db: Path, directions: list[str], sampler: Any) -> Any:
     check_storage_file(db)
     url = f"sqlite:///{db}"
     try:
-        names = optuna.study.get_all_study_names(storage=url)
+        # one storage object for both calls: each RDBStorage set-up checks the schema (about
+        # half a second)
+        storage = optuna.storages.RDBStorage(url)
+        names = optuna.study.get_all_study_names(storage=storage)
         if any(name != STUDY_NAME for name in names):
             raise UntrustedStudyError(f"{db}: holds a study robtrack did not create; "
                                       "nothing was changed (tune into another folder)")  # fmt: skip
-        return optuna.create_study(storage=url, study_name=STUDY_NAME, directions=directions,
-                                   sampler=sampler, load_if_exists=True)  # fmt: skip
+        return optuna.create_study(storage=storage, study_name=STUDY_NAME,
+                                   directions=directions, sampler=sampler,
+                                   load_if_exists=True)  # fmt: skip
     except InputError:
         raise
     except Exception as exc:  # sqlalchemy's and Optuna's errors quote SQL and URLs: not shown
