@@ -433,6 +433,8 @@ def plot_boxplots(rows: list[dict], grid_paths: list[str], path: Path, fmt: str 
         data = [[_metric(r, key) for r in group if r["status"] == "ok"]
                 for group in groups.values()]  # fmt: skip
         ax.boxplot([d if d else [np.nan] for d in data], tick_labels=labels)
+        # no offset axis: with one run per box a 5e-5 rad difference filled the whole height
+        ax.ticklabel_format(axis="y", useOffset=False)
         ax.set_ylabel(label + " (max over joints)", fontsize=8)
         ax.grid(alpha=0.3)
         ax.tick_params(axis="x", labelrotation=0 if len(groups) <= 4 else 60, labelsize=6)
@@ -460,7 +462,12 @@ def plot_comparison(traces: dict[str, Trace], out: Path, fmt: str = "png") -> li
             ax.grid(alpha=0.3)
             ax.legend(loc="upper right", fontsize=8)
             ax.text(0.005, 0.97, f"({label})", transform=ax.transAxes, va="top", fontsize=9)
-        title = f"link {j + 1}: " + " vs ".join(traces)
+        seed = first.scenario.get("switching", {}).get("seed")
+        title = (
+            f"link {j + 1}: "
+            + " vs ".join(traces)
+            + (f" (switching seed {seed})" if seed is not None else "")
+        )
         if "hinf" in traces:
             title += "\n(hinf: Chen, Lee & Feng 1994, standing in for the paper's unprinted ref 25)"
         axes[0].set_title(title, fontsize=9)

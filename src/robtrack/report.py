@@ -1630,7 +1630,7 @@ def _restarts_table(m: dict[str, Any], lines: list[str]) -> None:
               "pairs of tuning runs a smaller / larger | verdict |",
               "|---|---|---|---|---|"]  # fmt: skip
     for c in found:
-        interval = ("(too few seeds)" if math.isnan(c.low) else f"[{c.low:.2f}, {c.high:.2f}]")
+        interval = "(too few seeds)" if math.isnan(c.low) else f"[{c.low:.2f}, {c.high:.2f}]"
         lines.append(f"| {c.label} | {c.restarts[0]} and {c.restarts[1]} × {c.seeds} | "
                      f"{c.probability:.2f} {interval} | {c.pairs_smaller} / "
                      f"{c.pairs_larger} of {c.pairs} | {c.verdict} |")  # fmt: skip
