@@ -199,9 +199,15 @@ def compare_restarts(label: str, a: Sequence[Sequence[float]], b: Sequence[Seque
     low = high = math.nan
     if seeds >= MIN_RESTART_SEEDS:  # below, no interval is worth its cost: nothing is decided
         rng = np.random.default_rng(seed)
-        ia = rng.integers(0, len(x), (resamples, len(x)))
-        ib = rng.integers(0, len(y), (resamples, len(y)))
-        ks = rng.integers(0, seeds, (resamples, seeds))
+        # drawn resample by resample (restarts of a, of b, then seeds), the order the
+        # intervals of the reports so far were drawn in, then evaluated all at once
+        ia = np.empty((resamples, len(x)), dtype=np.int64)
+        ib = np.empty((resamples, len(y)), dtype=np.int64)
+        ks = np.empty((resamples, seeds), dtype=np.int64)
+        for k in range(resamples):
+            ia[k] = rng.integers(0, len(x), len(x))
+            ib[k] = rng.integers(0, len(y), len(y))
+            ks[k] = rng.integers(0, seeds, seeds)
         # every resample at once: (resamples, restarts, seeds) of each law on the same seeds
         xa = x[ia[:, :, None], ks[:, None, :]]
         yb = y[ib[:, :, None], ks[:, None, :]]
