@@ -5,6 +5,7 @@ byte-identical."""
 from __future__ import annotations
 
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -185,3 +186,26 @@ def test_a_dangling_symlink_or_a_read_only_folder_at_out_exits_2(tmp_path, comma
         assert str(locked) in proc.stderr
     finally:
         locked.chmod(0o755)
+
+
+def test_a_run_robtrack_wrote_before_the_marker_is_replaced_and_one_with_a_users_file_is_not(
+    tmp_path,
+):
+    """Outputs of robtrack before the marker (an old results/case1 under `make run`) hold only
+    robtrack's file names and a summary.json with its keys: they are replaced; a user's file
+    beside them makes the folder the user's."""
+    import json
+
+    old = tmp_path / "case1"
+    (old / "figures").mkdir(parents=True)
+    (old / "summary.json").write_text(json.dumps({"provenance": {}, "scenario_sha256": "x"}))
+    (old / "scenario.yaml").write_text("name: case1\n")
+    (old / "trace.h5").write_bytes(b"old")
+    mixed = tmp_path / "mixed"
+    shutil.copytree(old, mixed)
+    (mixed / "notes.txt").write_text("mine")
+    before = snapshot(mixed)
+    refused(robtrack(*RUN, "--out", mixed), mixed)
+    assert snapshot(mixed) == before
+    assert robtrack(*RUN, "--out", old).returncode == 0
+    assert (old / ".robtrack").is_file() and (old / "trace.h5").read_bytes() != b"old"

@@ -112,11 +112,52 @@ def claim_output(target: str | Path, kind: str, option: str = "--out") -> Path:
     if found is not None:
         raise InputError(f"{shown}: holds a robtrack {found} output, not a {kind}'s; "
                          "nothing was changed (choose another folder)")  # fmt: skip
-    if is_empty_folder(path):
+    if is_empty_folder(path) or written_before_the_marker(path, kind):
         return path
     raise InputError(f"{shown}: a folder robtrack did not write (no {MARKER} marker); "
                      "nothing was changed (choose a new or empty folder, or remove it "
                      "yourself)")  # fmt: skip
+
+
+#: what a folder of each kind held before robtrack marked its folders (robtrack 0.1.0 up to
+#: 2026-12-21): its only entries, and the file whose keys say robtrack wrote it
+_LEGACY = {
+    "run": ({"summary.json", "scenario.yaml", "trace.h5", "figures", "curve.npy"},
+            "summary.json", ("provenance", "scenario_sha256")),
+    "sweep": ({"summary.csv", "summary_stats.csv", "summary.partial.csv", "table.md", "runs",
+               "shards", "manifest.jsonl", "figures"}, None, ()),
+    "tune": ({"study.db", "study.json", "trials.csv", "tuned.yaml", "front.csv"}, "study.json",
+             ("settings", "sampler", "budget")),
+    "report": ({"REPORT.md", "measurements.json", "figures", "studies", "tuning"},
+               "measurements.json", ("horizons", "studies")),
+}  # fmt: skip
+
+
+def written_before_the_marker(folder: Path, kind: str) -> bool:
+    """Whether ``folder`` is an output of ``kind`` that robtrack wrote before it marked its
+    folders: it holds robtrack's file names only, and its signature file (a JSON object) has
+    robtrack's keys. A user's file beside them (notes.txt) makes it a folder robtrack did not
+    write. Such a folder is replaced (and marked) as if it carried the marker."""
+    import json
+
+    names, signature, keys = _LEGACY.get(kind, (set(), None, ()))
+    try:
+        with os.scandir(folder) as entries:
+            found = {entry.name for entry in entries}
+    except OSError:
+        return False
+    if not found or not found <= names:
+        return False
+    if signature is None:
+        return bool(found & {"runs", "shards", "summary.csv"})
+    path = folder / signature
+    try:
+        if not stat.S_ISREG(os.lstat(path).st_mode) or os.lstat(path).st_size > 64_000_000:
+            return False
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and all(key in data for key in keys)
 
 
 def _check_parent(path: Path, shown: str) -> None:
