@@ -201,7 +201,8 @@ def replaced_folder(
     with writer_lock(target) if lock else _no_lock(parent):
         if tidy:
             tidy_leftovers(parent, target.name)
-        claim_output(target, kind, option="")  # again, now that no other writer can change it
+        if lock:  # again, now that no other writer can change it (unlocked: the caller's)
+            claim_output(target, kind, option="")
         try:
             staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-", dir=parent))
             write_marker(staging, kind)

@@ -55,6 +55,12 @@ def parameter_names(space: Mapping[str, Tunable], n: int) -> dict[str, list[str]
     return names
 
 
+def parameters(space: Mapping[str, Tunable], n: int) -> dict[str, Tunable]:
+    """Each parameter's name → the :class:`Tunable` it belongs to."""
+    return {name: space[path] for path, names in parameter_names(space, n).items()
+            for name in names}  # fmt: skip
+
+
 def suggested_values(
     suggest: Callable[[str, float, float, bool], float],
     space: Mapping[str, Tunable],
@@ -122,13 +128,11 @@ def study_ranges(space: Mapping[str, Tunable], n: int,
                  start: Mapping[str, float] | None) -> Ranges:  # fmt: skip
     """Each parameter's range: the declared one, widened to hold the start point."""
     ranges: Ranges = {}
-    for path, names in parameter_names(space, n).items():
-        tunable = space[path]
-        for name in names:
-            low, high = tunable.low, tunable.high
-            if start is not None and name in start:
-                low, high = min(low, start[name]), max(high, start[name])
-            ranges[name] = (float(low), float(high))
+    for name, tunable in parameters(space, n).items():
+        low, high = tunable.low, tunable.high
+        if start is not None and name in start:
+            low, high = min(low, start[name]), max(high, start[name])
+        ranges[name] = (float(low), float(high))
     return ranges
 
 
@@ -152,11 +156,9 @@ def limited_by_range(params: Mapping[str, float], space: Mapping[str, Tunable], 
     """The parameters of ``params`` (an incumbent) that sit at an end of their range: name →
     ``"low"`` or ``"high"``. A linear range's low end at 0 is a floor, not a limit."""
     found = {}
-    for path, names in parameter_names(space, n).items():
-        tunable = space[path]
-        for name in names:
-            low, high = ranges[name]
-            side = near_bound(params[name], low, high, tunable.log)
-            if side is not None and not (side == "low" and not tunable.log and low == 0.0):
-                found[name] = side
+    for name, tunable in parameters(space, n).items():
+        low, high = ranges[name]
+        side = near_bound(params[name], low, high, tunable.log)
+        if side is not None and not (side == "low" and not tunable.log and low == 0.0):
+            found[name] = side
     return found

@@ -381,14 +381,19 @@ def tune(
                                   spec, provenance.code_hash(), write_json, write_text,
                                   dump_yaml)  # fmt: skip
 
+        recorded: list[dict[str, Any]] = []
+
         def after_round() -> bool:
-            record()
-            return _should_stop(study, context)
+            recorded.append(record())
+            # the convergence record() just measured: stop when the rule is a stopping one
+            convergence = recorded[-1]["convergence"]
+            return convergence["stopping"] and convergence["converged"]
 
         _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
                     done, time.perf_counter(), executor, scheduler, pool, after_round,
                     context)  # fmt: skip
-        summary = record()
+        # the last round wrote the outputs already; a study with nothing to run writes them now
+        summary = recorded[-1] if recorded else record()
     return summary
 
 
@@ -409,15 +414,6 @@ class _StudyContext:
     @property
     def patience(self) -> int:
         return self.settings.patience_per_parameter * self.dimensions
-
-
-def _tunable_of(context: _StudyContext, name: str) -> Any:
-    from robtrack.search_space import parameter_names
-
-    for path, names in parameter_names(context.space, context.n).items():
-        if name in names:
-            return context.space[path]
-    raise KeyError(name)
 
 
 def _complete(study: Any) -> list[Any]:
@@ -587,10 +583,11 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
 
     from robtrack import __version__
     from robtrack.rows import write_csv
-    from robtrack.search_space import limited_by_range
+    from robtrack.search_space import limited_by_range, parameters
     from robtrack.study_storage import binding
 
     settings, n = context.settings, context.n
+    tunables = parameters(context.space, n)
     complete = _complete(study)
     db = out / "study.db"
     # every trial's keys rebuilt from its parameters, checked against the study's space and
@@ -663,7 +660,7 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
         },
         "storage": binding(key, complete),
         "search_space": {
-            name: {"low": low, "high": high, "log": _tunable_of(context, name).log}
+            name: {"low": low, "high": high, "log": tunables[name].log}
             for name, (low, high) in context.ranges.items()
         },
         "start": None
