@@ -439,10 +439,6 @@ def _run_sweep_locked(
         _prefetch_finishers(figures)
     try:
         _run_batches(batches, executor, scheduler, workers, on_done)
-    except DiskFullError:
-        # the batch's finished runs are kept in the folder layout (each its own summary.json);
-        # no partial summary: there is no space to write it
-        raise
     except KeyboardInterrupt:
         # what finished is kept: the partial summary, then the interruption goes on
         for run_id, result in store.recover(runs, rows).items():
