@@ -113,7 +113,9 @@ def test_a_variant_without_a_c_statement_runs_in_numba():
     variant = (2, 22, chain_id, HIGH_GAIN, CONTROLLERS["theorem1"].kind, IDEAL)
     assert c_kernel.variant_source(variant) is None
     assert c_kernel.load(variant) is None
-    assert "no C statement" in c_kernel.describe(variant)
+    # the serial chain read at run time (its generic id) holds a loop the translator refuses,
+    # named with its line
+    assert "not translated to C: robtrack.models.serial_chain." in c_kernel.describe(variant)
 
 
 def test_the_c_loop_states_the_numba_kernels_tableau_and_divergence_codes():
@@ -130,17 +132,20 @@ def test_an_unknown_backend_is_refused_by_name(monkeypatch):
 
 
 @pytest.mark.parametrize("law", sorted(CONTROLLERS))
-def test_every_shipped_law_has_a_c_statement_and_its_source_is_numbers_and_shipped_files(law):
+def test_every_registered_law_translates_and_its_source_is_numbers_and_translations(law):
     spec = CONTROLLERS[law]
-    if "." in spec.module:  # pragma: no cover - a plug-in's law runs in numba
-        pytest.skip("a plug-in's law")
     variant = (2, 3, MODELS["planar2"].model_id, HIGH_GAIN, spec.kind, IDEAL)
     source = c_kernel.variant_source(variant)
-    assert source is not None
+    assert source is not None, c_kernel._UNTRANSLATED.get(variant)
     header = source.split("\n\n", 1)[0].splitlines()[1:]
     assert header and all(re.fullmatch(r"#define [A-Z0-9_]+ ([0-9]+|[a-z0-9_]+)", line)
                           for line in header)  # fmt: skip
-    assert f"#define CONTROL_LAW {spec.module}_{spec.law}" in header
+    law_function = next(line.split()[2] for line in header
+                        if line.startswith("#define CONTROL_LAW"))  # fmt: skip
+    assert law_function.endswith(f"_{spec.law}")
+    # the law's C is its numba statement translated: named by the Python function it came from
+    module = spec.module if "." in spec.module else f"robtrack.controllers.{spec.module}"
+    assert f"/* {module}.{spec.law} */\nRT_INLINE void {law_function}(" in source
 
 
 def test_a_damaged_kernel_library_is_rebuilt_never_loaded(monkeypatch):

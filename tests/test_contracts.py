@@ -343,8 +343,6 @@ BACKENDS = ("numba", "c")
 @given(t=st.floats(0, 30), q=vec2, e=vec2, s=vec2, qd=vec2, dqd=vec2, ddqd=vec2,
        est=st.floats(0.0, 10.0))  # fmt: skip
 def test_controller_contract(kind, backend, t, q, e, s, qd, dqd, ddqd, est):
-    if backend == "c" and "." in ctl.CONTROLLERS[kind].module:
-        pytest.skip("a plug-in's law has no C statement: it runs in numba")
     sc = two_joint_scenario(kind)
     P = PAPER_P
     tau, d_est = evaluate_control_law(

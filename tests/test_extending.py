@@ -53,7 +53,8 @@ assert not result.diverged and error < 0.1, (result.diverged, error)  # from 0.3
 from robtrack.state_layout import state_slices
 part = state_slices(1, 2, "hgo", "pid")
 assert part["e_integral"] == slice(4, 5) and result.system.x0.size == 5
-# the pendulum's and the PID's C statements run, and give numba's trace to the bit
+# the pendulum's and the PID's numba statements, translated to C, run and give numba's trace
+# to the bit
 assert result.trace.provenance["kernel"].startswith("generated C"), result.trace.provenance
 import os
 os.environ["ROBTRACK_KERNEL"] = "numba"
@@ -93,7 +94,7 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
                     ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
     steps = blocks((ROOT / "docs" / "extending.md").read_text(encoding="utf-8"))
     assert [a for a, _, _ in steps] == [
-        "file", "append to", "append to", "file", "append to", "file", "file"]  # fmt: skip
+        "file", "append to", "append to", "file", "append to"]  # fmt: skip
     for action, path, code in steps:
         target = copy / path
         if action == "file":

@@ -10,6 +10,7 @@ Here it is installed as pip would leave it, without pip: its package folder and 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -54,6 +55,12 @@ def test_a_plugin_law_validates_runs_sweeps_and_passes_the_contracts(tmp_path):
     assert bad.returncode == 2 and "controller.ki" in bad.stderr, bad.stderr
     ran = robtrack(env, "run", scenario, "--out", tmp_path / "run", cwd=tmp_path)
     assert ran.returncode == 0, ran.stderr
+    # its numba law, translated, ran as generated C, and the provenance names the library
+    import json
+
+    provenance = json.loads((tmp_path / "run" / "summary.json").read_text())["provenance"]
+    assert provenance["kernel_backend"] == "c", provenance["kernel"]
+    assert re.fullmatch(r"kernels/[0-9a-f]{32}\.so", provenance["kernel_artefact"])
     import h5py
 
     with h5py.File(tmp_path / "run" / "trace.h5") as f:  # its state is in the trace
@@ -74,7 +81,8 @@ def test_a_plugin_law_validates_runs_sweeps_and_passes_the_contracts(tmp_path):
         env=env, cwd=ROOT, capture_output=True, text=True, timeout=900,
     )  # fmt: skip
     assert contracts.returncode == 0, contracts.stdout[-3000:]
-    assert "3 passed" in contracts.stdout, contracts.stdout[-500:]
+    # numba's and the C translation's, each held to the numpy statement
+    assert "4 passed" in contracts.stdout, contracts.stdout[-500:]
 
 
 def test_a_plugin_disturbance_kind_and_the_registration_rules(tmp_path):

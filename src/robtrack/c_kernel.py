@@ -3,12 +3,12 @@
 numba compiles :func:`robtrack.kernel.integrate` once per variant (n, m, model, observer, law,
 sensing mode) in 10–30 s. This module writes the same closed loop as C instead: the variant's
 sizes, kinds and every scratch, state and layout offset as ``#define`` lines (numbers from
-:mod:`robtrack.abi`'s tables, nothing else), then fixed C files shipped with robtrack:
+:mod:`robtrack.abi`'s tables, nothing else), then
 
 - ``csrc/common.c``: what every variant shares (friction, LDLᵀ solve, signals, sensing noise);
-- the model's, the observer's and the law's C statements, each next to its Python module
-  (``models/planar2.c``, ``observers/high_gain.c``, ``controllers/paper.c`` …), its functions
-  named ``<module>_<function>``;
+- the model's, the observer's and the law's numba functions translated to C by
+  :mod:`robtrack.c_translate` (the very functions the generated dispatch hands the numba kernel
+  for this variant: one statement, two backends), each role a ``#define`` to its C function;
 - ``csrc/model.c`` (the model interface over the model's functions) and ``csrc/kernel.c`` (the
   right-hand side, the sampled law and the RK4 loop with its events and recording policy).
 
@@ -18,10 +18,9 @@ calls (tests/test_c_kernel.py checks every registered entry). gcc compiles the u
 :data:`robtrack.c_build.CFLAGS` into ``$ROBTRACK_CACHE_DIR/kernels``, cached by the source's
 hash; the library is loaded only after its digest checks (:mod:`robtrack.c_build`).
 
-A variant runs in C when every part of it has a C statement (the shipped models with a
-hand-written dynamics, both observers, the shipped laws) and a compiler is found; otherwise, or
-with ``ROBTRACK_KERNEL=numba``, the numba kernel runs (a serial chain, a plug-in's law). Which
-one ran is in every run's provenance (:func:`describe`).
+A variant runs in C when its statements translate and a compiler is found; otherwise, or with
+``ROBTRACK_KERNEL=numba``, the numba kernel runs (a serial chain's generic model, read at run
+time). Which one ran, and why, is in every run's provenance (:func:`provenance`).
 """
 
 from __future__ import annotations
@@ -46,17 +45,11 @@ ENVIRONMENT = "ROBTRACK_KERNEL"
 #: the cache folder of the compiled variants
 FOLDER = "kernels"
 
-#: a model's functions, as robtrack.models declares its interface
-MODEL_FUNCTIONS = ("inertia", "coriolis", "gravity", "regressor")
 #: what csrc/kernel.c states of robtrack.kernel: classical RK4's tableau and the divergence
 #: codes (tests/test_c_kernel.py holds the two to each other)
 STATED_TABLEAU = ((0.0, 0.5, 0.5, 1.0), (0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 3, 1 / 6))
 STATED_REASONS = {1: "non_finite", 2: "mass_not_pd", 3: "position", 4: "error", 5: "torque",
                   6: "estimate"}  # fmt: skip
-#: the functions a model may state itself (otherwise csrc/model.c's fallbacks run)
-OWN_MODEL_FUNCTIONS = ("coriolis_subtract", "regressor_projection")
-#: an observer's functions
-OBSERVER_FUNCTIONS = ("velocity", "rhs", "sample")
 
 
 def enabled() -> bool:
@@ -65,15 +58,6 @@ def enabled() -> bool:
     if choice not in ("c", "numba"):
         raise InputError(f"environment: {ENVIRONMENT}={choice!r}: needs 'c' or 'numba'")
     return choice == "c"
-
-
-def _shipped_c(package: str, module: str) -> str | None:
-    """The C statement shipped next to ``robtrack.<package>.<module>`` (None: none, or the
-    module is a plug-in's, whose laws run in numba)."""
-    if "." in module:
-        return None
-    path = resources.files(f"robtrack.{package}").joinpath(f"{module}.c")
-    return path.read_text(encoding="utf-8") if path.is_file() else None
 
 
 def _csrc(name: str) -> str:
@@ -91,26 +75,18 @@ def _defines(prefix: str, values: dict[str, Any]) -> list[str]:
 
 def _parts(variant: tuple[int, ...]) -> tuple[Any, Any, Any] | None:
     """The (model, observer, controller) registry entries of a variant, or None when one of them
-    has no C statement."""
+    is not registered."""
     from robtrack.controllers import CONTROLLERS
     from robtrack.models import MODELS
     from robtrack.observers import OBSERVERS
 
     _, _, model_id, obs_kind, ctrl_kind, _ = variant
-    # a described model (a serial chain) has C for its generated-code id only: the generic
-    # model reads the chain at run time, which its numba statement alone does
-    model = next((s for s in MODELS.values()
-                  if s.generated_id == model_id or (s.model_id == model_id and not s.described)),
-                 None)  # fmt: skip
+    model = next((s for s in MODELS.values() if model_id in (s.model_id, s.generated_id)), None)
     observer = next((s for s in OBSERVERS.values() if s.kind == obs_kind), None)
     law = next((s for s in CONTROLLERS.values() if s.kind == ctrl_kind), None)
     if model is None or observer is None or law is None:
         return None
     return model, observer, law
-
-
-def _has_functions(text: str | None, module: str, functions: tuple[str, ...]) -> bool:
-    return text is not None and all(f" {module}_{name}(" in text for name in functions)
 
 
 def _chain_numbers(n: int) -> dict[str, int]:
@@ -123,33 +99,55 @@ def _chain_numbers(n: int) -> dict[str, int]:
     return {**numbers, "CODE_START": chain_aux.code_start(n)}
 
 
-def variant_source(variant: tuple[int, ...]) -> str | None:
-    """The C translation unit of one kernel variant (n, m, model id, observer kind, law kind,
-    sensing mode), or None when a part of it has no C statement."""
-    from robtrack._scratch import scratch_offsets_of
-    from robtrack._state import state_offsets_of
-    from robtrack.abi import layout_indices
-    from robtrack.sensing import BIAS, IDEAL, INPUTS_ONLY, NOISE_STD, RESOLUTION, SAMPLED, SENSED
-    from robtrack.signal_kinds import ROW_SIZE, SQUARE_TERM
+#: the kernel's roles each statement fills, and the generated dispatch table numba takes it from
+MODEL_ROLES = {"MODEL_INERTIA": "INERTIA", "MODEL_CORIOLIS": "CORIOLIS",
+               "MODEL_GRAVITY": "GRAVITY", "MODEL_REGRESSOR": "REGRESSOR",
+               "MODEL_CORIOLIS_SUBTRACT": "CORIOLIS_SUBTRACT",
+               "MODEL_REGRESSOR_PROJECTION": "REGRESSOR_PROJECTION"}  # fmt: skip
+OBSERVER_ROLES = {"OBSERVER_VELOCITY": "VELOCITY_ESTIMATE", "OBSERVER_RHS": "OBSERVER_RHS",
+                  "OBSERVER_SAMPLE": "OBSERVER_SAMPLE"}  # fmt: skip
+LAW_ROLES = {"CONTROL_LAW": "CONTROL_LAW"}
+
+
+def statements(variant: tuple[int, ...]) -> tuple[list[str], dict[str, str]]:
+    """The variant's model, observer and law translated to C (:mod:`robtrack.c_translate`) from
+    the very numba functions its numba kernel calls (the generated dispatch's tables): the three
+    texts and each role's C function. Raises :class:`robtrack.c_translate.UntranslatableError`."""
+    from robtrack import _controller_dispatch, _model_dispatch, _observer_dispatch
+    from robtrack.c_translate import UntranslatableError, translate
 
     found = _parts(variant)
     if found is None:
+        raise UntranslatableError(f"variant {variant}: a part of it is not registered")
+    _, _, model_id, obs_kind, ctrl_kind, _ = (int(v) for v in variant)
+    groups = []
+    for roles, table, key in ((MODEL_ROLES, _model_dispatch, model_id),
+                              (OBSERVER_ROLES, _observer_dispatch, obs_kind),
+                              (LAW_ROLES, _controller_dispatch, ctrl_kind)):  # fmt: skip
+        groups.append({role: getattr(table, name)[key] for role, name in roles.items()})
+    return translate(*groups)
+
+
+def variant_source(variant: tuple[int, ...]) -> str | None:
+    """The C translation unit of one kernel variant (n, m, model id, observer kind, law kind,
+    sensing mode), or None when a part of it does not translate (:func:`why_numba` says why)."""
+    from robtrack._scratch import scratch_offsets_of
+    from robtrack._state import state_offsets_of
+    from robtrack.abi import layout_indices
+    from robtrack.c_translate import PRELUDE, UntranslatableError
+    from robtrack.sensing import BIAS, IDEAL, INPUTS_ONLY, NOISE_STD, RESOLUTION, SAMPLED, SENSED
+    from robtrack.signal_kinds import ROW_SIZE, SQUARE_TERM
+
+    variant = tuple(int(v) for v in variant)
+    try:
+        (model_c, observer_c, law_c), roles = statements(variant)
+    except UntranslatableError as exc:
+        _UNTRANSLATED[variant] = str(exc)
         return None
-    model, observer, law = found
-    model_name = _model_module(model)
-    observer_name, law_module = observer.module, law.module
-    model_c = _shipped_c("models", model_name)
-    observer_c = _shipped_c("observers", observer_name)
-    law_c = _shipped_c("controllers", law_module)
-    if model_c is None or not (
-        _has_functions(model_c, model_name, MODEL_FUNCTIONS)
-        and _has_functions(observer_c, observer_name, OBSERVER_FUNCTIONS)
-        and _has_functions(law_c, law_module, (law.law,))
-    ):
-        return None
-    n, m, _, obs_kind, ctrl_kind, mode = (int(v) for v in variant)
+    model = _parts(variant)[0]  # type: ignore[index]
+    n, m, _, obs_kind, ctrl_kind, mode = variant
     lines = [
-        "/* robtrack kernel variant: generated by robtrack.c_kernel from numbers only */",
+        "/* robtrack kernel variant: generated by robtrack.c_kernel and robtrack.c_translate */",
         *_defines("", {"N": n, "M_THETA": m, "P_REG": m + 3 * n, "MODE": mode}),
         *_defines(
             "MODE_",
@@ -161,34 +159,19 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
         *_defines("SENSING_", {"RESOLUTION": RESOLUTION, "NOISE_STD": NOISE_STD, "BIAS": BIAS}),
         *_defines("", {"DIST_ROW_SIZE": ROW_SIZE, "SQUARE_TERM": SQUARE_TERM}),
         *(_defines("CHAIN_", _chain_numbers(n)) if model.described else []),
-        *(f"#define MODEL_{f.upper()} {model_name}_{f}" for f in MODEL_FUNCTIONS),
-        *(
-            f"#define MODEL_{f.upper()} {model_name}_{f}"
-            for f in OWN_MODEL_FUNCTIONS
-            if f" {model_name}_{f}(" in model_c
-        ),
-        *(f"#define OBSERVER_{f.upper()} {observer_name}_{f}" for f in OBSERVER_FUNCTIONS),
-        f"#define CONTROL_LAW {law_module}_{law.law}",
+        *(f"#define {role} {name}" for role, name in roles.items()),
     ]
     units = [
         "\n".join(lines),
         _csrc("common.c"),
+        PRELUDE,
         model_c,
         _csrc("model.c"),
         observer_c,
-        _shipped_c("controllers", "common"),
         law_c,
         _csrc("kernel.c"),
     ]
     return "\n\n".join(units) + "\n"
-
-
-def _model_module(model: Any) -> str:
-    """The short name of a shipped model's module (a plug-in's full name otherwise, which has a
-    dot and so no shipped C)."""
-    prefix = "robtrack.models."
-    name = model.module_name
-    return name[len(prefix) :] if name.startswith(prefix) else name
 
 
 _I64 = ctypes.POINTER(ctypes.c_int64)
@@ -214,6 +197,8 @@ _LOADED: dict[tuple[int, ...], CompiledKernel] = {}
 _REASONS: dict[tuple[int, ...], str] = {}
 #: the variants found without generated C in this process, and why
 _UNAVAILABLE: dict[tuple[int, ...], str] = {}
+#: the variants whose statements did not translate, and the construct that stopped them
+_UNTRANSLATED: dict[tuple[int, ...], str] = {}
 _WARNED: set[str] = set()
 
 
@@ -234,7 +219,8 @@ def load(variant: tuple[int, ...]) -> CompiledKernel | None:
         return None
     source = variant_source(variant)
     if source is None:
-        _REASONS[variant] = _UNAVAILABLE[variant] = "a part of this variant has no C statement"
+        why = _UNTRANSLATED.get(variant, "a part of it is not registered")
+        _REASONS[variant] = _UNAVAILABLE[variant] = f"not translated to C: {why}"
         return None
     try:
         path, fd = compile_source(source, FOLDER)
@@ -384,6 +370,23 @@ def evaluate_model(model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray
         "g": w[o.PSI_T_Z : o.PSI_T_Z + p].copy(),
         "u": w[o.U : o.U + n].copy(),
     }
+
+
+def provenance(variant: tuple[int, ...]) -> dict[str, str]:
+    """What integrated this variant in this process, for a run's provenance: ``kernel``
+    (:func:`describe`), ``kernel_backend`` (``c`` or ``numba``) and ``kernel_artefact``, the
+    compiled artefact that ran: the library ``kernels/<hash>.so`` (its hash covers the
+    translated source, the compiler and the flags) or numba's cache folder
+    ``numba-<kernel_code_hash>``."""
+    from robtrack.provenance import kernel_code_hash
+
+    variant = tuple(int(v) for v in variant)
+    if variant in _LOADED and enabled():
+        library = f"{FOLDER}/{_LOADED[variant].path.name}"
+        artefact = {"kernel_backend": "c", "kernel_artefact": library}
+    else:
+        artefact = {"kernel_backend": "numba", "kernel_artefact": f"numba-{kernel_code_hash()}"}
+    return {"kernel": describe(variant), **artefact}
 
 
 def describe(variant: tuple[int, ...]) -> str:

@@ -77,10 +77,13 @@ def simulate_summarized(
     system = build_system(scenario) if system is None else system
     result = simulate(scenario, system, scenario_yaml)
     produced = result.trace.provenance
-    result.trace.provenance = run_provenance(
-        overrides, command, produced.get("model_code"), produced.get("kernel")
-    )
+    kernel = {k: produced[k] for k in KERNEL_KEYS if k in produced}
+    result.trace.provenance = run_provenance(overrides, command, produced.get("model_code"), kernel)
     return result, {**run_summary(result, scenario), **(extra or {})}
+
+
+#: the provenance keys that say what integrated a run (robtrack.c_kernel.provenance)
+KERNEL_KEYS = ("kernel", "kernel_backend", "kernel_artefact")
 
 
 def run_scenario(

@@ -214,12 +214,13 @@ def host_facts() -> dict[str, str]:
 
 def run_provenance(
     overrides: Sequence[str] = (), command: Sequence[str] | None = None,
-    model_code: str | None = None, kernel: str | None = None,
+    model_code: str | None = None, kernel: dict[str, str] | None = None,
 ) -> dict:  # fmt: skip
     """What produced a run: the overrides applied to its scenario file, the command line, the
     version and code hashes, the git commit (from a checkout), the time and the host's facts;
-    which code integrated it (``kernel``: generated C or numba, :func:`robtrack.c_kernel.
-    describe`) and, for a serial chain, which code computed its dynamics (``model_code``)."""
+    which code integrated it (``kernel``, ``kernel_backend``, ``kernel_artefact``:
+    :func:`robtrack.c_kernel.provenance`) and, for a serial chain, which code computed its
+    dynamics (``model_code``)."""
     from datetime import UTC, datetime
 
     from robtrack import __version__
@@ -233,7 +234,7 @@ def run_provenance(
         **git_state(),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "host": host_facts(),
-        **({} if kernel is None else {"kernel": kernel}),
+        **(kernel or {}),
         **({} if model_code is None else {"model_code": model_code}),
     }
 

@@ -299,7 +299,7 @@ def simulate(
         notes=run_notes(scenario, system.p_check),
         diverged=diverged,
         provenance=run_provenance(
-            model_code=_model_code(system.plant), kernel=c_kernel.describe(variant)
+            model_code=_model_code(system.plant), kernel=c_kernel.provenance(variant)
         ),
         controller_state=own,
         controller_state_names=labels,

@@ -145,7 +145,12 @@ def regressor_generated(w, q, dq, ddq, out, n, row_stride, aux):
     """:func:`regressor` by the chain's generated code, which writes rows of the full
     regressor's length (11 n + 3 n) only."""
     if row_stride != _REGRESSOR_ROW * n:
-        raise ValueError("the generated regressor writes rows of the full regressor's length")
+        # the generated regressor writes rows of the full regressor's length only (the kernel's
+        # one caller, full_regressor, passes it): any other stride gets NaN, which the kernel
+        # stops on as non-finite
+        for k in range(n * row_stride):
+            w[out + k] = math.nan
+        return
     addresses, _, _ = code_offsets(aux, n)
     call4(w[addresses + CODE_REGRESSOR], w, _trigonometry(w, q, n, aux), dq, ddq, out)
 
