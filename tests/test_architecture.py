@@ -1,6 +1,6 @@
-"""The package's structure, checked on its source: no import cycle (function-local imports
-included), each concept builds itself, the figures read sweeps without the runner, and no
-module tests a law's type name."""
+"""The package's structure, checked on its source: no import cycle (function-local and
+type-only imports included), each concept builds itself, the figures read sweeps without the
+runner, and no module tests a law's type name."""
 
 from __future__ import annotations
 
@@ -23,27 +23,16 @@ def _modules() -> dict[str, Path]:
     return found
 
 
-def _type_checking_nodes(tree: ast.AST) -> set[int]:
-    # imports under ``if TYPE_CHECKING:`` never run
-    skipped = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and ast.unparse(node.test).endswith("TYPE_CHECKING"):
-            for statement in node.body:
-                skipped.update(id(sub) for sub in ast.walk(statement))
-    return skipped
-
-
 def import_graph() -> set[tuple[str, str]]:
-    """(importer, imported) for every robtrack module, counting imports inside functions."""
+    """(importer, imported) for every robtrack module, counting imports inside functions and
+    the type-only ones under ``if TYPE_CHECKING:`` (a cycle of annotations is a cycle of
+    concepts too)."""
     modules = _modules()
     edges = set()
     for name, path in modules.items():
         tree = ast.parse(path.read_text())
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        skipped = _type_checking_nodes(tree)
         for node in ast.walk(tree):
-            if id(node) in skipped:
-                continue
             if isinstance(node, ast.Import):
                 targets = [alias.name for alias in node.names]
             elif isinstance(node, ast.ImportFrom):

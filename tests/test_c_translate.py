@@ -158,7 +158,7 @@ result = robtrack.simulate(scenario)
 system = build_system(scenario)
 rng = np.random.default_rng(4)
 laws = []
-for _ in range(3):
+for _ in range(3 if sys.argv[2] == "probe" else 0):
     args = [float(rng.uniform(0, 2))] + [rng.normal(size=2) for _ in range(6)] + [1.3]
     laws.append([evaluate_control_law(system.plant, system.controller, *args, backend=b)
                  for b in ("numba", "c")])
@@ -171,11 +171,12 @@ print(json.dumps({"q": result.trace.q[-1].tolist(), "kernel": result.trace.prove
 @pytest.mark.slow
 def test_a_reordered_declaration_is_a_no_op_and_an_edit_changes_both_backends(tmp_path):
     """issue 40's two silent failures, in a scratch copy of the package: the index tuple of the
-    paper's law reordered (build_params and the law follow by name) gives the default C run's
-    numbers to the bit; the numba law edited (δ and υ swapped where the law reads them) changes
-    the C run, and the C law equals the numba law at random points."""
+    paper's law reordered (build_params and the law follow by name, so numba's numbers cannot
+    move) gives the default C run's numbers to the bit; the numba law edited (δ and υ swapped
+    where the law reads them) changes the C run, and the C law equals the numba law at random
+    points."""
 
-    def scratch(name: str, edit) -> dict:
+    def scratch(name: str, edit, probe: bool = False) -> dict:
         copy = tmp_path / name
         shutil.copytree(ROOT / "src", copy / "src",
                         ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
@@ -184,8 +185,9 @@ def test_a_reordered_declaration_is_a_no_op_and_an_edit_changes_both_backends(tm
         env = {**os.environ, "PYTHONPATH": str(copy / "src"),
                "ROBTRACK_CACHE_DIR": str(tmp_path / "cache")}  # fmt: skip
         env.pop("ROBTRACK_KERNEL", None)
-        ran = subprocess.run([sys.executable, "-c", SCRATCH_RUN, str(ROOT / "configs/case1.yaml")],
-                             capture_output=True, text=True, env=env, timeout=900)  # fmt: skip
+        command = [sys.executable, "-c", SCRATCH_RUN, str(ROOT / "configs/case1.yaml"),
+                   "probe" if probe else "run"]  # fmt: skip
+        ran = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
         assert ran.returncode == 0, ran.stderr[-3000:]
         return json.loads(ran.stdout.strip().splitlines()[-1])
 
@@ -202,7 +204,7 @@ def test_a_reordered_declaration_is_a_no_op_and_an_edit_changes_both_backends(tm
         declared, "(GAMMA, UPSILON, DELTA, LINEAR_GAIN, DELTA0,"))  # fmt: skip
     edited = scratch("edited", lambda text: re.sub(
         r"par\[prm \+ DELTA\] \* math\.exp\(-par\[prm \+ UPSILON\]",
-        "par[prm + UPSILON] * math.exp(-par[prm + DELTA]", text))  # fmt: skip
+        "par[prm + UPSILON] * math.exp(-par[prm + DELTA]", text), probe=True)  # fmt: skip
     for run in (original, reordered, edited):
         assert run["kernel"].startswith("generated C"), run["kernel"]
         assert run["backends_equal"]

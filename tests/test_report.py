@@ -10,7 +10,7 @@ import struct
 import pytest
 from tests.test_cli import robtrack
 
-from robtrack.report import build_report, questions, verdicts
+from robtrack.report import questions, verdicts
 
 
 @pytest.fixture(scope="module")
@@ -68,10 +68,15 @@ def test_numbers_and_horizons_match_the_runs(quick_report):
 
 
 def test_rerun_reuses_the_runs(quick_report):
-    path = next((quick_report / "studies" / "figures_case1").glob("runs/*/summary.json"))
-    before = path.stat().st_mtime_ns
-    build_report(quick_report, quick=True)
-    assert path.stat().st_mtime_ns == before
+    """The studies' second pass (every sweep and tuning reopened; the figures and the text,
+    which a rerun redraws, left out) rewrites no run."""
+    from robtrack import report
+
+    paths = [next((quick_report / "studies" / study).glob("runs/*/summary.json"))
+             for study in ("figures_case1", "long_case1", "tuned_case1")]  # fmt: skip
+    before = [path.stat().st_mtime_ns for path in paths]
+    report.run_studies(quick_report, report.QUICK, [], 1, False)
+    assert [path.stat().st_mtime_ns for path in paths] == before
 
 
 def test_overrides_are_recorded_with_the_horizons_they_made(tmp_path, monkeypatch):

@@ -9,15 +9,14 @@ import numpy as np
 
 from robtrack.drift import joint_max_abs
 
+# the schema owns every default, and does not depend on the metrics
+from robtrack.scenario.simulation import DEFAULT_CHATTER_FREQUENCY
+
 if TYPE_CHECKING:
     from robtrack.simulation import SimulationResult
 
 
 # Per-joint metrics are (n,) arrays; they become lists only where JSON or CSV is written.
-
-#: [Hz] torque power above this counts as chattering (output.chatter_frequency): well above the
-#: reference trajectories' frequencies (≤ 1 Hz) and a robot joint's usable torque bandwidth
-DEFAULT_CHATTER_FREQUENCY = 20.0
 
 
 # The helpers take joint rows, (n, samples) C-ordered: numpy reduces a (samples, n) array along

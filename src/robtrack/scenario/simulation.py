@@ -11,8 +11,11 @@ from pydantic import (
     model_validator,
 )
 
-from robtrack.metrics import DEFAULT_CHATTER_FREQUENCY
 from robtrack.scenario.fields import Bound, NonNegative, Positive, Strict
+
+#: [Hz] torque power above this counts as chattering (output.chatter_frequency): well above the
+#: reference trajectories' frequencies (≤ 1 Hz) and a robot joint's usable torque bandwidth
+DEFAULT_CHATTER_FREQUENCY = 20.0
 
 
 class Simulation(Strict):
