@@ -90,11 +90,13 @@ def blocks(text: str) -> list[tuple[str, str, str]]:
 @pytest.mark.slow
 def test_the_worked_example_of_docs_extending_runs(tmp_path):
     copy = tmp_path / "checkout"
-    shutil.copytree(ROOT / "src", copy / "src",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))  # fmt: skip
+    skip = shutil.ignore_patterns("__pycache__", "*.egg-info", ".pytest_cache")
+    for folder in ("src", "tests", "configs"):
+        shutil.copytree(ROOT / folder, copy / folder, ignore=skip)
+    shutil.copy(ROOT / "pyproject.toml", copy / "pyproject.toml")
     steps = blocks((ROOT / "docs" / "extending.md").read_text(encoding="utf-8"))
     assert [a for a, _, _ in steps] == [
-        "file", "append to", "append to", "file", "append to"]  # fmt: skip
+        "file", "append to", "append to", "file", "append to", "file"]  # fmt: skip
     for action, path, code in steps:
         target = copy / path
         if action == "file":
@@ -111,3 +113,13 @@ def test_the_worked_example_of_docs_extending_runs(tmp_path):
     run = subprocess.run([sys.executable, "-c", RUN], capture_output=True, text=True, env=env,
                          timeout=600, cwd=tmp_path)  # fmt: skip
     assert run.returncode == 0 and run.stdout.startswith("ok"), run.stderr[-3000:]
+    # the page's law passes every registry-wide test of a law: its numpy statement against both
+    # backends, its tunables, its translation to C, the registry's reference check
+    registry_wide = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/test_contracts.py",
+         "tests/test_tuning.py", "tests/test_c_kernel.py", "-k", "pid or registered_controller"],
+        capture_output=True, text=True, env=env, timeout=900, cwd=copy,
+    )  # fmt: skip
+    assert registry_wide.returncode == 0, registry_wide.stdout[-3000:]
+    passed = re.search(r"(\d+) passed", registry_wide.stdout)
+    assert passed and int(passed.group(1)) >= 6, registry_wide.stdout[-500:]
