@@ -139,3 +139,26 @@ def test_windowed_envelopes_equal_a_window_by_window_maximum(samples):
         np.testing.assert_array_equal(found[name], expected[name])
     if samples == 2001:  # samples over 2–22 s: the windows over 5–40 s end empty
         assert np.isfinite(found["error"][0]) and np.isnan(found["error"][-1])
+
+
+def test_a_verdict_that_a_change_of_horizon_within_5_percent_reverses_is_borderline():
+    """Issue 42: two stationary runs got drifting/settled verdicts that flipped when the horizon
+    moved by 5–10 s. A verdict stands only if the prefixes ending at 95 % and 97.5 % of the
+    horizon get it too."""
+    t = np.arange(0.0, 300.0, 0.01)
+
+    def verdict(error):
+        series = {"error": error, "torque": np.ones_like(t), "estimate": np.ones_like(t),
+                  "velocity_error": np.full_like(t, 1e-3)}  # fmt: skip
+        return drift_summary(t, series, 2.0, 300.0, False)
+
+    flat = 0.05 * (1 + 0.01 * np.sin(37 * t))
+    growing = 0.05 * np.exp(1e-3 * t)
+    late_step = flat * np.where(t > 292.0, 1.10, 1.0)  # a step in the last 3 % only
+    assert verdict(flat)["drift_verdict"] == "settled"
+    assert verdict(growing)["drift_verdict"] == "drifting"
+    judged = verdict(late_step)
+    assert judged["drift_verdict"] == "borderline"
+    # the run's own horizon alone would have called it drifting, the 95 % prefix settled
+    assert judged["drift_verdict_checks"] == {"0.95": "settled", "0.975": "drifting"}
+    assert verdict(flat)["drift_verdict_checks"] == {"0.95": "settled", "0.975": "settled"}

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import re
 import struct
 
 import pytest
 from tests.test_cli import robtrack
 
+from robtrack import report
 from robtrack.report import questions, verdicts
 
 
@@ -70,7 +72,6 @@ def test_numbers_and_horizons_match_the_runs(quick_report):
 def test_rerun_reuses_the_runs(quick_report):
     """The studies' second pass (every sweep and tuning reopened; the figures and the text,
     which a rerun redraws, left out) rewrites no run."""
-    from robtrack import report
 
     paths = [next((quick_report / "studies" / study).glob("runs/*/summary.json"))
              for study in ("figures_case1", "long_case1", "tuned_case1")]  # fmt: skip
@@ -377,3 +378,24 @@ def test_the_quick_reports_prose_has_no_nan_none_or_bad_plurals(quick_report):
     assert not re.search(r"\bnan\b", text), "a NaN leaked into the report's prose"
     assert "ε = none" not in text and not re.search(r"\b1 seeds\b", text)
     assert "sampler seeds 1 " not in text
+
+
+def test_the_answer_is_on_the_first_screen_and_phi_star_stands_beside_the_divergences(
+    quick_report,
+):
+    """Issue 43: every verdict of §6 in a short table before §1, with the quick banner on it;
+    issue 42: φ* per ε of the time-to-divergence study, from the bisection the measurements
+    record, beside the estimate at divergence."""
+    text = (quick_report / "REPORT.md").read_text()
+    m = json.loads((quick_report / "measurements.json").read_text())
+    head = text.split("## 1. ", 1)[0]
+    assert "## In short" in head and "Quick mode: every verdict below" in head
+    for claim, verdict, _ in [*verdicts(m), *questions(m)]:
+        assert f"| {claim} | **{verdict}** |" in head
+    assert set(m["thresholds"]) == {f"{eps:g}" for eps in report.DIVERGENCE_EPS}
+    for eps, bracket in m["thresholds"].items():
+        assert bracket["low"] < bracket["high"] <= bracket["low"] * (1 + bracket["tolerance"])
+        assert f"| {eps} | {bracket['low']:.4g}–{bracket['high']:.4g} | {bracket['runs']} |" in text
+    # the threshold falls as ε grows (the issue's φ* ≈ 0.08–0.09 / ε at longer horizons)
+    middles = [math.sqrt(b["low"] * b["high"]) for b in m["thresholds"].values()]
+    assert middles == sorted(middles, reverse=True)

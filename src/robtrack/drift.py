@@ -13,8 +13,10 @@ summary carries:
   windows' mid-times, over the windows of the last third of the run (at least two);
 - a verdict: ``diverged`` (the run passed a divergence bound), ``drifting`` (some envelope grows
   at more than :data:`DRIFT_RATE` per second and by more than :data:`MIN_GROWTH` over the
-  fitted windows), ``settled`` (none does), or ``undetermined`` (fewer than two windows fit
-  after the transient: too short a run to judge).
+  fitted windows), ``settled`` (none does), ``borderline`` (the run's verdict and the verdicts
+  of its prefixes ending within 5 % before its end, :data:`HORIZON_CHECKS`, disagree: a verdict
+  that so small a change of horizon reverses is noise, not a finding) or ``undetermined``
+  (fewer than two windows fit after the transient: too short a run to judge).
 
 A rate of 2e-4 /s is a doubling in about an hour. An envelope whose fitted windows all stay below
 its noise floor (:data:`FLOORS`) counts as not growing (a law without an estimate has none).
@@ -45,6 +47,10 @@ MIN_GROWTH = 0.01
 FLOORS = {"error": 1e-6, "torque": 1e-6, "estimate": 1e-9, "velocity_error": 1e-6}
 #: the windows: at least this long [s], at most this many after the transient
 MIN_WINDOW_S, MAX_WINDOWS = 5.0, 12
+#: a settled or drifting verdict stands only if the run's prefixes ending at these fractions of
+#: its horizon get it too (otherwise ``borderline``): within 5 %, as the standard asks of a
+#: verdict ("a verdict a 2 % change of horizon reverses is noise")
+HORIZON_CHECKS = (0.95, 0.975)
 
 
 def window_length(span: float) -> float:
@@ -110,8 +116,30 @@ def drift_summary(
     diverged: bool,
 ) -> dict[str, Any]:  # fmt: skip
     """The drift keys of a run's summary (see docs/interfaces.md): ``drift_verdict``,
-    ``drift_window_s``, ``drift_rate_<quantity>`` [1/s] and ``drift_envelopes`` (the window
-    mid-times and each envelope)."""
+    ``drift_verdict_checks`` (the verdicts of the prefixes ending at :data:`HORIZON_CHECKS` of
+    the horizon, which a settled or drifting verdict must agree with), ``drift_window_s``,
+    ``drift_rate_<quantity>`` [1/s] and ``drift_envelopes`` (the window mid-times and each
+    envelope)."""
+    summary = _single_horizon(time, series, transient, t_end, diverged)
+    checks: dict[str, str] = {}
+    if summary["drift_verdict"] in ("settled", "drifting"):
+        for fraction in HORIZON_CHECKS:
+            horizon = float(t_end) * fraction
+            stop = int(np.searchsorted(time, horizon, side="right"))
+            prefix = {name: values[:stop] for name, values in series.items()}
+            verdict = _single_horizon(time[:stop], prefix, transient, horizon, False)
+            checks[f"{fraction:g}"] = verdict["drift_verdict"]
+        if any(v != summary["drift_verdict"] for v in checks.values()):
+            summary["drift_verdict"] = "borderline"
+    return {"drift_verdict": summary.pop("drift_verdict"), "drift_verdict_checks": checks,
+            **summary}  # fmt: skip
+
+
+def _single_horizon(
+    time: np.ndarray, series: dict[str, np.ndarray], transient: float, t_end: float,
+    diverged: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """:func:`drift_summary` at the one horizon ``t_end``, without the horizon checks."""
     start = min(float(transient), float(t_end))
     mids, envelopes = windowed_envelopes(time, series, start, float(t_end))
     # the last third of the judged span, but at least two windows

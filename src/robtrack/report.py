@@ -114,6 +114,8 @@ class Horizons:
     chain_seeds: int  # per law of CHAIN_LAWS on each arm of CHAIN_ROBOTS …
     chain_robots: tuple[str, ...]  # … these shipped configs (the n-joint arms)
     checked: tuple[float, ...]  # [s] the horizons the drift verdicts are read at (horizons_*)
+    threshold_horizon: float  # [s] each frozen-estimate run of the φ* bisection per ε …
+    threshold_tolerance: float  # … until the bracket's ratio is within 1 + this
 
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
@@ -123,7 +125,8 @@ FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, co
                 tune_trials_per_parameter=6,
                 tuned_seeds=20, tuned_long_seeds=5, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
-                checked=(300.0, 1000.0, 3000.0))  # fmt: skip
+                checked=(300.0, 1000.0, 3000.0), threshold_horizon=20.0,
+                threshold_tolerance=0.05)  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
                  baseline_seeds=2, sensing_seeds=1, divergence=6.0,
                  divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizon=1.0,
@@ -131,7 +134,8 @@ QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compar
                  tune_trials_per_parameter=0,
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
                  chain_seeds=1, chain_robots=("puma560",),
-                 checked=(2.0, 4.0, 6.0))  # fmt: skip
+                 checked=(2.0, 4.0, 6.0), threshold_horizon=2.0,
+                 threshold_tolerance=0.5)  # fmt: skip
 #: the robustness modifications and a retuning, each on its own, against the long horizon's
 #: divergence at the shipped ε = 0.005 (case 1): variant → overrides
 REMEDIES = {
@@ -435,7 +439,34 @@ def run_studies(
             found = tuned_studies(h, replicated)
             for study in REPLICATED:
                 run(replicate_name(study, seed), found[study])
+    m["thresholds"] = thresholds(h, overrides)
     return m
+
+
+#: the bracket the φ* bisection starts from (the shipped gains' φ* lies within it for every ε
+#: of DIVERGENCE_EPS)
+THRESHOLD_BRACKET = (1.0, 1000.0)
+
+
+def thresholds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """The frozen-estimate stability threshold φ* of case 1 for each ε of the time-to-divergence
+    study (robtrack.threshold): ε (as text) → its bracket, the runs that decided it and the
+    settings; {} when the overrides change the law to one without the paper's estimate."""
+    from robtrack.scenario import load_scenario
+    from robtrack.threshold import FROZEN_LAWS, frozen_threshold
+
+    found: dict[str, dict[str, Any]] = {}
+    for eps in DIVERGENCE_EPS:
+        given = [*overrides, f"observer.eps={eps!r}"]
+        if load_scenario(CONFIGS / "case1.yaml", given).controller.type not in FROZEN_LAWS:
+            return {}
+        result = frozen_threshold(CONFIGS / "case1.yaml", given, *THRESHOLD_BRACKET,
+                                  tolerance=h.threshold_tolerance,
+                                  horizon=h.threshold_horizon)  # fmt: skip
+        found[f"{eps:g}"] = {"low": result.low, "high": result.high, "runs": len(result.runs),
+                             "horizon": result.horizon, "tolerance": result.tolerance,
+                             "seeds": list(result.seeds)}  # fmt: skip
+    return found
 
 
 # --- verdicts ----------------------------------------------------------------------------------
@@ -970,6 +1001,30 @@ def _header(m: dict[str, Any], quick: bool) -> list[str]:
     return [*lines, ""]
 
 
+def _in_short(m: dict[str, Any], quick: bool, lines: list[str]) -> None:
+    """The answer on the first screen: every claim's and question's verdict with the runs it
+    rests on (the same verdicts as §6, whose evidence column gives the numbers), and φ*."""
+    lines += ["## In short", ""]
+    if quick:
+        lines += ["**Quick mode: every verdict below is about runs of a few seconds and a few "
+                  "seeds, not the paper's horizons; run `robtrack report` for the report.**",
+                  ""]  # fmt: skip
+    lines += ["| the paper's claim, or robtrack's question | verdict | on |", "|---|---|---|"]
+    for claim, verdict, evidence in [*verdicts(m), *questions(m)]:
+        basis = evidence.split(":", 1)[0].split(";")[0] if ":" in evidence else "–"
+        lines.append(f"| {claim} | **{verdict}** | {basis} |")
+    found = {eps: _threshold_value(b) for eps, b in (m.get("thresholds") or {}).items()}
+    shown = [f"{value:.3g} at ε = {eps}" for eps, value in found.items() if value is not None]
+    lines.append("")
+    if shown:
+        lines.append("Why the paper's loop diverges: its estimate only grows, and with the "
+                     "estimate frozen the loop of case 1 is stable only below a threshold φ* ("
+                     + ", ".join(shown) + "; §5, time to divergence against ε).")  # fmt: skip
+        lines.append("")
+    lines += ["The evidence of each verdict, with its numbers, is in §6 and the sections it "
+              "names.", ""]  # fmt: skip
+
+
 def _table1(lines: list[str]) -> None:
     from robtrack.models import parameter_table
     from robtrack.scenario import load_scenario
@@ -1261,6 +1316,7 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines.append(f"Fitted over the {fit['runs']} diverged runs: time to divergence ∝ "
                      f"ε^k with k = {fit['exponent']:.3g} (95 % interval {fit['low']:.3g} to "
                      f"{fit['high']:.3g}); the censored runs are left out of the fit.")  # fmt: skip
+    _threshold_ratios(m, runs, lines)
     if points:
         figure = plot_time_to_divergence(points, censored, fit, horizon,
                                          out / "figures" / "time_to_divergence.png")  # fmt: skip
@@ -1269,6 +1325,67 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines += ["", f"No run diverged within {horizon:g} s: no figure of time to divergence.",
                   ""]  # fmt: skip
     _horizons_table(out, runs, horizon, lines)
+
+
+def _threshold_value(bracket: dict[str, Any]) -> float | None:
+    """The geometric middle of a found bracket of φ* (None when the search found no bracket)."""
+    low, high = bracket.get("low"), bracket.get("high")
+    return None if low is None or high is None else math.sqrt(low * high)
+
+
+def _threshold_ratios(m: dict[str, Any], runs: list[dict[str, Any]], lines: list[str]) -> None:
+    """φ̂ at divergence of every diverged run of the study beside φ*, per ε: the mechanism."""
+    found = m.get("thresholds") or {}
+    if not found:
+        return
+    any_bracket = next(iter(found.values()))
+    lines += ["", "#### The estimate at divergence against the frozen-estimate threshold φ*", "",
+              "φ*: with the estimate frozen at φ (`controller.estimate0 = controller.projection "
+              f"= φ`), the loop of case 1 is run {any_bracket['horizon']:g} s on the shipped "
+              "seed, and the bracket is bisected on log φ until its ratio is within "
+              f"{1 + any_bracket['tolerance']:g} (`robtrack threshold`, docs/control-law.md). "
+              "Beside it the estimate at the end of every diverged run of the table above "
+              "(its value when the run passed a divergence bound).", "",
+              "| ε [s] | φ* bracket | runs of the bisection | diverged runs | φ̂ at divergence, "
+              "median (min–max) | φ̂ at divergence / φ*, median (min–max) |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    ratios_all = []
+    for eps in DIVERGENCE_EPS:
+        bracket = found.get(f"{eps:g}")
+        if bracket is None:
+            continue
+        threshold = _threshold_value(bracket)
+        shown = ("–" if threshold is None
+                 else f"{bracket['low']:.4g}–{bracket['high']:.4g}")  # fmt: skip
+        hit = [r["summary"]["final_estimate"] for r in runs
+               if r["grid"]["observer.eps"] == eps and r["summary"]["diverged"]]  # fmt: skip
+        if hit and threshold is not None:
+            ratios = [v / threshold for v in hit]
+            ratios_all += ratios
+            estimate = f"{statistics.median(hit):.4g} ({min(hit):.4g}–{max(hit):.4g})"
+            ratio = (f"{statistics.median(ratios):.3g} ({min(ratios):.3g}–"
+                     f"{max(ratios):.3g})")  # fmt: skip
+        else:
+            estimate = ratio = "–"
+        lines.append(f"| {eps:g} | {shown} | {bracket['runs']} | {len(hit)} | {estimate} | "
+                     f"{ratio} |")  # fmt: skip
+    lines.append("")
+    if ratios_all:
+        below = sum(r < 1.0 for r in ratios_all)
+        lines.append(f"Over the {len(ratios_all)} diverged runs, the estimate at divergence is "
+                     f"{min(ratios_all):.3g}–{max(ratios_all):.3g} times φ* (median "
+                     f"{statistics.median(ratios_all):.3g}).")  # fmt: skip
+        if below == 0:
+            lines[-1] += (" Every run diverged after its growing estimate had passed the level "
+                          "at which the loop with the estimate frozen is unstable (the estimate "
+                          "keeps growing while the run leaves its bounds, so its value at the "
+                          "bound overshoots φ*).")  # fmt: skip
+        else:
+            lines[-1] += (f" {below} of them ended with the estimate below φ*: the frozen "
+                          "threshold on the shipped seed does not explain those.")  # fmt: skip
+    else:
+        lines.append("No run of the study diverged: nothing to hold against φ*.")
+    lines.append("")
 
 
 #: the horizons [s] the long runs' error is read at (those within the study's horizon)
@@ -1769,6 +1886,7 @@ def _build_report(out: Path, quick: bool, overrides: Sequence[str], workers: int
         workers = 1  # a few short runs: in-process beats starting worker processes
     m = run_studies(out, h, overrides, workers, progress)
     lines = _header(m, quick)
+    _in_short(m, quick, lines)
     _table1(lines)
     _p_section(lines)
     _figures(out, m, lines)
