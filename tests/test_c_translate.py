@@ -210,3 +210,26 @@ def test_a_reordered_declaration_is_a_no_op_and_an_edit_changes_both_backends(tm
         assert run["backends_equal"]
     assert reordered["q"] == original["q"]
     assert edited["q"] != original["q"]
+
+
+def test_every_engine_function_a_statement_may_call_is_stated_in_csrc_with_its_arguments():
+    """The interface between the translated statements and the engine's hand-written C: each
+    engine function is defined in csrc/ (or is a model role the kernel defines), taking the
+    Python parameters less the variant's constants, and returning what the table says."""
+    import inspect
+    from importlib import resources
+
+    text = "\n".join(
+        resources.files("robtrack").joinpath("csrc", name).read_text(encoding="utf-8")
+        for name in ("common.c", "model.c")
+    )
+    for function, stated in c_translate.engine_functions().values():
+        python = list(inspect.signature(getattr(function, "py_func", function)).parameters)
+        kept = [p for p in python if p not in stated.dropped]
+        if stated.c_name.startswith("MODEL_"):  # a role: the model's translated function
+            continue
+        match = re.search(rf"RT_INLINE (\w+) {stated.c_name}\(([^)]*)\)", text)
+        assert match, stated.c_name
+        arguments = [a for a in match.group(2).replace("\n", " ").split(",") if a.strip()]
+        assert len(arguments) == len(kept), (stated.c_name, arguments, kept)
+        assert match.group(1) == (stated.returns or "void"), stated.c_name

@@ -14,7 +14,7 @@ a tuple), ``break``/``continue``/``pass``; arithmetic, comparisons, ``and``/``or
 conditional expressions, ``abs``/``min``/``max``/``int``/``float``, :mod:`math`'s functions that
 numba lowers to the C library, calls of other numba functions (translated in turn, one C function
 per argument-type signature, as numba specialises), the engine's functions
-(:data:`ENGINE_FUNCTIONS`, stated in ``csrc/``) and the scratch offsets ``L.scratch_offsets(n,
+(:func:`engine_functions`, stated in ``csrc/``) and the scratch offsets ``L.scratch_offsets(n,
 m)``. The joint count ``n``, the parameter count ``m`` and the model are the variant's constants
 in C (``N``, ``M_THETA``, the ``MODEL_*`` functions), so those parameters are dropped. Globals
 are read from the function's module when it is translated: an index tuple reordered in Python
@@ -87,6 +87,8 @@ class EngineFunction:
 
     c_name: str
     dropped: tuple[str, ...] = ()
+    #: the C type it returns (None: void)
+    returns: str | None = None
 
 
 def engine_functions() -> dict[int, tuple[Any, EngineFunction]]:
@@ -98,10 +100,10 @@ def engine_functions() -> dict[int, tuple[Any, EngineFunction]]:
 
     table: dict[int, tuple[Any, EngineFunction]] = {}
 
-    def add(function: Any, c_name: str) -> None:
+    def add(function: Any, c_name: str, returns: str | None = None) -> None:
         names = tuple(inspect.signature(getattr(function, "py_func", function)).parameters)
         dropped = tuple(p for p in names if p in _DIMENSIONS)
-        table[id(function)] = (function, EngineFunction(c_name, dropped))
+        table[id(function)] = (function, EngineFunction(c_name, dropped, returns))
 
     for name in ("inertia", "coriolis", "gravity"):
         add(getattr(dynamics, name), f"MODEL_{name.upper()}")
@@ -109,8 +111,9 @@ def engine_functions() -> dict[int, tuple[Any, EngineFunction]]:
         add(getattr(dynamics, name), f"rt_{name}")
     add(signals.desired_into, "rt_desired_into")
     for name in ("cos_sin_cached", "symmetric_2x2", "relative_coriolis", "subtract_product",
-                 "sign", "friction_regressor", "project_through"):  # fmt: skip
+                 "friction_regressor", "project_through"):  # fmt: skip
         add(getattr(_shared, name), f"rt_{name}")
+    add(_shared.sign, "rt_sign", F64)
     return table
 
 
@@ -779,15 +782,11 @@ class _Translator:
             kept.append((text, kind))
         engine = self.engine.get(id(value))
         if engine is not None:
-            return f"{engine[1].c_name}({', '.join(t for t, _ in kept)})", _engine_returns(value)
+            stated = engine[1]
+            return f"{stated.c_name}({', '.join(t for t, _ in kept)})", stated.returns
         types = tuple(kind for _, kind in kept)
         translated = self.function(value, types)
         return f"{translated.c_name}({', '.join(t for t, _ in kept)})", translated.returns
-
-
-def _engine_returns(function: Any) -> str | None:
-    """The engine functions statements call return nothing but ``sign``'s double."""
-    return F64 if getattr(function, "__name__", "") == "sign" else None
 
 
 def translate(*groups: dict[str, Any]) -> tuple[list[str], dict[str, str]]:
