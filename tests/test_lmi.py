@@ -210,3 +210,28 @@ def test_the_default_solved_P_is_at_least_as_good_as_the_papers_on_case1():
 
     notes = run_notes(weak, build_system(weak).p_check)
     assert any("WARNING: P's margin" in n for n in notes)
+
+
+def test_a_solve_that_ends_optimal_inaccurate_warns_nobody_and_keeps_its_status():
+    """Issue 43: Clarabel ends some solves 'optimal_inaccurate' (the PUMA 560's, 145 variables)
+    and cvxpy warns "may be inaccurate"; the P is re-checked with numpy, re-solved or refused,
+    so a warning on every run and in validate only alarmed. The status stays in the result; a
+    warning of another kind still reaches the user."""
+    import warnings
+
+    from robtrack.lmi import solvers
+
+    class Problem:
+        status = "optimal_inaccurate"
+
+        def __init__(self, message):
+            self.message = message
+
+        def solve(self, solver):
+            warnings.warn(self.message, UserWarning, stacklevel=1)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert solvers._solve(Problem("Solution may be inaccurate.")) == "optimal_inaccurate"
+    with pytest.warns(UserWarning, match="something else"):
+        solvers._solve(Problem("something else"))

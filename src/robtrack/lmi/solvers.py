@@ -42,8 +42,10 @@ def _solve(problem: Any) -> str:
     import warnings
 
     cp = _cvxpy()
-    # cvxpy's bare "Solution may be inaccurate" says neither which solve nor what follows: the
-    # status carries it, and every P is re-checked with numpy (its margin) before it is used
+    # cvxpy's bare "Solution may be inaccurate" is not the user's concern: the status carries it
+    # (``optimal_inaccurate``, in the PResult), every P is re-checked with numpy (its margin)
+    # before it is used, re-solved stricter when it misses it and refused when it still does, so
+    # a warning on a normal run or in validate would only alarm (issue 43)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
@@ -55,11 +57,6 @@ def _solve(problem: Any) -> str:
         if "may be inaccurate" not in str(warning.message):
             warnings.warn_explicit(warning.message, warning.category, warning.filename,
                                    warning.lineno)  # fmt: skip
-    if any("may be inaccurate" in str(w.message) for w in caught):
-        warnings.warn(f"an LMI solve of {problem.size_metrics.num_scalar_variables} variables "
-                      f"ended '{status}' (Clarabel); robtrack re-checks the margin of the P it "
-                      "returns with numpy and re-solves or refuses a P that misses it",
-                      RuntimeWarning, stacklevel=2)  # fmt: skip
     return status
 
 
