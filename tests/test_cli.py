@@ -238,7 +238,11 @@ def test_plot_from_saved_trace(tmp_path):
 
 
 def test_help_and_version():
-    assert robtrack_process("--help").returncode == 0  # the entry point, in a process
+    helped = robtrack_process("--help")  # the entry point, in a process
+    assert helped.returncode == 0
+    # issue 43: the exit statuses and shell completion on the first help a newcomer reads
+    assert "Exit statuses: 0 done" in helped.stdout and "130 interrupted" in helped.stdout
+    assert "--install-completion" in helped.stdout
     proc = robtrack("--version")
     assert proc.returncode == 0 and proc.stdout.startswith("robtrack ")
 

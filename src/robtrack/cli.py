@@ -18,8 +18,19 @@ from robtrack import __version__
 
 EXIT_OK, EXIT_ERROR, EXIT_INVALID, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
+#: every command's exit statuses, at the foot of ``robtrack --help``
+EXIT_STATUSES = (
+    "Exit statuses: 0 done; 1 anything else (one line naming the file: a full disk, an "
+    "unreadable output); 2 invalid input (one line naming the file and field, before anything "
+    "runs); 3 a run diverged (its outputs still written); 130 interrupted (what finished is "
+    "kept; `compare --resume`, the same `tune` and `report` pick up from there). "
+    "docs/interfaces.md states each."
+)
+
 app = typer.Typer(
-    add_completion=False,
+    # `robtrack --install-completion` adds completion for bash, zsh, fish or PowerShell
+    add_completion=True,
+    epilog=EXIT_STATUSES,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     # plain help: rich's renders every flag as `--no-plots <bool>` with this click version
