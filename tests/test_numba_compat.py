@@ -39,7 +39,7 @@ def test_the_kernel_cache_key_covers_only_compiled_modules():
     # numba freezes into machine code: the import closure finds it, a text search did not
     assert {"kernel.py", "closed_loop.py", "paper.py", "dynamics.py", "planar2.py",
             "layout.py", "abi.py"} <= names  # fmt: skip
-    assert not {"plots.py", "cli.py", "report.py", "batch.py"} & names
+    assert not {"plots.py", "cli.py", "sections.py", "verdicts.py", "batch.py"} & names
     assert kernel_code_hash() != code_hash()
 
 
@@ -69,7 +69,7 @@ def test_any_byte_of_the_compiled_closure_changes_the_cache_key_and_nothing_else
         path.write_bytes(original)
         assert changed == (path.relative_to(copy) in inside), path.name
     outside = {p.name for p in copy.rglob("*.py")} - {p.name for p in inside}
-    assert {"plots.py", "cli.py", "report.py", "batch.py", "sweep.py"} <= outside
+    assert {"plots.py", "cli.py", "sections.py", "batch.py", "sweep.py"} <= outside
     # a new module of constants that a compiled module imports joins the closure by itself
     (copy / "offsets_elsewhere.py").write_text("SLOT = 3\n")
     assert kernel_code_hash_of(copy) == base  # imported by nothing compiled yet

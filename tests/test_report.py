@@ -86,7 +86,7 @@ def test_overrides_are_recorded_with_the_horizons_they_made(tmp_path, monkeypatc
     from robtrack import comparison, report
 
     everything = report.studies(report.QUICK)
-    monkeypatch.setattr(report, "studies", lambda h: {k: everything[k] for k in
+    monkeypatch.setattr(report.declarations, "studies", lambda h: {k: everything[k] for k in
                                                       ("figures_case1", "long_case1")})  # fmt: skip
     monkeypatch.setattr(comparison, "TUNED_LAWS", ())
     overrides = ["simulation.t_final=1.5", "observer.eps=0.05"]
@@ -94,7 +94,7 @@ def test_overrides_are_recorded_with_the_horizons_they_made(tmp_path, monkeypatc
     for study in ("figures_case1", "long_case1"):
         for run in m["studies"][study]:
             assert run["summary"]["t_end"] == pytest.approx(1.5) and run["eps"] == 0.05
-    text = "\n".join(report._header(m, quick=True))
+    text = "\n".join(report.sections._header(m, quick=True))
     assert "Overrides: `simulation.t_final=1.5`, `observer.eps=0.05`" in text
     assert "long_case1 1.5 s" in text and "figures_case1 1.5 s" in text
     assert "--set simulation.t_final=1.5 --set observer.eps=0.05" in text
@@ -226,7 +226,8 @@ def test_the_divergence_map_covers_its_grid(quick_report):
 def test_every_remedy_runs_to_the_divergence_horizon_ideal_and_sensed(quick_report):
     from collections import Counter
 
-    from robtrack.report import REMEDIES, REMEDY_SWEEP, SENSED_REMEDIES, _swept_remedies
+    from robtrack.report import REMEDIES, REMEDY_SWEEP, SENSED_REMEDIES
+    from robtrack.report.declarations import _swept_remedies
     from robtrack.scenario import read_yaml
 
     text = (quick_report / "REPORT.md").read_text()
@@ -354,7 +355,7 @@ def _tuned_runs(errors: dict[str, float]) -> list[dict]:
 def test_a_tuned_verdict_that_changes_with_the_sampler_seed_is_undecided(second, expected):
     """Theorem 1 is clearly smaller than ADRC with the tuning of sampler seed 0; with seed 1's
     tuning it is again (shown) or clearly larger: then the verdict depends on the tuning run."""
-    from robtrack.report import _tuned_verdicts
+    from robtrack.report.verdicts import _tuned_verdicts
 
     m = {"horizons": {"tune_sampler_seeds": [0, 1], "tune_budgets": [300.0]},
          "t_final": {"tuned_case1": [20.0]}, "tuning_replicates": {"1": {}},

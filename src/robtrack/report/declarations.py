@@ -1,0 +1,450 @@
+"""The report's studies: the horizons and seeds of the full and the quick report, every study
+as a sweep declaration, and the runner that runs (or reuses) them and the φ* bisections."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+#: the shipped scenarios, package data (the repository's configs/ links here), so the report runs
+#: from an installed wheel too
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+#: the repository's docs, embedded in the report when robtrack runs from a source checkout
+DOCS = Path(__file__).resolve().parents[3] / "docs"
+
+# --- verdict thresholds ------------------------------------------------------------------------
+#: "converges to zero" is granted when no long run diverged and max |e_j| over the final window
+#: of every long run is below [rad]
+CONVERGED_RAD = 0.01
+#: "the estimate is bounded" is granted when no long run diverged and the estimate's slope over
+#: the final window of every long run is below [1/s]
+BOUNDED_SLOPE = 0.01
+#: "no velocity measurement needed": no observer run diverged where the true-velocity reference
+#: did not, and the median final error with the observer is within this factor of the reference's
+OBSERVER_FACTOR = 1.2
+#: "torque range significantly reduced": the median over seeds of Theorem 2's range over the
+#: baseline's is below this fraction on every joint
+TORQUE_RANGE_FRACTION = 0.9
+#: the start-up transient left out of the post-transient torque range [s] (output.transient)
+TRANSIENT_S = 2.0
+
+EPS_VALUES = (0.0025, 0.005, 0.01, 0.02)
+#: the observer's ε over the long horizon (0.005, the default, is in the long-horizon study)
+LONG_EPS_VALUES = (0.0005, 0.001, 0.0025)
+HINF = {"controller.type": "hinf", "controller.beta": 0.01, "controller.nominal_load": 1}
+#: the baselines study: the paper's laws against the laws a reviewer asks for, as sweep variants
+#: (nominal models from the unloaded arm, defaults of docs/control-law.md)
+PAPER_LAWS = ("theorem1", "theorem2")
+BASELINES = {
+    "theorem1": {"controller.type": "theorem1"},
+    "theorem2": {"controller.type": "theorem2"},
+    "hinf": HINF,
+    **{name: {"controller.type": name, "controller.nominal_load": 1}
+       for name in ("computed_torque", "adrc", "slotine_li", "pd_gravity_dirty", "dcal",
+                    "gsopd", "loria")},
+}  # fmt: skip
+#: the paper's Theorem 1 and the published output-feedback laws on the n-joint arms (section 8),
+#: each at its defaults and the arm's config otherwise (the configs' gains are Theorem 1's)
+CHAIN_LAWS = {
+    "theorem1": {},
+    **{name: {"controller.type": name, "controller.nominal_load": 1}
+       for name in ("dcal", "gsopd", "loria")},
+}  # fmt: skip
+#: realistic sensing (section 10): the grid of configs/sweeps/eps_sensing.yaml; a cell of it
+#: "tracks" when none of its runs diverged and max |e_j| over the final window of every run is
+#: below SENSING_TRACKING_RAD (about 1°: a few times the true-velocity reference's 0.0034 rad
+#: and over ten times a 4096-count encoder's half count, 7.7e-4 rad)
+SENSING_SWEEP = CONFIGS / "sweeps" / "eps_sensing.yaml"
+SENSING_TRACKING_RAD = 0.02
+#: the realistic cells the verdict rests on: an encoder of at least this many counts per
+#: revolution, sampled at this period [s]
+REALISTIC_COUNTS = 4096
+REALISTIC_PERIOD = 0.001
+#: "free of chattering": the median share of τ's power above output.chatter_frequency is below
+#: this on every joint
+CHATTER_SHARE = 0.01
+
+
+@dataclass(frozen=True)
+class Horizons:
+    """How long and over how many seeds the report's studies run."""
+
+    short: float  # [s] the paper's figures, the comparison, the seed and ε sensitivity
+    long: float  # [s] the long-horizon study
+    seeds: int  # seed sensitivity (case 1)
+    long_seeds: int  # long-horizon study, per case
+    eps_seeds: int  # per ε
+    compare_seeds: int  # Theorem 2 against the baseline
+    baseline_seeds: int  # every law of BASELINES, per case
+    sensing_seeds: int  # per cell of the realistic-sensing grid
+    divergence: float  # [s] the time-to-divergence study's horizon
+    divergence_seeds: int  # per ε of it
+    tune_trials: int  # the tuned comparison's budget per law and torque budget: trials …
+    tune_seeds: int  # … × training seeds per trial …
+    tune_horizon: float  # [s] … of this length (robtrack.comparison) …
+    tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m] …
+    tune_sampler_seeds: tuple[int, ...]  # … once per sampler seed (the first: the tuned laws)
+    tune_trials_per_parameter: int  # at least this many trials per parameter a law searches
+    tuned_seeds: int  # held-out seeds per tuned law, short horizon, case 1 and case 2
+    tuned_long_seeds: int  # held-out seeds per tuned law, long horizon and realistic sensing
+    tuned_full: bool  # the tuned laws also on case 2 and under realistic sensing
+    chain_seeds: int  # per law of CHAIN_LAWS on each arm of CHAIN_ROBOTS …
+    chain_robots: tuple[str, ...]  # … these shipped configs (the n-joint arms)
+    checked: tuple[float, ...]  # [s] the horizons the drift verdicts are read at (horizons_*)
+    threshold_horizon: float  # [s] each frozen-estimate run of the φ* bisection per ε …
+    threshold_tolerance: float  # … until the bracket's ratio is within 1 + this
+
+
+FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
+                baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
+                divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizon=10.0,
+                tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2),
+                tune_trials_per_parameter=6,
+                tuned_seeds=20, tuned_long_seeds=5, tuned_full=True,
+                chain_seeds=5, chain_robots=("puma560", "panda"),
+                checked=(300.0, 1000.0, 3000.0), threshold_horizon=20.0,
+                threshold_tolerance=0.05)  # fmt: skip
+QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
+                 baseline_seeds=2, sensing_seeds=1, divergence=6.0,
+                 divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizon=1.0,
+                 tune_budgets=(300.0,), tune_sampler_seeds=(0, 1),
+                 tune_trials_per_parameter=0,
+                 tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
+                 chain_seeds=1, chain_robots=("puma560",),
+                 checked=(2.0, 4.0, 6.0), threshold_horizon=2.0,
+                 threshold_tolerance=0.5)  # fmt: skip
+#: the robustness modifications and a retuning, each on its own, against the long horizon's
+#: divergence at the shipped ε = 0.005 (case 1): variant → overrides
+REMEDIES = {
+    "none": {},
+    "boundary_floor_0.05": {"controller.boundary_floor": 0.05},
+    "leakage_0.1": {"controller.leakage": 0.1},
+    "e_modification_1": {"controller.e_modification": 1.0},
+    "dead_zone_0.05": {"controller.dead_zone": 0.05},
+    "projection_10": {"controller.projection": 10.0},
+    # the gains of the issue that reported the drift: kp = 100, kv = 20, M0 the nominal
+    # inertia's diagonal, P solved for them
+    "retuned": {
+        "controller.kp": [100.0, 100.0],
+        "controller.kv": [20.0, 20.0],
+        "controller.M0": [5.33, 1.33],
+        "controller.P": "solve",
+    },
+}
+#: each modification of REMEDIES swept over its parameter, a decade (or a factor of 2–4) either
+#: side of the value REMEDIES uses (the ideal loop's study only)
+REMEDY_SWEEP = {
+    f"{key.split('.')[1]}_{value:g}": {key: value}
+    for key, values in (
+        ("controller.boundary_floor", (0.01, 0.2)),
+        ("controller.leakage", (0.01, 1.0)),
+        ("controller.e_modification", (0.1, 10.0)),
+        ("controller.dead_zone", (0.01, 0.2)),
+        ("controller.projection", (5.0, 20.0)),
+    )
+    for value in values
+}
+#: the sensor of the remedies' second study: a 12-bit encoder, the law sampled at 1 kHz
+SENSED_REMEDY_BASE = {"sensing.counts_per_revolution": REALISTIC_COUNTS,
+                      "control.period": REALISTIC_PERIOD}  # fmt: skip
+#: remedies only a sensed, sampled loop has: sampling 5× faster, and the observer's output
+#: saturated, ŝ = sat_L(ê2), at L [rad/s]
+SENSED_REMEDIES = {
+    "sampling_2.5khz": {"control.period": 0.0004},
+    "sampling_5khz": {"control.period": 0.0002},
+    "saturation_2": {"observer.saturation": 2.0},
+    "saturation_0.5": {"observer.saturation": 0.5},
+    "saturation_0.25": {"observer.saturation": 0.25},
+}
+#: the time-to-divergence map at the shipped ε = 0.005: the adaptation gain γ against the
+#: control's sample period (null: continuous), up to MAP_HORIZON [s]
+MAP_GRID = {"controller.gamma": [0.2, 0.7, 2.0], "control.period": [None, 0.001, 0.005]}
+MAP_HORIZON = 1000.0
+#: the multi-horizon studies (horizons_case1, horizons_case2): the shipped ε, two smaller ones and
+#: the true-velocity reference (ε → 0, not realizable), each read at every horizon of
+#: Horizons.checked from one run of the longest
+HORIZON_VARIANTS = {
+    "observer": {},
+    "eps_0.001": {"observer.eps": 0.001},
+    "eps_0.0005": {"observer.eps": 0.0005},
+    "true_velocity": {"observer.type": "none"},
+}
+#: the time-to-divergence map against the scale of P at the shipped ε = 0.005: P solved by
+#: solve-p's max_margin objective under each cap λ_max(P) ≤ c (the scale acts as a gain,
+#: z = BᵀP[e; ŝ]; configs/sweeps/p_scale.yaml), up to MAP_HORIZON [s]
+MAP_P_CAPS = (1.0, 2.0, 3.0, 5.0, 10.0)
+#: the time-to-divergence study's ε values [s] (from well below to above the shipped 0.005)
+DIVERGENCE_EPS = (0.0005, 0.001, 0.002, 0.003, 0.005, 0.01)
+
+
+def _swept_remedies() -> dict[str, dict[str, Any]]:
+    """REMEDIES with each modification's sweep beside it (the ideal study's variants)."""
+    found: dict[str, dict[str, Any]] = {}
+    for name, overrides in REMEDIES.items():
+        found[name] = overrides
+        for swept, more in REMEDY_SWEEP.items():
+            if more.keys() == overrides.keys() and swept not in found:
+                found[swept] = more
+    return dict(sorted(found.items(), key=lambda item: _remedy_order(item[0], item[1])))
+
+
+def _remedy_order(name: str, overrides: dict[str, Any]) -> tuple[int, float]:
+    keys = list(REMEDIES)
+    base = next((i for i, k in enumerate(keys) if REMEDIES[k].keys() == overrides.keys()),
+                len(keys))  # fmt: skip
+    value = next(iter(overrides.values()), 0.0)
+    return base, value if isinstance(value, float) else 0.0
+
+
+def _figure_seed() -> int:
+    """The shipped scenarios' seed: the figures use the run a user gets from `robtrack run`."""
+    from robtrack.scenario import load_scenario
+
+    return load_scenario(CONFIGS / "case1.yaml").switching.seed
+
+
+def studies(h: Horizons) -> dict[str, dict[str, Any]]:
+    """The report's sweeps (as SweepFile content, ``base`` relative to configs/)."""
+    seed = _figure_seed()
+    short_window = min(5.0, h.short / 2)
+    long_window = min(5.0, h.long / 2)
+    short = {"simulation.t_final": h.short, "output.final_window": short_window,
+             "output.transient": min(TRANSIENT_S, h.short / 4)}  # fmt: skip
+    long_ = {"simulation.t_final": h.long, "output.final_window": long_window}
+    compare = {"theorem2": {}, "hinf": HINF}
+
+    def study(base: str, overrides: dict, seeds: Any, **more: Any) -> dict[str, Any]:
+        return dict(base=base, overrides=overrides, seeds=seeds, **more)
+
+    observer_variants = {"observer": {}, "true_velocity": {"observer.type": "none"}}
+    return {
+        "figures_case1": study("case1.yaml", short, [seed]),
+        "figures_case2": study("case2.yaml", short, [seed]),
+        "figures_compare": study("case2.yaml", short, [seed], variants=compare),
+        "kv12-2": study("case1_kv12-2.yaml", short, [seed]),
+        "seeds": study("case1.yaml", short, h.seeds),
+        "eps": study("case1.yaml", short, h.eps_seeds, grid={"observer.eps": list(EPS_VALUES)}),
+        "compare": study("case2.yaml", short, h.compare_seeds, variants=compare),
+        "long_case1": study("case1.yaml", long_, h.long_seeds, variants=observer_variants),
+        "long_case2": study("case2.yaml", long_, h.long_seeds),
+        "long_eps": study(
+            "case1.yaml", long_, h.long_seeds, grid={"observer.eps": list(LONG_EPS_VALUES)}
+        ),
+        "baselines_case1": study("case1.yaml", short, h.baseline_seeds, variants=BASELINES),
+        "baselines_case2": study("case2.yaml", short, h.baseline_seeds, variants=BASELINES),
+        **{
+            f"chains_{robot}": study(f"{robot}.yaml", short, h.chain_seeds, variants=CHAIN_LAWS)
+            for robot in h.chain_robots
+        },
+        # Theorem 1 over the long horizon is long_case1's observer variant
+        "long_baselines": study(
+            "case1.yaml",
+            long_,
+            h.long_seeds,
+            variants={k: v for k, v in BASELINES.items() if k not in PAPER_LAWS},
+        ),
+        "sensing": study("case1.yaml", long_, h.sensing_seeds, grid=sensing_grid()),
+        # each remedy to the divergence horizon, judged at every checked horizon; again under a
+        # 12-bit encoder and 1 kHz sampled control, with faster sampling and the observer's
+        # saturation as remedies of their own
+        **{
+            name: study(
+                "case1.yaml",
+                {
+                    "simulation.t_final": h.divergence,
+                    "simulation.record_dt": 0.01,
+                    "output.final_window": min(5.0, h.divergence / 2),
+                    "output.drift_horizons": list(h.checked),
+                    **sensed,
+                },
+                h.divergence_seeds,
+                variants=variants,
+            )
+            for name, sensed, variants in (
+                ("remedies", {}, _swept_remedies()),
+                ("remedies_sensed", SENSED_REMEDY_BASE, {**REMEDIES, **SENSED_REMEDIES}),
+            )
+        },
+        # how long the realizable loop survives, against ε, up to the divergence horizon
+        "divergence_eps": study(
+            "case1.yaml",
+            {
+                "simulation.t_final": h.divergence,
+                "simulation.record_dt": 0.01,
+                "output.final_window": min(5.0, h.divergence / 2),
+            },
+            h.divergence_seeds,
+            grid={"observer.eps": list(DIVERGENCE_EPS)},
+        ),
+        # the drift verdict of case 1 and case 2 at each checked horizon, from runs of the longest
+        **{
+            f"horizons_case{k}": study(
+                f"case{k}.yaml",
+                {
+                    "simulation.t_final": max(h.checked),
+                    "simulation.record_dt": 0.01,
+                    "output.final_window": min(5.0, max(h.checked) / 2),
+                    "output.drift_horizons": list(h.checked),
+                },
+                h.divergence_seeds,
+                variants=HORIZON_VARIANTS,
+            )
+            for k in (1, 2)
+        },
+        # … and with the scale of P?
+        "divergence_p_scale": study(
+            "case1.yaml",
+            {
+                "simulation.t_final": min(h.divergence, MAP_HORIZON),
+                "simulation.record_dt": 0.01,
+                "output.final_window": min(5.0, h.divergence / 2),
+                "controller.P": "solve",
+            },
+            h.divergence_seeds,
+            grid={"controller.lmi.max_eigenvalue": list(MAP_P_CAPS)},
+        ),
+        # does the divergence at the shipped ε move with the adaptation gain or with sampling?
+        "divergence_map": study(
+            "case1.yaml",
+            {
+                "simulation.t_final": min(h.divergence, MAP_HORIZON),
+                "simulation.record_dt": 0.01,
+                "output.final_window": min(5.0, h.divergence / 2),
+            },
+            h.divergence_seeds,
+            grid=dict(MAP_GRID),
+        ),
+    }
+
+
+#: the held-out studies run again with the gains of every other sampler seed's tuning
+REPLICATED = ("tuned_case1", "tuned_long")
+
+
+def replicate_name(study: str, seed: int | str) -> str:
+    """A held-out study run with the gains of sampler seed ``seed``'s tuning (seed > 0)."""
+    return f"{study}_sampler_seed{seed}"
+
+
+def tuned_studies(h: Horizons, variants: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The tuned laws' held-out studies (seeds 0 … N−1; the tuning trained on 10¹² + k)."""
+    from robtrack.comparison import SENSING
+
+    short = {"simulation.t_final": h.short, "output.final_window": min(5.0, h.short / 2),
+             "output.transient": min(TRANSIENT_S, h.short / 4)}  # fmt: skip
+    long_ = {"simulation.t_final": h.long, "output.final_window": min(5.0, h.long / 2)}
+    found = {
+        "tuned_case1": dict(base="case1.yaml", overrides=short, seeds=h.tuned_seeds),
+        "tuned_long": dict(base="case1.yaml", overrides=long_, seeds=h.tuned_long_seeds),
+    }
+    if h.tuned_full:  # case 2 with the gains tuned on case 1, and realistic sensing
+        found["tuned_case2"] = dict(base="case2.yaml", overrides=short, seeds=h.tuned_seeds)
+        found["tuned_sensing"] = dict(base="case1.yaml", overrides={**short, **SENSING},
+                                      seeds=h.tuned_long_seeds)  # fmt: skip
+    return {name: {**study, "variants": variants} for name, study in found.items()}
+
+
+def sensing_grid() -> dict[str, list[Any]]:
+    """The realistic-sensing grid (ε × encoder counts × sample period), from the shipped sweep
+    configs/sweeps/eps_sensing.yaml, so the report runs what a user runs."""
+    from robtrack.scenario import read_yaml
+
+    return read_yaml(SENSING_SWEEP)["grid"]
+
+
+def run_studies(
+    out: Path, h: Horizons, overrides: Sequence[str], workers: int | None, progress: bool
+) -> dict[str, Any]:
+    """Run (or reuse) every study; returns the measurements the report is written from."""
+    from robtrack.batch import run_sweep
+    from robtrack.scenario import parse_override
+    from robtrack.sweep import SweepFile, expand_sweep
+
+    user = {".".join(parts): value for parts, value in map(parse_override, overrides)}
+    m: dict[str, Any] = {"overrides": list(overrides), "horizons": asdict(h), "studies": {},
+                         "t_final": {}}  # fmt: skip
+
+    def run(name: str, content: dict[str, Any]) -> None:
+        content = {**content, "overrides": {**content["overrides"], **user}}
+        sweep = SweepFile.model_validate({"name": name, **content})
+        runs = expand_sweep(sweep, CONFIGS, f"report study {name}")
+        keep = name.startswith("figures")
+        if progress:
+            print(f"robtrack report: study {name} ({len(runs)} runs)", file=sys.stderr,
+                  flush=True)  # fmt: skip
+        outcome = run_sweep(sweep, runs, out / "studies" / name, workers=workers, resume=True,
+                            keep_traces=keep, progress=progress, figures=False)  # fmt: skip
+        failed = [row for row in outcome.rows if row["status"] == "error"]
+        if failed:
+            raise RuntimeError(f"report study {name}: {failed[0]['run_id']}: {failed[0]['error']}")
+        m["t_final"][name] = sorted({run.cell.simulation.t_final for run in runs})
+        m["studies"][name] = [
+            {"run_id": run.run_id, "variant": run.variant, "seed": run.seed,
+             "grid": run.grid_values, "eps": run.cell.observer.eps,
+             "dir": str(Path("studies") / name / "runs" / run.run_id),
+             "summary": json.loads((out / "studies" / name / "runs" / run.run_id /
+                                    "summary.json").read_text())}
+            for run in runs
+        ]  # fmt: skip
+
+    for name, content in studies(h).items():
+        run(name, content)
+    # every law tuned by one procedure and budget, then run on held-out seeds
+    from robtrack.comparison import TuningPlan, tune_every_law, tuned_variants
+
+    plan = TuningPlan(h.tune_trials, h.tune_seeds, h.tune_horizon, h.tune_budgets,
+                      h.tune_sampler_seeds, h.tune_trials_per_parameter)  # fmt: skip
+    tunings = tune_every_law(CONFIGS, out / "tuning", plan, TRANSIENT_S, list(overrides),
+                             workers, progress)  # fmt: skip
+    first, *others = h.tune_sampler_seeds
+    tuning = tunings[first]
+    m["tuning"] = tuning
+    m["tuning_replicates"] = {str(seed): tunings[seed] for seed in others}
+    variants = tuned_variants(tuning)
+    m["tuned_variants"] = variants
+    from robtrack.tuning import check_held_out
+
+    check_held_out(range(max(h.tuned_seeds, h.tuned_long_seeds)), plan.seeds)
+    if variants:
+        for name, content in tuned_studies(h, variants).items():
+            run(name, content)
+    # the tuning again with the other sampler seeds, on the same held-out seeds of case 1, over
+    # the short and the long horizon
+    for seed in others:
+        replicated = tuned_variants(tunings[seed])
+        if replicated:
+            found = tuned_studies(h, replicated)
+            for study in REPLICATED:
+                run(replicate_name(study, seed), found[study])
+    m["thresholds"] = thresholds(h, overrides)
+    return m
+
+
+#: the bracket the φ* bisection starts from (the shipped gains' φ* lies within it for every ε
+#: of DIVERGENCE_EPS)
+THRESHOLD_BRACKET = (1.0, 1000.0)
+
+
+def thresholds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """The frozen-estimate stability threshold φ* of case 1 for each ε of the time-to-divergence
+    study (robtrack.threshold): ε (as text) → its bracket, the runs that decided it and the
+    settings; {} when the overrides change the law to one without the paper's estimate."""
+    from robtrack.scenario import load_scenario
+    from robtrack.threshold import FROZEN_LAWS, frozen_threshold
+
+    found: dict[str, dict[str, Any]] = {}
+    for eps in DIVERGENCE_EPS:
+        given = [*overrides, f"observer.eps={eps!r}"]
+        if load_scenario(CONFIGS / "case1.yaml", given).controller.type not in FROZEN_LAWS:
+            return {}
+        result = frozen_threshold(CONFIGS / "case1.yaml", given, *THRESHOLD_BRACKET,
+                                  tolerance=h.threshold_tolerance,
+                                  horizon=h.threshold_horizon)  # fmt: skip
+        found[f"{eps:g}"] = {"low": result.low, "high": result.high, "runs": len(result.runs),
+                             "horizon": result.horizon, "tolerance": result.tolerance,
+                             "seeds": list(result.seeds)}  # fmt: skip
+    return found
