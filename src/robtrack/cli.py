@@ -506,7 +506,7 @@ def report(
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
     The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law three
-    times and runs the tuned laws on held-out seeds (47 min of wall time on 2 cores at the last
+    times and runs the tuned laws on held-out seeds (44 min of wall time on 2 cores at the last
     full report; docs/results.md states its wall and CPU time); its runs are reused by content
     hash on the next call.
     """
