@@ -30,6 +30,7 @@ from scale import (
     compile_times,
     dask_vs_local,
     kernel_vs_c,
+    kernel_vs_lean,
     monte_carlo,
     shards_100k,
 )
@@ -432,6 +433,7 @@ def main() -> None:
         "robtrack_version": robtrack.__version__,
         "kernel_case1_20s": step("kernel, case 1, 20 s", kernel_rate),
         "kernel_vs_c": step("kernel against the C loop, case 1, 20 s", kernel_vs_c),
+        "kernel_vs_lean": step("kernel against the lean hand loop, case 1, 100 s", kernel_vs_lean),
         "compile_times": step("first compile of a kernel variant, C and numba", compile_times),
         "backends_agree": step(
             "every shipped config in the C and the numba kernel", backends_agree
@@ -536,6 +538,14 @@ def main() -> None:
               f"{kc['numba_steps_per_s_best'] / 1e6:.2f} M steps/s ({kc['numba_ratio_best']:.2f}x C"
               f", trace bit-equal: {kc['numba_trace_bit_equal']}); robtrack's kernel: "
               f"{kc['kernel']}")  # fmt: skip
+    kl = results["kernel_vs_lean"]
+    if "skipped" in kl:
+        print(f"Kernel vs the lean loop: skipped ({kl['skipped']})")
+    else:
+        print(f"Kernel vs the lean loop (case 1, {kl['horizon_s']:g} s, best of 5): robtrack "
+              f"{kl['kernel_steps_per_s_best'] / 1e6:.2f} M steps/s, lean loop "
+              f"{kl['lean_steps_per_s_best'] / 1e6:.2f} M steps/s: {kl['ratio_best']:.2f}x "
+              f"(medians {kl['ratio_median']:.2f}x)")  # fmt: skip
     agree = results["backends_agree"]
     print("Generated C against numba, every shipped config over 2 s: "
           + "; ".join(f"{name} {'bit-equal' if row['bit_equal'] else row['max_difference']}"

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import statistics
 import subprocess
@@ -76,6 +77,49 @@ def kernel_vs_c() -> dict:
         "ratio_best": min(c) / min(kernel), "ratio_median": median(c) / median(kernel),
         "numba_ratio_best": min(c) / min(numba), "numba_ratio_median": median(c) / median(numba),
     }  # fmt: skip
+
+
+#: the lean hand-written loop of case 1 the kernel is to beat (issue 41), outside this repository:
+#: the workplace's shared bench folder, or ROBTRACK_LEAN_LOOP
+LEAN_LOOP = Path(os.environ.get("ROBTRACK_LEAN_LOOP", ROOT.parent / "shared" / "bench"
+                                / "lean_case1.c"))  # fmt: skip
+
+
+def kernel_vs_lean(horizon: float = 100.0) -> dict:
+    """robtrack's case-1 kernel (generated C) against the lean hand loop (which folds the
+    regressor's zeros), both compiled with robtrack's flags, alternating five rounds over
+    ``horizon`` seconds: steps per second, best and median. The lean loop draws its own
+    switching, so rates are compared, not traces. Skipped when the loop's file is absent."""
+    import shutil
+
+    from robtrack.c_build import CFLAGS
+
+    gcc = shutil.which("gcc")
+    if not LEAN_LOOP.is_file() or gcc is None:
+        return {"skipped": f"{LEAN_LOOP} or gcc not found"}
+    with tempfile.TemporaryDirectory() as folder:
+        binary = Path(folder) / "lean_case1"
+        flags = [f for f in CFLAGS if f not in ("-shared", "-fPIC")]
+        subprocess.run([gcc, *flags, str(LEAN_LOOP), "-lm", "-o", str(binary)], check=True,
+                       capture_output=True, timeout=120)  # fmt: skip
+        sc = robtrack.load_scenario(CASE1, [f"simulation.t_final={horizon}"])
+        system = robtrack.build_system(sc)
+        robtrack.simulate(sc, system)  # compiled and loaded
+        kernel, lean = [], []
+        for _ in range(5):
+            result = robtrack.simulate(sc, system)
+            kernel.append(result.steps / result.wall_time_s)
+            out = subprocess.run([str(binary), f"{horizon:g}"], capture_output=True, text=True,
+                                 timeout=600, check=True).stdout  # fmt: skip
+            # "steps N wall W s -> R M steps/s; …"
+            found = re.search(r"-> ([0-9.]+) M steps/s", out)
+            lean.append(float(found.group(1)) * 1e6 if found else float("nan"))
+    median = statistics.median
+    return {"horizon_s": horizon, "kernel": result.trace.provenance.get("kernel"),
+            "kernel_steps_per_s_best": max(kernel), "kernel_steps_per_s_median": median(kernel),
+            "lean_steps_per_s_best": max(lean), "lean_steps_per_s_median": median(lean),
+            "ratio_best": max(kernel) / max(lean),
+            "ratio_median": median(kernel) / median(lean)}  # fmt: skip
 
 
 def backends_agree(horizon: float = 2.0) -> dict:
