@@ -431,3 +431,26 @@ def test_rerunning_a_sweep_without_resume_says_its_runs_run_again(tmp_path):
     assert first.returncode == 0 and "run again" not in first.stderr
     again = robtrack("compare", sweep, "--out", out, "--workers", "1")
     assert again.returncode == 0 and "its runs are run again (--resume" in again.stderr
+
+
+def test_the_shipped_configs_are_listed_and_copied_without_overwriting_anything(tmp_path):
+    """Issue 43: after pip install the configs live in the package; `robtrack examples` names
+    them and `--copy DIR` copies them with their layout (a sweep's base still resolves), and a
+    second copy over them writes nothing and exits 2 with one line."""
+    listed = robtrack("examples")
+    assert listed.returncode == 0, listed.stderr
+    assert re.search(r"case1\.yaml +scenario Paper, Case 1", listed.stdout)
+    assert re.search(r"sweeps/case1_seeds\.yaml +sweep", listed.stdout)
+    target = tmp_path / "mine"
+    copied = robtrack("examples", "--copy", target)
+    assert copied.returncode == 0, copied.stderr
+    shipped = sorted(p.relative_to(CONFIGS) for p in CONFIGS.rglob("*.yaml"))
+    assert sorted(p.relative_to(target) for p in target.rglob("*.yaml")) == shipped
+    (target / "case1.yaml").write_text("# my edit\n")
+    before = {p: p.read_bytes() for p in target.rglob("*") if p.is_file()}
+    again = robtrack("examples", "--copy", target)
+    assert again.returncode == 2 and len(again.stderr.strip().splitlines()) == 1, again.stderr
+    assert "nothing was copied" in again.stderr
+    assert {p: p.read_bytes() for p in target.rglob("*") if p.is_file()} == before
+    checked = robtrack("validate", target / "sweeps" / "case1_seeds.yaml", "-q")
+    assert checked.returncode == 2 and "case1.yaml" in checked.stderr  # the user's edit, judged

@@ -568,6 +568,39 @@ def threshold(
 
 
 @app.command()
+def examples(
+    copy: Annotated[
+        Path | None,
+        typer.Option(
+            "--copy",
+            help="Copy every shipped scenario and sweep into this folder "
+            "(created if absent; nothing is overwritten).",
+            metavar="DIR",
+        ),
+    ] = None,
+) -> None:
+    """List the shipped scenarios and sweeps (run one by its path under configs/), or copy them
+    all into a folder of yours to edit."""
+
+    def body() -> int:
+        from robtrack.examples import CONFIGS, copy_examples, shipped
+
+        if copy is not None:
+            written = copy_examples(copy)
+            typer.echo(f"copied {len(written)} files into {copy}/ (e.g. robtrack run "
+                       f"{copy / 'case1.yaml'})")  # fmt: skip
+            return EXIT_OK
+        typer.echo(f"shipped with robtrack, in {CONFIGS}:")
+        for example in shipped():
+            kind = "sweep   " if example.sweep else "scenario"
+            typer.echo(f"  {example.path:<32} {kind} {example.summary}")
+        typer.echo("robtrack examples --copy DIR copies them all into DIR to edit.")
+        return EXIT_OK
+
+    _guard(body)
+
+
+@app.command()
 def validate(
     files: Annotated[list[Path], typer.Argument(help="Scenario YAML files.")],
     set_: SetOption = None,
