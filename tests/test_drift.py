@@ -162,3 +162,24 @@ def test_a_verdict_that_a_change_of_horizon_within_5_percent_reverses_is_borderl
     # the run's own horizon alone would have called it drifting, the 95 % prefix settled
     assert judged["drift_verdict_checks"] == {"0.95": "settled", "0.975": "drifting"}
     assert verdict(flat)["drift_verdict_checks"] == {"0.95": "settled", "0.975": "settled"}
+
+
+def test_a_curved_eps_law_is_told_from_a_power_law():
+    """Issue 42: one exponent with a ±0.07 interval was the wrong model for a law whose local
+    exponent moves across the decade; the quadratic term's interval tells the two apart."""
+    from robtrack.report.sections import divergence_curvature
+
+    rng = np.random.default_rng(3)
+    eps = np.repeat([0.001, 0.002, 0.003, 0.005, 0.01], 5)
+    noise = np.exp(0.02 * rng.standard_normal(eps.size))
+    power = divergence_curvature(list(zip(eps, 4.0 * eps**-1.6 * noise, strict=True)))
+    assert not power["curved"] and power["low"] < 0.0 < power["high"]
+    assert all(abs(c["exponent"] + 1.6) < 0.05 for c in power["local"])
+    # local exponent −1.6 + 2c log(ε/0.003): about −1.2 at ε = 0.001, −2.1 at 0.01, as measured
+    x = np.log(eps / 0.003)
+    times = np.exp(6.0 - 1.6 * x - 0.2 * x * x) * noise
+    curved = divergence_curvature(list(zip(eps, times, strict=True)))
+    assert curved["curved"] and curved["high"] < 0.0
+    exponents = [c["exponent"] for c in curved["local"]]
+    assert exponents == sorted(exponents, reverse=True)  # steeper as ε grows
+    assert divergence_curvature([(0.005, 190.0), (0.01, 50.0), (0.01, 48.0)]) is None

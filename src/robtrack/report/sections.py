@@ -3,6 +3,7 @@ REPORT.md's lines."""
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 import statistics
@@ -210,6 +211,48 @@ def divergence_fit(points: list[tuple[float, float]]) -> dict[str, float] | None
             "runs": len(points)}  # fmt: skip
 
 
+def divergence_curvature(points: list[tuple[float, float]]) -> dict[str, Any] | None:
+    """Whether one exponent describes the time to divergence (issue 42: the local exponent
+    moves from about −1.4 to −1.8 across a decade of ε): the local exponents between adjacent
+    ε of the median times, and log t = a + k log ε + c (log ε)² by least squares with c's 95 %
+    interval (Student t); ``curved`` when the interval excludes 0. None with fewer than three
+    distinct ε or fewer than five runs."""
+    from scipy import stats
+
+    by_eps: dict[float, list[float]] = {}
+    for eps, t in points:
+        by_eps.setdefault(eps, []).append(t)
+    if len(by_eps) < 3 or len(points) < 5:
+        return None
+    ordered = sorted(by_eps)
+    medians = [statistics.median(by_eps[e]) for e in ordered]
+    local = [{"from": a, "to": b, "exponent": math.log(tb / ta) / math.log(b / a)}
+             for (a, ta), (b, tb) in itertools.pairwise(zip(ordered, medians, strict=True))]  # fmt: skip
+    x = np.log([eps for eps, _ in points])
+    y = np.log([t for _, t in points])
+    design = np.column_stack([np.ones_like(x), x, x * x])
+    coefficients, _, _, _ = np.linalg.lstsq(design, y, rcond=None)
+    residual = y - design @ coefficients
+    dof = len(points) - 3
+    if dof < 1:
+        return None
+    variance = float(residual @ residual) / dof
+    covariance = variance * np.linalg.inv(design.T @ design)
+    half = float(stats.t.ppf(0.975, dof) * math.sqrt(covariance[2, 2]))
+    c = float(coefficients[2])
+    return {"local": local, "quadratic": c, "low": c - half, "high": c + half,
+            "curved": not (c - half <= 0.0 <= c + half), "runs": len(points)}  # fmt: skip
+
+
+def _curved_text(curvature: dict[str, Any], fit: dict[str, float]) -> str:
+    """What a curved ε law means for the single exponent's extrapolation to smaller ε."""
+    smallest = curvature["local"][0]["exponent"]
+    direction = "over-predicts" if abs(smallest) < abs(fit["exponent"]) else "under-predicts"
+    return ("the law is curved, so one exponent over this range is the wrong model and its "
+            f"interval overstates the precision; extrapolated to smaller ε it {direction} the "
+            "time to divergence.")  # fmt: skip
+
+
 def _checked_section(m: dict[str, Any], lines: list[str]) -> None:
     """The drift verdict of case 1 and case 2 at every checked horizon: "converges" and
     "bounded" need settled at each of them."""
@@ -394,6 +437,16 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines.append(f"Fitted over the {fit['runs']} diverged runs: time to divergence ∝ "
                      f"ε^k with k = {fit['exponent']:.3g} (95 % interval {fit['low']:.3g} to "
                      f"{fit['high']:.3g}); the censored runs are left out of the fit.")  # fmt: skip
+        curvature = divergence_curvature(points)
+        if curvature is not None:
+            local = ", ".join(f"{c['exponent']:.3g} ({c['from']:g}–{c['to']:g})"
+                              for c in curvature["local"])  # fmt: skip
+            lines[-1] += (f" The local exponents between adjacent ε (median times): {local}. "
+                          "A quadratic term in log ε, c (log ε)², is "
+                          f"{curvature['quadratic']:.3g} (95 % interval {curvature['low']:.3g} "
+                          f"to {curvature['high']:.3g}): "
+                          + (_curved_text(curvature, fit) if curvature["curved"] else
+                             "no curvature measurable at this precision."))  # fmt: skip
     _threshold_ratios(m, runs, lines)
     if points:
         figure = plot_time_to_divergence(points, censored, fit, horizon,
