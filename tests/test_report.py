@@ -400,3 +400,8 @@ def test_the_answer_is_on_the_first_screen_and_phi_star_stands_beside_the_diverg
     # the threshold falls as ε grows (the φ* ≈ 0.08–0.09 / ε at longer horizons)
     middles = [math.sqrt(b["low"] * b["high"]) for b in m["thresholds"].values()]
     assert middles == sorted(middles, reverse=True)
+    # φ* against the scale of P: the quick report brackets one cap, beside its row
+    ((cap, bracket),) = m["thresholds_p_scale"].items()
+    assert float(cap) in report.MAP_P_CAPS and bracket["low"] < bracket["high"]
+    row = next(line for line in text.splitlines() if line.startswith(f"| {cap} | "))
+    assert row.endswith(f"| {bracket['low']:.4g}–{bracket['high']:.4g} |")

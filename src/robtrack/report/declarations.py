@@ -421,6 +421,7 @@ def run_studies(
             for study in REPLICATED:
                 run(replicate_name(study, seed), found[study])
     m["thresholds"] = thresholds(h, overrides)
+    m["thresholds_p_scale"] = p_scale_thresholds(h, overrides)
     return m
 
 
@@ -429,22 +430,51 @@ def run_studies(
 THRESHOLD_BRACKET = (1.0, 1000.0)
 
 
+def _bracket(given: Sequence[str], h: Horizons) -> dict[str, Any] | None:
+    """φ*'s bracket for case 1 with ``given`` overrides (None: a law without the estimate)."""
+    from robtrack.scenario import load_scenario
+    from robtrack.threshold import FROZEN_LAWS, frozen_threshold
+
+    if load_scenario(CONFIGS / "case1.yaml", list(given)).controller.type not in FROZEN_LAWS:
+        return None
+    result = frozen_threshold(CONFIGS / "case1.yaml", list(given), *THRESHOLD_BRACKET,
+                              tolerance=h.threshold_tolerance,
+                              horizon=h.threshold_horizon)  # fmt: skip
+    return {"low": result.low, "high": result.high, "runs": len(result.runs),
+            "horizon": result.horizon, "tolerance": result.tolerance,
+            "seeds": list(result.seeds)}  # fmt: skip
+
+
+def p_scale_thresholds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """φ* at the shipped ε for each cap of the P-scale study (its P solved once per cap, then
+    given to every frozen run): cap (as text) → bracket; {} for a law without the estimate.
+    The quick report brackets the middle cap only."""
+    import json as json_module
+
+    from robtrack.lmi import solve_for_scenario
+    from robtrack.scenario import load_scenario
+
+    caps = MAP_P_CAPS if h is FULL else MAP_P_CAPS[len(MAP_P_CAPS) // 2 :][:1]
+    found: dict[str, dict[str, Any]] = {}
+    for cap in caps:
+        solving = [*overrides, "controller.P=solve", f"controller.lmi.max_eigenvalue={cap!r}"]
+        solved = solve_for_scenario(load_scenario(CONFIGS / "case1.yaml", solving))
+        given = [*overrides, f"controller.P={json_module.dumps(solved.P.tolist())}"]
+        bracket = _bracket(given, h)
+        if bracket is None:
+            return {}
+        found[f"{cap:g}"] = bracket
+    return found
+
+
 def thresholds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:
     """The frozen-estimate stability threshold φ* of case 1 for each ε of the time-to-divergence
     study (robtrack.threshold): ε (as text) → its bracket, the runs that decided it and the
     settings; {} when the overrides change the law to one without the paper's estimate."""
-    from robtrack.scenario import load_scenario
-    from robtrack.threshold import FROZEN_LAWS, frozen_threshold
-
     found: dict[str, dict[str, Any]] = {}
     for eps in DIVERGENCE_EPS:
-        given = [*overrides, f"observer.eps={eps!r}"]
-        if load_scenario(CONFIGS / "case1.yaml", given).controller.type not in FROZEN_LAWS:
+        bracket = _bracket([*overrides, f"observer.eps={eps!r}"], h)
+        if bracket is None:
             return {}
-        result = frozen_threshold(CONFIGS / "case1.yaml", given, *THRESHOLD_BRACKET,
-                                  tolerance=h.threshold_tolerance,
-                                  horizon=h.threshold_horizon)  # fmt: skip
-        found[f"{eps:g}"] = {"low": result.low, "high": result.high, "runs": len(result.runs),
-                             "horizon": result.horizon, "tolerance": result.tolerance,
-                             "seeds": list(result.seeds)}  # fmt: skip
+        found[f"{eps:g}"] = bracket
     return found

@@ -321,8 +321,12 @@ def _p_scale_section(m: dict[str, Any], lines: list[str]) -> None:
               "P solved by `robtrack solve-p` (objective max_margin) under each cap λ_max(P) ≤ c: "
               "the scale of P is a gain of the robust term and of the adaptation "
               "(z = BᵀP[e; ŝ]). λ_max(P) is the solved P's, as the runs used it.", "",
+              "φ*: the frozen-estimate threshold with that P (as in §5's table against ε; blank "
+              "where the report did not bracket it).", "",
               "| cap c | λ_max(P) | runs | diverged: time to divergence [s], median (min–max) "
-              "| reached the horizon: drift verdicts |", "|---|---|---|---|---|"]  # fmt: skip
+              "| reached the horizon: drift verdicts | φ* bracket |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    brackets = m.get("thresholds_p_scale") or {}
     for cap in MAP_P_CAPS:
         group = [r["summary"] for r in runs if r["grid"]["controller.lmi.max_eigenvalue"] == cap]
         if not group:
@@ -332,8 +336,11 @@ def _p_scale_section(m: dict[str, Any], lines: list[str]) -> None:
         alive = [s for s in group if not s["diverged"]]
         times = (f"{statistics.median(hit):.4g} ({min(hit):.4g}–{max(hit):.4g}), {len(hit)} of "
                  f"{len(group)}" if hit else "–")  # fmt: skip
+        bracket = brackets.get(f"{cap:g}")
+        value = _threshold_value(bracket) if bracket else None
+        shown = "–" if value is None else f"{bracket['low']:.4g}–{bracket['high']:.4g}"
         lines.append(f"| {cap:g} | {largest:.3g} | {len(group)} | {times} | "
-                     f"{_verdict_counts(alive) if alive else '–'} |")  # fmt: skip
+                     f"{_verdict_counts(alive) if alive else '–'} | {shown} |")  # fmt: skip
     lines.append("")
 
 
