@@ -161,6 +161,28 @@ def test_leftovers_that_are_not_robtrack_folders_are_never_removed(tmp_path):
     assert snapshot(tmp_path) == before
 
 
+def test_a_staging_folder_whose_writer_was_killed_while_marking_it_is_tidied(tmp_path):
+    """Found by the SIGKILL test on a clean clone: a kill between write_marker's temporary file
+    and its rename left `.run.tmp-*` holding only `.robtrack.<pid>.tmp`, neither marked nor
+    empty, so no later writer removed it. Such a staging folder is robtrack's; a user's file of
+    another name beside the temporary one still keeps the folder."""
+    from robtrack.io import tidy_leftovers
+
+    killed = tmp_path / ".run.tmp-abc123"
+    killed.mkdir()
+    (killed / ".robtrack.4242.tmp").write_text('{"robtrack": "run"')  # cut short
+    mine = tmp_path / ".run.tmp-def456"
+    mine.mkdir()
+    (mine / ".robtrack.4243.tmp").write_text("")
+    (mine / "notes.txt").write_text("mine")
+    not_staging = tmp_path / ".run.old-aaa"
+    not_staging.mkdir()
+    (not_staging / ".robtrack.4244.tmp").write_text("")
+    tidy_leftovers(tmp_path, "run")
+    assert not killed.exists()
+    assert (mine / "notes.txt").read_text() == "mine" and not_staging.exists()
+
+
 @pytest.mark.parametrize("command", ["tune", "plot"])
 def test_a_dangling_symlink_or_a_read_only_folder_at_out_exits_2(tmp_path, command):
     run = tmp_path / "run"

@@ -151,7 +151,7 @@ def tidy_leftovers(parent: str | Path, name: str | None = None) -> None:
     happens to match the pattern, a file or a link is left as it is."""
     import shutil
 
-    from robtrack.ownership import marker_kind, may_delete
+    from robtrack.ownership import holds_only_a_marker_temp, marker_kind, may_delete
 
     parent = Path(parent)
     found: dict[str, tuple[list[Path], list[Path]]] = {}
@@ -160,7 +160,11 @@ def tidy_leftovers(parent: str | Path, name: str | None = None) -> None:
             match = _LEFTOVER.fullmatch(entry.name)
             if match is None or (name is not None and match["name"] != name):
                 continue
-            if not may_delete(parent / entry.name):
+            path = parent / entry.name
+            # a staging folder whose writer was killed while marking it holds only the marker's
+            # temporary file: robtrack's too (mkdtemp made it, write_marker wrote that)
+            killed_marking = match["kind"] == "tmp" and holds_only_a_marker_temp(path)
+            if not (may_delete(path) or killed_marking):
                 continue
             olds, stagings = found.setdefault(match["name"], ([], []))
             (olds if match["kind"] == "old" else stagings).append(parent / entry.name)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -75,6 +76,29 @@ def write_marker(folder: str | Path, kind: str) -> None:
     tmp = path.with_name(f"{MARKER}.{os.getpid()}.tmp")
     tmp.write_text(marker_text(kind) + "\n", encoding="utf-8")
     os.replace(tmp, path)
+
+
+#: the temporary file write_marker renames onto the marker: a writer killed between the two
+#: leaves a staging folder holding only this
+_MARKER_TEMP = re.compile(rf"{re.escape(MARKER)}\.\d+\.tmp")
+
+
+def holds_only_a_marker_temp(path: str | Path) -> bool:
+    """``path`` is a real folder whose only entries are write_marker's temporary files (small
+    regular files): a staging folder whose writer was killed while marking it."""
+    try:
+        if not stat.S_ISDIR(os.lstat(path).st_mode):
+            return False
+        with os.scandir(path) as entries:
+            found = list(entries)
+    except OSError:
+        return False
+    return bool(found) and all(
+        _MARKER_TEMP.fullmatch(e.name)
+        and e.is_file(follow_symlinks=False)
+        and e.stat(follow_symlinks=False).st_size <= 4096
+        for e in found
+    )
 
 
 def is_empty_folder(path: Path) -> bool:
