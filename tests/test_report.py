@@ -263,7 +263,7 @@ def test_every_remedy_runs_to_the_divergence_horizon_ideal_and_sensed(quick_repo
 def test_the_tuned_comparison_follows_its_studies(quick_report):
     """Section 10: every law tuned with the same budget, its tuned gains run on held-out seeds,
     the paired comparisons in a table, the fronts and the effort scatter drawn."""
-    from robtrack.comparison import TUNED_LAWS, label
+    from robtrack.comparison import TUNED_LAWS, label, study_folder
     from robtrack.tuning import TRAINING_SEED_BASE
 
     text = (quick_report / "REPORT.md").read_text()
@@ -271,8 +271,8 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
     budgets = set()
     for law in TUNED_LAWS:
         for budget in m["horizons"]["tune_budgets"]:
-            study = json.loads((quick_report / "tuning" / f"{law}-{budget:g}" / "study.json")
-                               .read_text())  # fmt: skip
+            study = json.loads((study_folder(quick_report / "tuning", "ideal", law, budget, 0)
+                                / "study.json").read_text())  # fmt: skip
             budgets.add(json.dumps(study["budget"], sort_keys=True))
             assert min(study["training_seeds"]) >= TRAINING_SEED_BASE
             name = label(law, budget)
@@ -290,15 +290,28 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
     for seed in m["horizons"]["tune_sampler_seeds"][1:]:
         for law in TUNED_LAWS:
             for budget in m["horizons"]["tune_budgets"]:
-                folder = quick_report / "tuning" / f"sampler-seed-{seed}" / f"{law}-{budget:g}"
-                study = json.loads((folder / "study.json").read_text())
-                assert study["sampler"]["seed"] == seed
-                assert study["budget"] == json.loads(next(iter(budgets)))
+                for condition in m["tuning_conditions"]:
+                    folder = study_folder(quick_report / "tuning", condition, law, budget, seed)
+                    study = json.loads((folder / "study.json").read_text())
+                    assert study["sampler"]["seed"] == seed
+                    assert study["budget"] == json.loads(next(iter(budgets)))
         replicate = m["studies"][f"tuned_case1_sampler_seed{seed}"]
         assert {r["seed"] for r in replicate} == held_out
         long_ = m["studies"][f"tuned_long_sampler_seed{seed}"]
         assert {r["seed"] for r in long_} == {r["seed"] for r in m["studies"]["tuned_long"]}
-        assert {r["variant"] for r in long_} == {r["variant"] for r in replicate}
+    # each condition tuned under its own horizons, its gains tested under it
+    assert set(m["tuning_conditions"]) == {"ideal", "long"}  # sensing: the full report only
+    for condition, horizons in (("ideal", m["horizons"]["tune_horizons"]),
+                                ("long", m["horizons"]["tune_long_horizons"])):  # fmt: skip
+        for study in m["tuning_conditions"][condition]["0"].values():
+            assert study["fidelity"]["horizons"] == list(horizons)
+            assert study["settings"]["no_drifting"] == (condition == "long")
+        assert m["tuning_cost"][condition]["trials"] > 0
+    assert max(m["horizons"]["tune_long_horizons"]) == m["t_final"]["tuned_long"][0]
+    assert max(m["horizons"]["tune_horizons"]) == m["t_final"]["tuned_case1"][0]
+    long_labels = {n for n, s in m["tuning_conditions"]["long"]["0"].items() if s["best"]}
+    assert {r["variant"] for r in m["studies"]["tuned_long"]} == long_labels
+    assert "budgets held out |" in text
     assert "### Does a tuned verdict survive another tuning run?" in text
     assert f"The same over {m['t_final']['tuned_long'][0]:g} s" in text
     # the paper's claims apart from robtrack's own questions
@@ -346,7 +359,8 @@ def test_the_report_finds_its_scenarios_in_an_installed_wheel(tmp_path):
 def _tuned_runs(errors: dict[str, float]) -> list[dict]:
     """Held-out runs of 12 seeds: each variant's final-window RMS e per joint near ``errors``."""
     return [{"variant": variant, "seed": seed,
-             "summary": {"diverged": False,
+             "summary": {"diverged": False, "peak_torque": [100.0, 50.0],
+                         "torque_variation_rate": [100.0, 50.0],
                          "rms_error_final": [error * (1 + 0.01 * seed), error * (1 + 0.02 * seed)]}}
             for variant, error in errors.items() for seed in range(12)]  # fmt: skip
 
@@ -405,3 +419,32 @@ def test_the_answer_is_on_the_first_screen_and_phi_star_stands_beside_the_diverg
     assert float(cap) in report.MAP_P_CAPS and bracket["low"] < bracket["high"]
     row = next(line for line in text.splitlines() if line.startswith(f"| {cap} | "))
     assert row.endswith(f"| {bracket['low']:.4g}–{bracket['high']:.4g} |")
+
+
+def test_a_tuned_law_that_breaks_a_budget_on_held_out_runs_is_not_ranked():
+    """Issue 39: every budget is checked again on the held-out runs, by the statistics the
+    tuning held it to; a law that breaks one is "infeasible at this budget", left out of the
+    Holm family, and a paper law that does is "not shown"."""
+    from robtrack.comparison import broken_budgets, paired_comparisons, unranked_pairs
+    from robtrack.report.verdicts import _tuned_verdicts
+
+    runs = _tuned_runs({"theorem1@300": 0.01, "adrc@300": 0.1, "hinf@300": 0.2})
+    for run in runs:
+        if run["variant"] == "adrc@300":
+            run["summary"]["peak_torque"] = [406.0, 50.0]  # over the 300 N·m budget
+    pairs = {c.label.split(", joint ")[0] for c in paired_comparisons(runs)}
+    assert pairs == {"theorem1@300 vs hinf"}
+    ((pair, why),) = unranked_pairs(runs)
+    assert pair == "theorem1@300 vs adrc" and "peak 406 > 300 N·m" in why
+    assert broken_budgets([{"diverged": True}, runs[0]["summary"]], 300.0) == ["1 of 2 diverged"]
+    variation = [{**runs[0]["summary"], "torque_variation_rate": [900.0, 1.0]}] * 3
+    assert broken_budgets(variation, 300.0) == ["variation 900 > 500 N·m/s"]
+    # the paper law breaking its budget: not shown, with the number
+    for run in runs:
+        if run["variant"] == "theorem1@300":
+            run["summary"]["torque_variation_rate"] = [575.0, 1.0]
+    m = {"horizons": {"tune_sampler_seeds": [0], "tune_budgets": [300.0]},
+         "t_final": {"tuned_case1": [20.0]}, "studies": {"tuned_case1": runs},
+         "tuned_variants": {"theorem1@300": {}, "adrc@300": {}, "hinf@300": {}}}  # fmt: skip
+    (_, status, evidence), _ = _tuned_verdicts(m)
+    assert status == "not shown" and "variation 575 > 500 N·m/s" in evidence

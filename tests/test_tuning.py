@@ -208,17 +208,17 @@ def test_the_report_tunes_again_where_its_folder_holds_another_study(tmp_path, m
     from robtrack import comparison
 
     monkeypatch.setattr(comparison, "TUNED_LAWS", ("adrc",))
-    plan = comparison.TuningPlan(trials=2, seeds=1, horizon=0.5, budgets=(300.0,))
-    first = comparison.tune_every_law(CONFIGS, tmp_path, plan, 0.1, [], 1, False)
-    assert first[0]["adrc@300"]["trials_complete"] == 2
-    marker = tmp_path / "adrc-300" / "stale"
+    plan = comparison.TuningPlan(trials=2, seeds=1, budgets=(300.0,),
+                                 conditions=(comparison.Condition("ideal", (0.5,)),))  # fmt: skip
+    first = comparison.tune_every_law(CONFIGS, tmp_path, plan, [], 1, False)
+    assert first["ideal"][0]["adrc@300"]["trials_complete"] == 2
+    marker = comparison.study_folder(tmp_path, "ideal", "adrc", 300.0, 0) / "stale"
     marker.write_text("from the other study")
-    again = comparison.tune_every_law(CONFIGS, tmp_path, plan, 0.1,
-                                      ["observer.eps=0.004"], 1, False)  # fmt: skip
-    assert again[0]["adrc@300"]["trials_complete"] == 2 and not marker.exists()
+    again = comparison.tune_every_law(CONFIGS, tmp_path, plan, ["observer.eps=0.004"], 1, False)
+    assert again["ideal"][0]["adrc@300"]["trials_complete"] == 2 and not marker.exists()
     assert (
-        again[0]["adrc@300"]["settings"]["scenario_hash"]
-        != first[0]["adrc@300"]["settings"]["scenario_hash"]
+        again["ideal"][0]["adrc@300"]["settings"]["scenario_hash"]
+        != first["ideal"][0]["adrc@300"]["settings"]["scenario_hash"]
     )
 
 
@@ -271,7 +271,8 @@ def _context(settings, summary):
     from robtrack.tuning import _StudyContext
 
     ranges = {k: tuple(v) for k, v in summary["settings"]["ranges"].items()}
-    return _StudyContext(settings, search_space(settings.law, "hgo"), ranges, 2, None)
+    horizons = tuple(summary["fidelity"]["horizons"])
+    return _StudyContext(settings, search_space(settings.law, "hgo"), ranges, 2, None, horizons)
 
 
 def _tiny_study(out):
@@ -470,3 +471,70 @@ def test_an_incumbent_at_an_end_of_its_range_is_flagged():
     # a linear floor at 0 is where δ0 is off, not a limit
     found = limited_by_range({"omega_o": 297.6, "boundary_floor": 0.0}, space, 2, ranges)
     assert found == {"omega_o": "high"}
+
+
+def test_successive_halvings_promotion_rule():
+    """ASHA's rule (Li et al. 2020; Optuna's SuccessiveHalvingPruner): the best ⌊n/η⌋ of the n
+    trials that reached a horizon go on, the best one while n < 2η; an infeasible trial never."""
+    from robtrack.tuning import promoted
+
+    assert promoted(0.5, [0.5], 3)  # the first trial always goes on
+    assert not promoted(0.6, [0.5, 0.6], 3)  # n = 2 < 2η: only the best
+    assert promoted(0.4, [0.5, 0.6, 0.4], 3)
+    competing = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]  # n = 7, η = 3: the best 2
+    assert promoted(0.2, competing, 3) and not promoted(0.3, competing, 3)
+    assert promoted(0.3, competing, 2)  # η = 2: the best 3
+    assert not promoted(None, [None, 0.5], 3)  # infeasible at this horizon
+    assert promoted(0.5, [None, None, 0.5], 3)  # the others infeasible: it is the best
+
+
+def test_a_multi_fidelity_study_chooses_only_among_trials_that_finished_the_longest(tmp_path):
+    """With horizons 0.3 → 0.6 s, every trial runs the first; the ones that go on run the
+    second, and only those can be feasible: the chosen gains are judged at the longest horizon,
+    trials.csv says how far each went and study.json what it cost."""
+    import csv
+
+    settings = TuneSettings(law="adrc", trials=8, seeds=1, horizons=(0.3, 0.6),
+                            reduction_factor=2)  # fmt: skip
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "m", QUICK[1:], progress=False)
+    fidelity = study["fidelity"]
+    assert fidelity["horizons"] == [0.3, 0.6] and fidelity["reduction_factor"] == 2
+    per = fidelity["trials_per_horizon"]
+    assert per[0] == 8 and 1 <= per[1] < 8  # the start goes on; not every trial does
+    assert fidelity["simulated_seconds"] == pytest.approx(8 * 0.3 + per[1] * 0.6)
+    assert fidelity["share_of_single_fidelity"] < 1.0
+    with open(tmp_path / "m" / "trials.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert sorted({float(r["horizon"]) for r in rows}) == [0.3, 0.6]
+    assert all(r["feasible"] == "False" for r in rows if float(r["horizon"]) < 0.6)
+    assert study["best"] is not None
+    best = next(r for r in rows if int(r["trial"]) == study["best"]["trial"])
+    assert float(best["horizon"]) == 0.6
+    # the same study on two workers, stopped after two rounds and resumed: the horizons'
+    # decisions are made in trial order from what was told, never from a killed trial
+    two = TuneSettings(**{**settings.__dict__, "workers": 2})
+    tune(CONFIGS / "case1.yaml", two, tmp_path / "m2", QUICK[1:], progress=False, stop_after=4)
+    again = tune(CONFIGS / "case1.yaml", two, tmp_path / "m2", QUICK[1:], progress=False)
+    assert again["fidelity"] == fidelity and again["best"]["trial"] == study["best"]["trial"]
+    with open(tmp_path / "m2" / "trials.csv", newline="") as f:
+        assert list(csv.DictReader(f)) == rows
+
+
+def test_horizons_are_checked_before_anything_runs():
+    for bad in ((10.0, 5.0), (0.0,), (1.0, float("inf")), tuple(range(1, 11))):
+        with pytest.raises(InputError, match="--horizons"):
+            TuneSettings(law="adrc", horizons=bad).check()
+    with pytest.raises(InputError, match="--reduction-factor"):
+        TuneSettings(law="adrc", reduction_factor=1).check()
+
+
+def test_a_drifting_training_run_makes_a_trial_infeasible_when_asked():
+    from robtrack.tuning import CONSTRAINTS, _constraints, drifting_runs
+
+    runs = [{"status": "ok", "summary": {"drift_verdict": v}} for v in ("drifting", "settled")]
+    runs.append({"status": "diverged", "summary": None})
+    assert drifting_runs(runs) == 1
+    metrics = {"diverged": 0, "failed": 0, "peak_torque": 1.0, "torque_variation": 1.0}
+    asked = _constraints(metrics, TuneSettings(law="adrc", no_drifting=True), 0, 1)
+    assert dict(zip(CONSTRAINTS, asked, strict=True))["runs_drifting"] == 1.0
+    assert all(v <= 0 for v in _constraints(metrics, TuneSettings(law="adrc"), 0, 1))

@@ -385,6 +385,18 @@ def compare(
     _guard(body, "compare")
 
 
+def _horizons(text: str | None) -> tuple[float, ...]:
+    """``--horizons``' comma-separated seconds (checked further by TuneSettings.check)."""
+    if text is None:
+        return ()
+    from robtrack.errors import InputError
+
+    try:
+        return tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise InputError("--horizons: needs comma-separated numbers [s], e.g. 10,30,100") from None
+
+
 @app.command()
 def tune(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file to tune on.")],
@@ -437,6 +449,27 @@ def tune(
         int,
         typer.Option("--patience-per-parameter", help="The convergence window per parameter."),
     ] = 10,
+    horizons: Annotated[
+        str | None,
+        typer.Option(
+            "--horizons",
+            help="Multi-fidelity training horizons [s], increasing, e.g. 10,30,100,300: a trial "
+            "goes on to the next only if feasible and among the best 1/--reduction-factor there "
+            "(successive halving); only trials that finish the last can be chosen (default: the "
+            "scenario's horizon).",
+        ),
+    ] = None,
+    reduction_factor: Annotated[
+        int, typer.Option("--reduction-factor", help="Successive halving's η.")
+    ] = 3,
+    no_drifting: Annotated[
+        bool,
+        typer.Option(
+            "--no-drifting",
+            help="A trial with a training run whose drift verdict is 'drifting' at the longest "
+            "horizon is infeasible.",
+        ),
+    ] = False,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -460,7 +493,10 @@ def tune(
                                 variation_budget=variation_budget, sampler_seed=sampler_seed,
                                 workers=workers or os.cpu_count() or 1,
                                 round_size=round_size, tolerance=tolerance,
-                                patience_per_parameter=patience_per_parameter)  # fmt: skip
+                                patience_per_parameter=patience_per_parameter,
+                                horizons=_horizons(horizons),
+                                reduction_factor=reduction_factor,
+                                no_drifting=no_drifting)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 
@@ -472,6 +508,12 @@ def tune(
         best = study["best"]
         typer.echo(f"{law}: {study['trials_complete']} trials of {seeds} training seeds, "
                    f"{study['trials_feasible']} feasible")  # fmt: skip
+        fidelity = study["fidelity"]
+        if len(fidelity["horizons"]) > 1:
+            typer.echo("horizons " + " / ".join(f"{h:g}" for h in fidelity["horizons"])
+                       + " s reached by " + " / ".join(map(str, fidelity["trials_per_horizon"]))
+                       + f" trials ({fidelity['share_of_single_fidelity']:.0%} of the "
+                       "simulated time of every trial at the longest)")  # fmt: skip
         if best is None:
             typer.echo("robtrack: no feasible trial (every one diverged, failed or exceeded the "
                        "torque budget)", err=True)  # fmt: skip

@@ -1,23 +1,32 @@
-"""The report's comparison at equal tuning effort: every law tuned by :mod:`robtrack.tuning` with
-one budget on case 1, then run on held-out seeds and compared pairwise (:mod:`robtrack.stats`).
+"""The report's comparison at equal tuning effort: every law tuned by :mod:`robtrack.tuning`
+under the conditions it is then tested under, run on held-out seeds and compared pairwise
+(:mod:`robtrack.stats`).
 
 The procedure, the same for every law of :data:`TUNED_LAWS`:
 
-- tuned on case 1 at each peak-torque budget of the plan (:data:`TORQUE_BUDGETS` [N·m] in the
-  full report, the larger one alone in its quick form), with the torque
-  variation after the transient capped at :data:`VARIATION_BUDGET` [N·m/s] (against gains that
-  buy error with chattering), TPE with sampler seed 0, ``trials`` × ``seeds`` training runs of
-  ``horizon`` seconds (:class:`TuningPlan`), on the training seeds 10¹² + k; then again, the
-  same way, with each other sampler seed of the plan (the report's 1 and 2), whose gains run
-  on the same held-out seeds of case 1 to show whether a verdict survives another tuning run;
+- tuned on case 1 under each condition of :func:`conditions` (``ideal``: exact sensing and
+  continuous control; ``sensing``: :data:`SENSING`; ``long``: the long horizon, a training run
+  drifting there making a trial infeasible), at each peak-torque budget of the plan
+  (:data:`TORQUE_BUDGETS` [N·m] in the full report, the larger one alone in its quick form),
+  with the torque variation after the transient capped at :data:`VARIATION_BUDGET` [N·m/s]
+  (against gains that buy error with chattering): TPE with sampler seed 0, ``trials`` (at
+  least ``trials_per_parameter`` per parameter searched) × ``seeds`` training runs on the
+  training seeds 10¹² + k, reaching the condition's tested horizon by successive halving over
+  its training horizons (:class:`Condition`), so gains that diverge or break a budget over the
+  tested horizon are not chosen; then again, the same way, with each other sampler seed of the
+  plan, whose gains run on the same held-out seeds to show whether a verdict survives another
+  tuning run;
 - each law's best feasible gains at a budget become a sweep variant ``<law>@<budget>``; a law
   with no feasible trial at a budget has no variant there (and the report says so);
-- the variants run on seeds 0 … N−1, which the tuning never saw: case 1 and case 2 over the
-  short horizon, case 1 over the long one, and case 1 under realistic sensing (:data:`SENSING`);
+- the variants run on seeds 0 … N−1, which the tuning never saw, under the condition they were
+  tuned under (case 2 with the ideal condition's gains); every budget is checked again on
+  those runs (:func:`broken_budgets`), and a variant that breaks one there is infeasible at
+  this budget and not ranked;
 - the paper's laws are compared with each other law at the same budget, seed by seed, on the
   final-window RMS error of each joint: Wilcoxon signed-rank, Holm over the table's family,
   bootstrap interval of the median difference, 5 % equivalence tolerance
-  (:func:`robtrack.stats.compare_paired`).
+  (:func:`robtrack.stats.compare_paired`); and over tuning runs × seeds, the probability of
+  improvement (:func:`restart_comparisons`).
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ from __future__ import annotations
 import contextlib
 import statistics
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,13 +53,38 @@ SENSING = {"sensing.counts_per_revolution": 4096, "control.period": 0.001}
 
 
 @dataclass(frozen=True)
+class Condition:
+    """What the laws are tuned under and then tested under: the held-out runs' conditions on
+    top of case 1 (``overrides``), reached in training through ``horizons`` [s] (multi-fidelity
+    successive halving, :mod:`robtrack.tuning`; the last is the held-out runs' horizon)."""
+
+    name: str
+    horizons: tuple[float, ...]
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    #: a trial with a training run that drifts at the longest horizon is infeasible
+    no_drifting: bool = False
+
+
+def conditions(short: tuple[float, ...], long: tuple[float, ...],
+               sensing: bool) -> tuple[Condition, ...]:  # fmt: skip
+    """The report's three conditions: ``ideal`` (exact sensing, continuous control, training
+    horizons ``short``), ``sensing`` (:data:`SENSING`, the same horizons; when ``sensing``) and
+    ``long`` (training horizons ``long``, no training run drifting at the longest)."""
+    found = [Condition("ideal", short)]
+    if sensing:
+        found.append(Condition("sensing", short, dict(SENSING)))
+    found.append(Condition("long", long, no_drifting=True))
+    return tuple(found)
+
+
+@dataclass(frozen=True)
 class TuningPlan:
-    """The budget every law gets: trials × training seeds of ``horizon`` seconds, at each
+    """The budget every law gets: trials × training seeds under each condition, at each
     peak-torque budget of ``budgets`` [N·m]."""
 
     trials: int
     seeds: int
-    horizon: float
+    conditions: tuple[Condition, ...]
     budgets: tuple[float, ...] = TORQUE_BUDGETS
     #: each law is tuned once per sampler seed: seed 0's gains are the report's tuned laws, the
     #: others replicate the tuning to test whether a comparison's verdict survives another run
@@ -59,6 +93,8 @@ class TuningPlan:
     #: trials per parameter (TPE's ten random start-up trials leave a 13-parameter law few
     #: guided ones at 30); 0: ``trials`` for every law
     trials_per_parameter: int = 0
+    #: successive halving's η over each condition's training horizons
+    reduction_factor: int = 3
 
     def trials_for(self, parameters: int) -> int:
         """The trials of a law that searches ``parameters`` parameters."""
@@ -70,20 +106,23 @@ def label(law: str, budget: float) -> str:
     return f"{law}@{budget:g}"
 
 
-def training_overrides(plan: TuningPlan, transient: float) -> list[str]:
-    """The training runs' horizon and windows, as ``--set`` texts."""
-    return [f"simulation.t_final={plan.horizon}",
-            f"output.final_window={min(5.0, plan.horizon / 2)}",
-            f"output.transient={min(transient, plan.horizon / 4)}"]  # fmt: skip
+def study_folder(out: Path, condition: str, law: str, budget: float, seed: int) -> Path:
+    """Where the tuning of ``law`` at ``budget`` under ``condition`` with sampler seed ``seed``
+    lives: ``out/<condition>/<law>-<budget>/`` (seed 0) or
+    ``out/<condition>/sampler-seed-<s>/<law>-<budget>/``."""
+    folder = out / condition
+    if seed != 0:
+        folder = folder / f"sampler-seed-{seed}"
+    return folder / f"{law}-{budget:g}"
 
 
 def tune_every_law(
-    configs: Path, out: Path, plan: TuningPlan, transient: float, user: Sequence[str],
-    workers: int | None, progress: bool,
-) -> dict[int, dict[str, dict[str, Any]]]:  # fmt: skip
-    """Tune every law of :data:`TUNED_LAWS` at every budget with every sampler seed of the plan,
-    into ``out/<law>-<budget>/`` (sampler seed 0) and ``out/sampler-seed-<s>/<law>-<budget>/``
-    (resumed when there), on one pool of workers; sampler seed → label → study.json content."""
+    configs: Path, out: Path, plan: TuningPlan, user: Sequence[str], workers: int | None,
+    progress: bool,
+) -> dict[str, dict[int, dict[str, dict[str, Any]]]]:  # fmt: skip
+    """Tune every law of :data:`TUNED_LAWS` at every budget with every sampler seed of the plan
+    under every condition, into :func:`study_folder` (resumed when there), on one pool of
+    workers; condition → sampler seed → label → study.json content."""
     import os
     import shutil
     import sys
@@ -92,42 +131,47 @@ def tune_every_law(
     from robtrack.tuning import OtherStudyError, TuneSettings, tune
 
     count = workers or os.cpu_count() or 1
-    studies: dict[int, dict[str, dict[str, Any]]] = {}
+    studies: dict[str, dict[int, dict[str, dict[str, Any]]]] = {}
     with worker_pool("local", None, count) if count > 1 else contextlib.nullcontext() as pool:
-        for seed in plan.sampler_seeds:
-            found = studies.setdefault(seed, {})
-            for law in TUNED_LAWS:
-                for budget in plan.budgets:
-                    settings = TuneSettings(
-                        law=law,
-                        trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
-                        seeds=plan.seeds,
-                        torque_budget=budget,
-                        variation_budget=VARIATION_BUDGET,
-                        sampler_seed=seed,
-                        workers=count,
-                    )
-                    if progress:
-                        print(f"robtrack report: tuning {label(law, budget)} ({settings.trials} "
-                              f"trials × {plan.seeds} seeds, sampler seed {seed})",
-                              file=sys.stderr, flush=True)  # fmt: skip
-                    folder = out / f"{law}-{budget:g}"
-                    if seed != 0:
-                        folder = out / f"sampler-seed-{seed}" / folder.name
-                    arguments = (configs / "case1.yaml", settings, folder,
-                                 [*training_overrides(plan, transient), *user])  # fmt: skip
-                    try:
-                        found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
-                    except OtherStudyError:
-                        # a study of other code or settings in the report's own folder: as the
-                        # report's sweeps re-run their runs after a change of code, its tuning
-                        # starts over (only a folder robtrack's tune wrote is removed)
-                        from robtrack.ownership import marker_kind
+        for condition in plan.conditions:
+            given = [f"{k}={v}" for k, v in condition.overrides.items()]
+            for seed in plan.sampler_seeds:
+                found = studies.setdefault(condition.name, {}).setdefault(seed, {})
+                for law in TUNED_LAWS:
+                    for budget in plan.budgets:
+                        settings = TuneSettings(
+                            law=law,
+                            trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
+                            seeds=plan.seeds,
+                            torque_budget=budget,
+                            variation_budget=VARIATION_BUDGET,
+                            sampler_seed=seed,
+                            workers=count,
+                            horizons=condition.horizons,
+                            reduction_factor=plan.reduction_factor,
+                            no_drifting=condition.no_drifting,
+                        )
+                        if progress:
+                            print(f"robtrack report: tuning {label(law, budget)} under "
+                                  f"{condition.name} ({settings.trials} trials × {plan.seeds} "
+                                  f"seeds, sampler seed {seed})", file=sys.stderr,
+                                  flush=True)  # fmt: skip
+                        folder = study_folder(out, condition.name, law, budget, seed)
+                        arguments = (configs / "case1.yaml", settings, folder, [*given, *user])
+                        try:
+                            found[label(law, budget)] = tune(*arguments, progress=False,
+                                                             pool=pool)  # fmt: skip
+                        except OtherStudyError:
+                            # a study of other code or settings in the report's own folder: as
+                            # the report's sweeps re-run their runs after a change of code, its
+                            # tuning starts over (only a folder robtrack's tune wrote is removed)
+                            from robtrack.ownership import marker_kind
 
-                        if marker_kind(folder) != "tune":
-                            raise
-                        shutil.rmtree(folder)
-                        found[label(law, budget)] = tune(*arguments, progress=False, pool=pool)
+                            if marker_kind(folder) != "tune":
+                                raise
+                            shutil.rmtree(folder)
+                            found[label(law, budget)] = tune(*arguments, progress=False,
+                                                             pool=pool)  # fmt: skip
     return studies
 
 
@@ -163,6 +207,50 @@ def _largest(summary: dict[str, Any], key: str) -> float:
     return max(values) if values else float("nan")
 
 
+def budget_of(variant: str) -> float | None:
+    """The peak-torque budget [N·m] a variant ``<law>@<budget>`` was tuned at (None: not a
+    tuned variant)."""
+    _, at, budget = variant.partition("@")
+    try:
+        return float(budget) if at else None
+    except ValueError:
+        return None
+
+
+def broken_budgets(summaries: Sequence[dict[str, Any]], budget: float | None) -> list[str]:
+    """The budgets a tuned variant's held-out runs break, each with its number, by the
+    statistics the tuning held it to (:func:`robtrack.tuning.trial_metrics`): a run diverged,
+    the peak |τ_j| over runs and joints above ``budget`` [N·m], the median over runs of the
+    largest joint's torque variation after the transient above :data:`VARIATION_BUDGET`
+    [N·m/s]. Empty: feasible at this budget."""
+    broken = []
+    diverged = sum(bool(s["diverged"]) for s in summaries)
+    if diverged:
+        broken.append(f"{diverged} of {len(summaries)} diverged")
+    ok = [s for s in summaries if not s["diverged"]]
+    if ok:
+        peak = max(_largest(s, "peak_torque") for s in ok)
+        if budget is not None and peak > budget:
+            broken.append(f"peak {peak:.4g} > {budget:g} N·m")
+        variation = _median([_largest(s, "torque_variation_rate") for s in ok])
+        if variation > VARIATION_BUDGET:
+            broken.append(f"variation {variation:.4g} > {VARIATION_BUDGET:g} N·m/s")
+    return broken
+
+
+def infeasible_variants(runs: Sequence[dict[str, Any]]) -> dict[str, list[str]]:
+    """Per tuned variant of ``runs`` whose held-out runs break a budget: what they break."""
+    by_variant: dict[str, list[dict[str, Any]]] = {}
+    for run in runs:
+        by_variant.setdefault(run["variant"], []).append(run["summary"])
+    found = {}
+    for variant, summaries in by_variant.items():
+        broken = broken_budgets(summaries, budget_of(variant))
+        if broken and budget_of(variant) is not None:
+            found[variant] = broken
+    return found
+
+
 def variant_table(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per variant (in order): runs, diverged, drift verdicts of the ok runs, and per joint the
     median and 95 % bootstrap interval of the final-window RMS e, the median transient RMS e,
@@ -181,6 +269,7 @@ def variant_table(runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         row: dict[str, Any] = {
             "variant": variant, "runs": len(summaries), "diverged": len(summaries) - len(ok),
             "drift": ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())) or "–",
+            "broken": broken_budgets(summaries, budget_of(variant)),
         }  # fmt: skip
         if ok:
             n = len(ok[0]["rms_error_final"])
@@ -218,12 +307,15 @@ def _law_pairs(by: Mapping[str, Any]) -> Iterator[tuple[float, str, str, Any, An
 
 def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
     """Each paper law against each other law at the same budget, per joint, on final-window
-    RMS e over the seeds both ran without diverging: one family (Holm) for the whole study."""
+    RMS e over the held-out seeds: one family (Holm) for the whole study. A variant whose
+    held-out runs break a budget (:func:`infeasible_variants`: a divergence among them) is
+    not ranked; :func:`unranked_pairs` names those pairs."""
     from robtrack.stats import compare_paired
 
+    infeasible = infeasible_variants(runs)
     by: dict[str, dict[int, dict[str, Any]]] = {}
     for run in runs:
-        if not run["summary"]["diverged"]:
+        if not run["summary"]["diverged"] and run["variant"] not in infeasible:
             by.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
     family: dict[str, tuple[list[float], list[float]]] = {}
     for budget, paper, other, a, b in _law_pairs(by):
@@ -239,18 +331,37 @@ def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
     return compare_paired(family) if family else []
 
 
+def unranked_pairs(runs: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
+    """The pairs of :func:`paired_comparisons` left unranked, each with the reason: ("theorem1@150
+    vs adrc", "adrc@150 infeasible at this budget (peak 406 > 150 N·m)")."""
+    infeasible = infeasible_variants(runs)
+    variants = {run["variant"]: True for run in runs}
+    found = []
+    for budget, paper, other, _, _ in _law_pairs(variants):
+        reasons = [f"{name} infeasible at this budget ({'; '.join(infeasible[name])})"
+                   for name in (label(paper, budget), label(other, budget))
+                   if name in infeasible]  # fmt: skip
+        if reasons:
+            found.append((f"{label(paper, budget)} vs {other}", "; ".join(reasons)))
+    return found
+
+
 def restart_comparisons(by_restart: Mapping[int, Sequence[dict[str, Any]]]) -> list[Any]:
     """Each paper law against each other law at the same budget, per joint, on final-window
     RMS e over every restart (tuning run: sampler seed → its held-out runs) × the held-out seeds
-    all of them ran; a diverged run is a loss (:func:`robtrack.stats.compare_restarts`)."""
+    all of them ran; a diverged run is a loss (:func:`robtrack.stats.compare_restarts`), and so
+    is every run of a tuning run whose gains break a budget on the held-out runs
+    (:func:`infeasible_variants`): a procedure that picks infeasible gains loses there."""
     from robtrack.stats import compare_restarts
 
-    # variant → restart → seed → the joint's metrics (None: diverged)
+    # variant → restart → seed → the joint's metrics (None: diverged or infeasible)
     by: dict[str, dict[int, dict[int, list[float | None] | None]]] = {}
     for restart, runs in by_restart.items():
+        infeasible = infeasible_variants(runs)
         for run in runs:
             summary = run["summary"]
-            metric = None if summary["diverged"] else list(summary["rms_error_final"])
+            lost = summary["diverged"] or run["variant"] in infeasible
+            metric = None if lost else list(summary["rms_error_final"])
             by.setdefault(run["variant"], {}).setdefault(restart, {})[run["seed"]] = metric
     found = []
     for budget, paper, other, a, b in _law_pairs(by):

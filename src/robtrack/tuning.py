@@ -42,6 +42,7 @@ best trial, code hash).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import statistics
@@ -93,6 +94,16 @@ class TuneSettings:
     #: the convergence rule's window per parameter searched (a 7-parameter law looks back
     #: further than a 2-parameter one)
     patience_per_parameter: int = 10
+    #: multi-fidelity training horizons [s], increasing: every trial runs the first; a trial
+    #: goes on to the next only if it is feasible there and in the best 1/``reduction_factor``
+    #: of the trials that reached it (asynchronous successive halving); only a trial that
+    #: finished the last horizon can be feasible. Empty: the scenario's own horizon alone.
+    horizons: tuple[float, ...] = ()
+    #: successive halving's η: about one trial in η goes on to the next horizon
+    reduction_factor: int = 3
+    #: a trial one of whose training runs at the longest horizon has the drift verdict
+    #: "drifting" (:mod:`robtrack.drift`) is infeasible: gains that drift are not chosen
+    no_drifting: bool = False
 
     @property
     def budget(self) -> int:
@@ -126,6 +137,19 @@ class TuneSettings:
             raise InputError("--torque-budget: needs a positive number [N·m]")
         if self.variation_budget is not None and not self.variation_budget > 0:
             raise InputError("--variation-budget: needs a positive number [N·m/s]")
+        horizons = self.horizons
+        if len(horizons) > MAX_HORIZONS or not all(
+            isinstance(h, int | float) and math.isfinite(h) and h > 0 for h in horizons
+        ):
+            raise InputError(f"--horizons: needs at most {MAX_HORIZONS} positive numbers [s]")
+        if any(b <= a for a, b in itertools.pairwise(horizons)):
+            raise InputError("--horizons: needs increasing horizons [s]")
+        if self.reduction_factor < 2:
+            raise InputError("--reduction-factor: needs a whole number of at least 2")
+
+
+#: the most training horizons a multi-fidelity study may have
+MAX_HORIZONS = 8
 
 
 class OtherStudyError(InputError):
@@ -244,12 +268,16 @@ def _objective_values(metrics: dict[str, Any], objective: str) -> list[float]:
 
 
 #: the names of a trial's constraints, in :func:`_constraints`' order
-CONSTRAINTS = ("runs_lost", "over_torque_budget", "over_variation_budget")
+CONSTRAINTS = ("runs_lost", "over_torque_budget", "over_variation_budget", "horizons_short",
+               "runs_drifting")  # fmt: skip
 
 
-def _constraints(metrics: dict[str, Any], settings: TuneSettings) -> list[float]:
+def _constraints(metrics: dict[str, Any], settings: TuneSettings, horizons_short: int = 0,
+                 drifting: int = 0) -> list[float]:  # fmt: skip
     """≤ 0 each when the trial is feasible (Optuna's convention): no training run lost, the
-    peak torque and the torque variation within their budgets."""
+    peak torque and the torque variation within their budgets, every training horizon reached
+    (``horizons_short``: those it did not go on to) and, with ``settings.no_drifting``, no
+    training run drifting at the longest (``drifting``: how many did)."""
 
     def over(value: float, budget: float | None) -> float:
         if budget is None:
@@ -258,7 +286,34 @@ def _constraints(metrics: dict[str, Any], settings: TuneSettings) -> list[float]
 
     return [float(metrics["diverged"] + metrics["failed"]),
             over(metrics["peak_torque"], settings.torque_budget),
-            over(metrics["torque_variation"], settings.variation_budget)]  # fmt: skip
+            over(metrics["torque_variation"], settings.variation_budget),
+            float(horizons_short), float(drifting if settings.no_drifting else 0)]  # fmt: skip
+
+
+def drifting_runs(results: Sequence[dict[str, Any]]) -> int:
+    """How many of a trial's training runs finished with the drift verdict "drifting"."""
+    return sum(r["status"] == "ok" and r["summary"].get("drift_verdict") == "drifting"
+               for r in results)  # fmt: skip
+
+
+def promoted(value: float | None, competing: Sequence[float | None], reduction_factor: int) -> bool:
+    """Successive halving's promotion rule (asynchronous, as Li et al. 2020's ASHA and Optuna's
+    SuccessiveHalvingPruner state it): a trial whose objective at a horizon is ``value`` (None:
+    infeasible there) goes on when it is among the best ⌊n/η⌋ of the ``competing`` values of
+    the n trials that reached that horizon, itself included (the best one while n < 2η)."""
+    if value is None or not math.isfinite(value):
+        return False
+    ranked = sorted(math.inf if v is None else v for v in competing)
+    index = max(0, len(ranked) // reduction_factor - 1)
+    return value <= ranked[index]
+
+
+def rung_overrides(horizon: float, final_window: float, transient: float) -> list[tuple[str, Any]]:
+    """A training run's horizon and windows at a multi-fidelity horizon [s]: the scenario's
+    final window and transient, shortened to half and a quarter of the horizon when longer."""
+    return [("simulation.t_final", float(horizon)),
+            ("output.final_window", min(final_window, horizon / 2)),
+            ("output.transient", min(transient, horizon / 4))]  # fmt: skip
 
 
 #: the trial metrics trials.csv shows (what :func:`trial_metrics` measures)
@@ -274,6 +329,7 @@ def _study_key(settings: TuneSettings, scenario_hash: str,
     # what a resumed study must share with the stored one (the worker count may change); the
     # ranges searched, so that a resume searches the same space
     key = {k: v for k, v in asdict(settings).items() if k != "workers"}
+    key["horizons"] = list(settings.horizons)  # as the storage's JSON gives it back
     return {**key, "scenario_hash": scenario_hash,
             "ranges": {name: list(bounds) for name, bounds in ranges.items()}}  # fmt: skip
 
@@ -371,7 +427,9 @@ def tune(
         if stop_after is not None:
             remaining = min(remaining, stop_after)
 
-        context = _StudyContext(settings, space, ranges, n, start)
+        context = _StudyContext(
+            settings, space, ranges, n, start, settings.horizons or (scenario.simulation.t_final,)
+        )
         if stop_after is None and _should_stop(study, context):
             remaining = 0  # converged before (a resume of a finished study runs nothing)
 
@@ -389,9 +447,11 @@ def tune(
             convergence = recorded[-1]["convergence"]
             return convergence["stopping"] and convergence["converged"]
 
+        rungs = [rung_overrides(h, scenario.output.final_window, scenario.output.transient)
+                 for h in settings.horizons] or [[]]  # fmt: skip
         _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
                     done, time.perf_counter(), executor, scheduler, pool, after_round,
-                    context)  # fmt: skip
+                    context, rungs)  # fmt: skip
         # the last round wrote the outputs already; a study with nothing to run writes them now
         summary = recorded[-1] if recorded else record()
     return summary
@@ -406,6 +466,8 @@ class _StudyContext:
     ranges: Mapping[str, tuple[float, float]]
     n: int
     start: Mapping[str, float] | None
+    #: the training horizons [s] (one: the scenario's own)
+    horizons: tuple[float, ...]
 
     @property
     def dimensions(self) -> int:
@@ -472,10 +534,16 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 progress: bool, done_before: int, start: float, executor: str,
                 scheduler: str | None, pool: Any = None,
                 after_round: Callable[[], bool] | None = None,
-                context: _StudyContext | None = None) -> None:  # fmt: skip
+                context: _StudyContext | None = None,
+                rungs: Sequence[Sequence[tuple[str, Any]]] = ((),)) -> None:  # fmt: skip
     """Ask, run and tell at most ``count`` trials, ``settings.workers`` at a time, over the
     search space of ``context``; ``after_round`` is called once each round's trials are all
-    told, and no further round starts once it returns True (the study converged)."""
+    told, and no further round starts once it returns True (the study converged).
+
+    ``rungs``: each training horizon's overrides, shortest first (one empty entry: a single
+    horizon). A round's trials run a horizon together; which go on is decided in trial order
+    from the trials told before and this round's earlier ones (:func:`promoted`), so the
+    study stays independent of the workers' count and timing."""
     from robtrack import provenance
     from robtrack.batch import RunTask, _refuse_other_code, execute_batch
     from robtrack.search_space import search_space, suggested_values
@@ -484,28 +552,38 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     space = context.space if context is not None else search_space(settings.law, None)
     ranges = context.ranges if context is not None else None
     stop = [False]
+    last = len(rungs) - 1
 
     def end_round() -> None:
         if after_round is not None and after_round():
             stop[0] = True
 
-    def tasks_of(trial: Any) -> list[RunTask]:
+    def suggestions(trial: Any) -> dict[str, Any]:
         def suggest(name: str, low: float, high: float, log: bool) -> float:
             return trial.suggest_float(name, low, high, log=log)
 
         values = suggested_values(suggest, space, n, ranges)
         trial.set_user_attr("overrides", values)
-        return [RunTask(f"trial{trial.number:05d}__seed{seed}", base,
-                        (*applied, *values.items(), ("switching.seed", seed)),
+        return values
+
+    def tasks_of(trial: Any, values: dict[str, Any], rung: int) -> list[RunTask]:
+        suffix = f"__h{rung}" if last else ""
+        return [RunTask(f"trial{trial.number:05d}__seed{seed}{suffix}", base,
+                        (*applied, *rungs[rung], *values.items(), ("switching.seed", seed)),
                         f"tune-{settings.law}/trial{trial.number}", where, "", None, False)
                 for seed in seeds]  # fmt: skip
 
-    def finish(trial: Any, results: list[dict[str, Any]]) -> None:
+    def checked(results: list[dict[str, Any]]) -> dict[str, Any]:
         for result in results:
             _refuse_other_code(result, expected)
-        metrics = trial_metrics(results)
+        return trial_metrics(results)
+
+    def finish(trial: Any, metrics: dict[str, Any], reached: int, rung_errors: list[Any],
+               drifting: int) -> None:  # fmt: skip
         trial.set_user_attr("metrics", metrics)
-        limits = _constraints(metrics, settings)
+        if last:
+            trial.set_user_attr("rung_errors", rung_errors)
+        limits = _constraints(metrics, settings, last - reached, drifting)
         trial.set_user_attr("constraints", limits)
         for name, value in zip(CONSTRAINTS, limits, strict=True):
             trial.set_constraint(name, value)
@@ -543,28 +621,57 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             yield [ask(done_before + asked + k) for k in range(size)]
             asked += size
 
+    def run_round(trials: list[Any], run_all: Callable[[list[list[RunTask]]], list[Any]]) -> None:
+        nonlocal told
+        values = [suggestions(trial) for trial in trials]
+        # the objective at each horizon of every trial told before (None: infeasible there)
+        before = [t.user_attrs.get("rung_errors") or [] for t in _complete(study)] if last else []
+        state = [{"reached": 0, "errors": [], "metrics": None, "drifting": 0} for _ in trials]
+        live = list(range(len(trials)))
+        for rung in range(last + 1):
+            results = run_all([tasks_of(trials[i], values[i], rung) for i in live])
+            going = []
+            for i, result in zip(live, results, strict=True):
+                metrics = checked(result)
+                entry = state[i]
+                entry["reached"], entry["metrics"] = rung, metrics
+                if rung == last:
+                    entry["drifting"] = drifting_runs(result)
+                    continue
+                ok = all(v <= 0 for v in _constraints(metrics, settings)[:3])
+                error = metrics["error"] if ok and math.isfinite(metrics["error"]) else None
+                entry["errors"].append(error)
+                # competitors: the trials told before that reached this horizon, and this
+                # round's earlier trials (the decision is made in trial order)
+                competing = [e[rung] for e in before if len(e) > rung]
+                competing += [state[k]["errors"][rung] for k in range(i + 1)
+                              if len(state[k]["errors"]) > rung]  # fmt: skip
+                if promoted(error, competing, settings.reduction_factor):
+                    going.append(i)
+            live = going
+            if not live:
+                break
+        for trial, entry in zip(trials, state, strict=True):
+            finish(trial, entry["metrics"], entry["reached"], entry["errors"], entry["drifting"])
+            told += 1
+            report()
+        end_round()
+
     if pool is None and executor != "dask" and settings.workers <= 1:
         for trials in rounds():
-            results = [execute_batch(tasks_of(trial)) for trial in trials]
-            for trial, result in zip(trials, results, strict=True):
-                finish(trial, result)
-                told += 1
-                report()
-            end_round()
+            run_round(trials, lambda batches: [execute_batch(b) for b in batches])
         return
 
     def run_rounds(workers: Any) -> None:
-        nonlocal told
-        for trials in rounds():
-            futures = [workers.submit(tasks_of(trial)) for trial in trials]
+        def run_all(batches: list[list[RunTask]]) -> list[Any]:
+            futures = [workers.submit(batch) for batch in batches]
             pending = set(futures)
             while pending:
                 pending -= workers.first_done(pending)
-            for trial, future in zip(trials, futures, strict=True):
-                finish(trial, future.result())
-                told += 1
-                report()
-            end_round()
+            return [future.result() for future in futures]
+
+        for trials in rounds():
+            run_round(trials, run_all)
 
     if pool is not None:
         run_rounds(pool)
@@ -598,7 +705,10 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
     for trial in complete:
         metrics = trial.user_attrs.get("metrics", {})
         metrics = metrics if isinstance(metrics, dict) else {}
+        reached = _reached(trial, context)
         rows.append({"trial": trial.number, "feasible": _feasible(trial),
+                     **({"horizon": context.horizons[reached]} if len(context.horizons) > 1
+                        else {}),
                      **{k: v for k, v in metrics.items() if k in _METRIC_COLUMNS},
                      **{f"param_{k}": v for k, v in sorted(trial.params.items())}})  # fmt: skip
     write_csv(out / "trials.csv", rows)
@@ -692,8 +802,36 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
             "converged": converged(curve, context.patience, tolerance),
         },
         "convergence_curve": curve,
+        "fidelity": _fidelity(complete, context),
         "front_size": len(front),
         "provenance": {"robtrack_version": __version__, "code_hash": code_hash},
     }
     write_json(out / "study.json", summary)
     return summary
+
+
+def _reached(trial: Any, context: _StudyContext) -> int:
+    """The index of the longest training horizon a trial ran."""
+    if len(context.horizons) < 2:
+        return 0
+    constraints = trial.user_attrs.get("constraints") or []
+    short = int(constraints[3]) if len(constraints) > 3 else 0
+    return len(context.horizons) - 1 - short
+
+
+def _fidelity(complete: Sequence[Any], context: _StudyContext) -> dict[str, Any]:
+    """The study's training horizons, how many trials ran each, and what they cost in simulated
+    seconds (against every trial running every seed at the longest horizon)."""
+    horizons = context.horizons
+    seeds = context.settings.seeds
+    reached = [_reached(t, context) for t in complete]
+    simulated = sum(sum(horizons[: k + 1]) for k in reached) * seeds
+    full = len(complete) * horizons[-1] * seeds
+    return {
+        "horizons": list(horizons),
+        "reduction_factor": context.settings.reduction_factor if len(horizons) > 1 else None,
+        "trials_per_horizon": [sum(k >= i for k in reached) for i in range(len(horizons))],
+        "simulated_seconds": simulated,
+        "share_of_single_fidelity": simulated / full if full else None,
+        "no_drifting": context.settings.no_drifting,
+    }

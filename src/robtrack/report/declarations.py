@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -85,13 +85,14 @@ class Horizons:
     divergence_seeds: int  # per ε of it
     tune_trials: int  # the tuned comparison's budget per law and torque budget: trials …
     tune_seeds: int  # … × training seeds per trial …
-    tune_horizon: float  # [s] … of this length (robtrack.comparison) …
+    tune_horizons: tuple[float, ...]  # [s] … reaching the short horizon (ideal, sensing) …
+    tune_long_horizons: tuple[float, ...]  # [s] … and the long one (robtrack.comparison) …
     tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m] …
     tune_sampler_seeds: tuple[int, ...]  # … once per sampler seed (the first: the tuned laws)
     tune_trials_per_parameter: int  # at least this many trials per parameter a law searches
     tuned_seeds: int  # held-out seeds per tuned law, short horizon, case 1 and case 2
-    tuned_long_seeds: int  # held-out seeds per tuned law, long horizon and realistic sensing
-    tuned_full: bool  # the tuned laws also on case 2 and under realistic sensing
+    tuned_long_seeds: int  # held-out seeds per tuned law, long horizon
+    tuned_full: bool  # the tuned laws also on case 2 and tuned and run under realistic sensing
     chain_seeds: int  # per law of CHAIN_LAWS on each arm of CHAIN_ROBOTS …
     chain_robots: tuple[str, ...]  # … these shipped configs (the n-joint arms)
     checked: tuple[float, ...]  # [s] the horizons the drift verdicts are read at (horizons_*)
@@ -101,16 +102,18 @@ class Horizons:
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
                 baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
-                divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizon=10.0,
-                tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2),
+                divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizons=(10.0, 20.0),
+                tune_long_horizons=(10.0, 30.0, 100.0, 300.0),
+                tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2, 3, 4),
                 tune_trials_per_parameter=6,
-                tuned_seeds=20, tuned_long_seeds=5, tuned_full=True,
+                tuned_seeds=20, tuned_long_seeds=12, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
                 checked=(300.0, 1000.0, 3000.0), threshold_horizon=20.0,
                 threshold_tolerance=0.05)  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
                  baseline_seeds=2, sensing_seeds=1, divergence=6.0,
-                 divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizon=1.0,
+                 divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizons=(1.0, 2.0),
+                 tune_long_horizons=(2.0, 6.0),
                  tune_budgets=(300.0,), tune_sampler_seeds=(0, 1),
                  tune_trials_per_parameter=0,
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
@@ -322,7 +325,10 @@ def studies(h: Horizons) -> dict[str, dict[str, Any]]:
 
 
 #: the held-out studies run again with the gains of every other sampler seed's tuning
-REPLICATED = ("tuned_case1", "tuned_long")
+REPLICATED = ("tuned_case1", "tuned_long", "tuned_sensing")
+#: the condition (robtrack.comparison.conditions) each held-out study's gains were tuned under
+TUNED_UNDER = {"tuned_case1": "ideal", "tuned_case2": "ideal", "tuned_long": "long",
+               "tuned_sensing": "sensing"}  # fmt: skip
 
 
 def replicate_name(study: str, seed: int | str) -> str:
@@ -330,8 +336,12 @@ def replicate_name(study: str, seed: int | str) -> str:
     return f"{study}_sampler_seed{seed}"
 
 
-def tuned_studies(h: Horizons, variants: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """The tuned laws' held-out studies (seeds 0 … N−1; the tuning trained on 10¹² + k)."""
+def tuned_studies(h: Horizons, variants: Mapping[str, dict[str, dict[str, Any]]]
+                  ) -> dict[str, dict[str, Any]]:  # fmt: skip
+    """The tuned laws' held-out studies (seeds 0 … N−1; the tuning trained on 10¹² + k), each
+    with the variants tuned under its own condition (``variants``: condition → label →
+    overrides; :data:`TUNED_UNDER`); a study whose condition has no feasible variant is left
+    out."""
     from robtrack.comparison import SENSING
 
     short = {"simulation.t_final": h.short, "output.final_window": min(5.0, h.short / 2),
@@ -344,8 +354,9 @@ def tuned_studies(h: Horizons, variants: dict[str, dict[str, Any]]) -> dict[str,
     if h.tuned_full:  # case 2 with the gains tuned on case 1, and realistic sensing
         found["tuned_case2"] = dict(base="case2.yaml", overrides=short, seeds=h.tuned_seeds)
         found["tuned_sensing"] = dict(base="case1.yaml", overrides={**short, **SENSING},
-                                      seeds=h.tuned_long_seeds)  # fmt: skip
-    return {name: {**study, "variants": variants} for name, study in found.items()}
+                                      seeds=h.tuned_seeds)  # fmt: skip
+    return {name: {**study, "variants": variants[TUNED_UNDER[name]]}
+            for name, study in found.items() if variants.get(TUNED_UNDER[name])}  # fmt: skip
 
 
 def sensing_grid() -> dict[str, list[Any]]:
@@ -393,36 +404,56 @@ def run_studies(
 
     for name, content in studies(h).items():
         run(name, content)
-    # every law tuned by one procedure and budget, then run on held-out seeds
-    from robtrack.comparison import TuningPlan, tune_every_law, tuned_variants
+    # every law tuned by one procedure and budget under each condition, then run on held-out
+    # seeds under that condition
+    from robtrack.comparison import TuningPlan, conditions, tune_every_law, tuned_variants
 
-    plan = TuningPlan(h.tune_trials, h.tune_seeds, h.tune_horizon, h.tune_budgets,
-                      h.tune_sampler_seeds, h.tune_trials_per_parameter)  # fmt: skip
-    tunings = tune_every_law(CONFIGS, out / "tuning", plan, TRANSIENT_S, list(overrides),
-                             workers, progress)  # fmt: skip
+    plan = TuningPlan(h.tune_trials, h.tune_seeds,
+                      conditions(h.tune_horizons, h.tune_long_horizons, h.tuned_full),
+                      h.tune_budgets, h.tune_sampler_seeds,
+                      h.tune_trials_per_parameter)  # fmt: skip
+    tunings = tune_every_law(CONFIGS, out / "tuning", plan, list(overrides), workers, progress)
     first, *others = h.tune_sampler_seeds
-    tuning = tunings[first]
-    m["tuning"] = tuning
-    m["tuning_replicates"] = {str(seed): tunings[seed] for seed in others}
-    variants = tuned_variants(tuning)
-    m["tuned_variants"] = variants
+    # the ideal condition's tunings (the tables of each law's tuning), and every condition's
+    m["tuning"] = tunings["ideal"][first]
+    m["tuning_replicates"] = {str(seed): tunings["ideal"][seed] for seed in others}
+    m["tuning_conditions"] = {name: {str(seed): found for seed, found in by_seed.items()}
+                              for name, by_seed in tunings.items()}  # fmt: skip
+    m["tuning_cost"] = tuning_cost(tunings)
+    variants = {name: tuned_variants(by_seed[first]) for name, by_seed in tunings.items()}
+    m["tuned_variants"] = variants["ideal"]
     from robtrack.tuning import check_held_out
 
     check_held_out(range(max(h.tuned_seeds, h.tuned_long_seeds)), plan.seeds)
-    if variants:
-        for name, content in tuned_studies(h, variants).items():
-            run(name, content)
-    # the tuning again with the other sampler seeds, on the same held-out seeds of case 1, over
-    # the short and the long horizon
+    for name, content in tuned_studies(h, variants).items():
+        run(name, content)
+    # the tuning again with the other sampler seeds, on the same held-out seeds
     for seed in others:
-        replicated = tuned_variants(tunings[seed])
-        if replicated:
-            found = tuned_studies(h, replicated)
-            for study in REPLICATED:
+        replicated = {name: tuned_variants(by_seed[seed]) for name, by_seed in tunings.items()}
+        found = tuned_studies(h, replicated)
+        for study in REPLICATED:
+            if study in found:
                 run(replicate_name(study, seed), found[study])
     m["thresholds"] = thresholds(h, overrides)
     m["thresholds_p_scale"] = p_scale_thresholds(h, overrides)
     return m
+
+
+def tuning_cost(tunings: Mapping[str, Mapping[int, Mapping[str, dict[str, Any]]]]
+                ) -> dict[str, dict[str, Any]]:  # fmt: skip
+    """Per condition: the studies, trials and simulated seconds the tuning spent, and the
+    share of what every trial at the longest horizon would have cost."""
+    found = {}
+    for name, by_seed in tunings.items():
+        studies = [study for found in by_seed.values() for study in found.values()]
+        simulated = sum(s["fidelity"]["simulated_seconds"] for s in studies)
+        full = sum(s["fidelity"]["simulated_seconds"] / s["fidelity"]["share_of_single_fidelity"]
+                   for s in studies if s["fidelity"]["share_of_single_fidelity"])  # fmt: skip
+        found[name] = {"studies": len(studies),
+                       "trials": sum(s["trials_complete"] for s in studies),
+                       "simulated_seconds": simulated,
+                       "share_of_single_fidelity": simulated / full if full else None}  # fmt: skip
+    return found
 
 
 #: the bracket the φ* bisection starts from (the shipped gains' φ* lies within it for every ε

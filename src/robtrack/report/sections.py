@@ -713,6 +713,8 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         front_points,
         label,
         paired_comparisons,
+        study_folder,
+        unranked_pairs,
         variant_table,
     )
     from robtrack.plots import plot_tuned_effort, plot_tuned_fronts
@@ -720,19 +722,114 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     h = m["horizons"]
     tuning = m["tuning"]
     any_study = next(iter(tuning.values()))
+    cost = m.get("tuning_cost", {})
+    horizons = {"ideal": h["tune_horizons"], "sensing": h["tune_horizons"],
+                "long": h["tune_long_horizons"]}  # fmt: skip
     lines += ["## 10. Every law tuned by the same procedure", "",
               f"Each law of {', '.join(TUNED_LAWS)} tuned on case 1 by `robtrack tune` "
               f"({any_study['sampler']['library']}, {any_study['sampler']['name']}, seed "
               f"{any_study['sampler']['seed']}): at least {h['tune_trials']} trials"
               + (f", {h['tune_trials_per_parameter']} per parameter searched"
                  if h.get("tune_trials_per_parameter") else "")
-              + f", × {h['tune_seeds']} training seeds of {h['tune_horizon']:g} s per law and "
+              + f", × {h['tune_seeds']} training seeds per law and "
               "torque budget, the first trial the config's own gains "
               f"(peak \\|τ_j\\| ≤ {', '.join(f'{b:g}' for b in h['tune_budgets'])} N·m; torque "
               f"variation after the transient ≤ {VARIATION_BUDGET:g} N·m/s), minimising the "
               "median final-window RMS e of the largest joint; the training seeds are 10¹² + k, "
               "every result below is on seeds 0 … N−1 (`robtrack.comparison`, docs/recipes.md). "
-              "The defaults-only comparison is section 8.", "",
+              "Each law is tuned under the conditions it is then tested under, reaching the "
+              "tested horizon by successive halving over training horizons (`robtrack tune "
+              "--horizons`: a trial goes on to the next horizon only if feasible there and in "
+              "the best third of the trials that reached it; only a trial that finished the "
+              "longest can be chosen): "
+              + "; ".join(f"{name} over {' → '.join(f'{x:g}' for x in horizons[name])} s"
+                          + (" (a training run drifting at the longest makes a trial infeasible)"
+                             if name == "long" else "")
+                          + (f", {c['trials']} trials in {c['studies']} studies, "
+                             f"{c['simulated_seconds']:.4g} simulated seconds"
+                             + (f" ({c['share_of_single_fidelity']:.0%} of every trial at the "
+                                "longest)" if c.get("share_of_single_fidelity") else "")
+                             if (c := cost.get(name)) else "")
+                          for name in m.get("tuning_conditions", {"ideal": None}))
+              + ". Every budget is checked again on the held-out runs (a divergence, the peak "
+              "over runs and joints, the median torque variation): a law that breaks one there "
+              "is \"infeasible at this budget\" and not ranked. The defaults-only comparison "
+              "is section 8.", ""]  # fmt: skip
+    for name, by_seed in m.get("tuning_conditions", {"ideal": {"": tuning}}).items():
+        found = next(iter(by_seed.values()))
+        _tuning_table(name, found, lines)
+    titles = {"tuned_case1": "case 1, tuned and tested with ideal sensing",
+              "tuned_case2": "case 2 (gains tuned on case 1, ideal sensing)",
+              "tuned_long": "case 1, long horizon (tuned over it)",
+              "tuned_sensing": "case 1, 12-bit encoder, control sampled at 1 kHz (tuned under "
+                               "it)"}  # fmt: skip
+    for study, title in titles.items():
+        if study not in m["studies"]:
+            if study == "tuned_sensing":
+                lines += ["On case 2 and under realistic sensing the tuned laws are tuned and run "
+                          "in the full report only (each law's sampled kernel is a compile of "
+                          "its own).", ""]  # fmt: skip
+            continue
+        runs = m["studies"][study]
+        t_final = m["t_final"][study][0]
+        seeds = len({r["seed"] for r in runs})
+        lines += [f"### Tuned: {title}, {t_final:g} s, {seeds} held-out seeds", "",
+                  "Per joint (joint 1 / joint 2): the median over the runs that did not diverge, "
+                  "with the 95 % bootstrap interval of the median for the final-window error; "
+                  "the last column checks the tuning's budgets again on these runs.",
+                  "", "| law @ budget | runs | diverged | drift of the ok runs | RMS e final "
+                  "[rad] | RMS e transient [rad] | peak \\|τ\\| [N·m] | τ variation [N·m/s] | "
+                  "budgets held out |",
+                  "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+        for row in variant_table(runs):
+            budgets = ("infeasible at this budget: " + ", ".join(row["broken"])
+                       if row["broken"] else "met")  # fmt: skip
+            if "final" not in row:
+                lines.append(f"| {row['variant']} | {row['runs']} | {row['diverged']} | – | – | "
+                             f"– | – | – | {budgets} |")  # fmt: skip
+                continue
+            lines.append(f"| {row['variant']} | {row['runs']} | {row['diverged']} | "
+                         f"{row['drift']} | {_interval_cells(row['final'])} | "
+                         f"{_fmt(row['transient'])} | {_fmt(row['peak'])} | "
+                         f"{_fmt(row['variation'])} | {budgets} |")  # fmt: skip
+        unranked = unranked_pairs(runs)
+        if unranked:
+            lines += ["", f"Not ranked ({len(unranked)} pairs): "
+                      + "; ".join(f"{pair}: {why}" for pair, why in unranked) + "."]  # fmt: skip
+        comparisons = paired_comparisons(runs)
+        if comparisons:
+            lines += ["", "Paired, final-window RMS e (the paper's law is a; Holm over the "
+                      f"{len(comparisons)} comparisons of this table; \"smaller\" needs "
+                      "significance and a difference beyond 5 % of the other's median):", ""]  # fmt: skip
+            lines += ["| law @ budget vs law, joint | medians [rad] | median difference [95 % CI] "
+                      "| a smaller in | Holm p | verdict |", "|---|---|---|---|---|---|"]  # fmt: skip
+            for c in comparisons:
+                low, high = c.interval
+                lines.append(f"| {c.label} | {c.median_a:.3g} vs {c.median_b:.3g} | "
+                             f"{c.median_difference:+.2g} [{low:+.2g}, {high:+.2g}] | "
+                             f"{c.a_smaller_in} of {c.pairs} | {c.p_adjusted:.2g} | "
+                             f"{c.verdict} |")  # fmt: skip
+        lines.append("")
+    _replicates_table(m, lines)
+    for study in ("tuned_case1", "tuned_sensing", "tuned_long"):
+        _restarts_table(m, lines, study)
+    _replicates_long_table(m, lines)
+    _tuning_figures(out, m, lines)
+    fronts = {label(law, b): front_points(study_folder(out / "tuning", "ideal", law, b, 0))
+              for law in TUNED_LAWS for b in h["tune_budgets"]}  # fmt: skip
+    figures = out / "figures"
+    front = plot_tuned_fronts(fronts, figures / "tuned_fronts.png")
+    lines += [f"![the tuning trials' fronts]({front.relative_to(out)})", ""]
+    if "tuned_case1" in m["studies"]:
+        effort = plot_tuned_effort(effort_points(m["studies"]["tuned_case1"]),
+                                   figures / "tuned_effort.png")  # fmt: skip
+        lines += [f"![error against effort, held out]({effort.relative_to(out)})", ""]
+
+
+def _tuning_table(condition: str, tuning: dict[str, Any], lines: list[str]) -> None:
+    """Each law's tuning under ``condition`` (first sampler seed): its feasible trials, error,
+    convergence, range limits and gains."""
+    lines += [f"Tuned under the {condition} condition:", "",
               "| law @ budget | feasible trials | training error [rad] | converged | "
               "limited by its range | tuned keys |",
               "|---|---|---|---|---|---|"]  # fmt: skip
@@ -754,61 +851,6 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines.append(f"| {name} | {study['trials_feasible']} of {study['trials_complete']} | "
                      f"{best['values'][0]:.3g} | {converged} | {limited} | {keys} |")  # fmt: skip
     lines.append("")
-    titles = {"tuned_case1": "case 1", "tuned_case2": "case 2 (gains tuned on case 1)",
-              "tuned_long": "case 1, long horizon",
-              "tuned_sensing": "case 1, 12-bit encoder, control sampled at 1 kHz"}  # fmt: skip
-    for study, title in titles.items():
-        if study not in m["studies"]:
-            if study == "tuned_sensing":
-                lines += ["On case 2 and under realistic sensing the tuned laws run in the full "
-                          "report only (each law's sampled kernel is a compile of its own).",
-                          ""]  # fmt: skip
-            continue
-        runs = m["studies"][study]
-        t_final = m["t_final"][study][0]
-        seeds = len({r["seed"] for r in runs})
-        lines += [f"### Tuned: {title}, {t_final:g} s, {seeds} held-out seeds", "",
-                  "Per joint (joint 1 / joint 2): the median over the runs that did not diverge, "
-                  "with the 95 % bootstrap interval of the median for the final-window error.",
-                  "", "| law @ budget | runs | diverged | drift of the ok runs | RMS e final "
-                  "[rad] | RMS e transient [rad] | peak \\|τ\\| [N·m] | τ variation [N·m/s] |",
-                  "|---|---|---|---|---|---|---|---|"]  # fmt: skip
-        for row in variant_table(runs):
-            if "final" not in row:
-                lines.append(f"| {row['variant']} | {row['runs']} | {row['diverged']} | – | – | "
-                             "– | – | – |")  # fmt: skip
-                continue
-            lines.append(f"| {row['variant']} | {row['runs']} | {row['diverged']} | "
-                         f"{row['drift']} | {_interval_cells(row['final'])} | "
-                         f"{_fmt(row['transient'])} | {_fmt(row['peak'])} | "
-                         f"{_fmt(row['variation'])} |")  # fmt: skip
-        comparisons = paired_comparisons(runs)
-        if comparisons:
-            lines += ["", "Paired, final-window RMS e (the paper's law is a; Holm over the "
-                      f"{len(comparisons)} comparisons of this table; \"smaller\" needs "
-                      "significance and a difference beyond 5 % of the other's median):", ""]  # fmt: skip
-            lines += ["| law @ budget vs law, joint | medians [rad] | median difference [95 % CI] "
-                      "| a smaller in | Holm p | verdict |", "|---|---|---|---|---|---|"]  # fmt: skip
-            for c in comparisons:
-                low, high = c.interval
-                lines.append(f"| {c.label} | {c.median_a:.3g} vs {c.median_b:.3g} | "
-                             f"{c.median_difference:+.2g} [{low:+.2g}, {high:+.2g}] | "
-                             f"{c.a_smaller_in} of {c.pairs} | {c.p_adjusted:.2g} | "
-                             f"{c.verdict} |")  # fmt: skip
-        lines.append("")
-    _replicates_table(m, lines)
-    _restarts_table(m, lines)
-    _replicates_long_table(m, lines)
-    _tuning_figures(out, m, lines)
-    fronts = {label(law, b): front_points(out / "tuning" / f"{law}-{b:g}")
-              for law in TUNED_LAWS for b in h["tune_budgets"]}  # fmt: skip
-    figures = out / "figures"
-    front = plot_tuned_fronts(fronts, figures / "tuned_fronts.png")
-    lines += [f"![the tuning trials' fronts]({front.relative_to(out)})", ""]
-    if "tuned_case1" in m["studies"]:
-        effort = plot_tuned_effort(effort_points(m["studies"]["tuned_case1"]),
-                                   figures / "tuned_effort.png")  # fmt: skip
-        lines += [f"![error against effort, held out]({effort.relative_to(out)})", ""]
 
 
 def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
@@ -847,13 +889,15 @@ def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
               "|---|" + "---|" * len(seeds) + "---|", *rows, ""]  # fmt: skip
 
 
-def _restarts_table(m: dict[str, Any], lines: list[str]) -> None:
-    """The tuned case-1 comparison with the tuning run as a unit of inference: every restart
-    (sampler seed) × held-out seed, its probability of improvement with a stratified bootstrap
-    interval, and whether the sign depends on the tuning run."""
+def _restarts_table(m: dict[str, Any], lines: list[str], study: str = "tuned_case1") -> None:
+    """A tuned comparison (held-out ``study``) with the tuning run as a unit of inference:
+    every restart (sampler seed) × held-out seed, its probability of improvement with a
+    stratified bootstrap interval, and whether the sign depends on the tuning run."""
     from robtrack.comparison import restart_comparisons
 
-    by_restart = tuning_runs(m)
+    if study not in m["studies"]:
+        return
+    by_restart = tuning_runs(m, study)
     if len(by_restart) < 2 or not by_restart[next(iter(by_restart))]:
         return
     found = restart_comparisons(by_restart)
@@ -862,12 +906,16 @@ def _restarts_table(m: dict[str, Any], lines: list[str]) -> None:
     depends = sum(c.verdict.startswith("undecided: depends") for c in found)
     decided = sum(c.verdict in ("smaller", "larger") for c in found)
     restarts = len(by_restart)
-    lines += ["### The tuned comparison over tuning runs × seeds", "",
-              f"The same runs as above, every one of the {restarts} tuning runs (sampler seeds) "
+    t_final = m["t_final"][study][0]
+    where = {"tuned_case1": "ideal sensing", "tuned_sensing": "realistic sensing",
+             "tuned_long": "long horizon"}[study]  # fmt: skip
+    lines += [f"### The tuned comparison over tuning runs × seeds: {where}, {t_final:g} s", "",
+              f"The held-out runs above, every one of the {restarts} tuning runs (sampler seeds) "
               "of each law taken together with the held-out seeds they share: P(a < b) is the "
               "probability that a random tuning run of the paper's law a has a smaller "
               "final-window RMS e than one of law b on a random held-out seed (ties ½, a "
-              "diverged run a loss), with its 95 % stratified bootstrap interval (tuning runs "
+              "diverged run a loss, and every run of a tuning run whose gains break a budget "
+              "on the held-out runs), with its 95 % stratified bootstrap interval (tuning runs "
               "of each law and seeds resampled; Agarwal et al. 2021). \"smaller\" / "
               "\"larger\": the interval lies above / below ½; \"undecided: depends on the "
               "tuning run\": some pair of tuning runs has a's median paired difference below "
@@ -891,22 +939,29 @@ def _tuning_figures(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     per tuning run) and each tuned law's performance profile on the held-out case-1 runs."""
     from robtrack.plots import plot_convergence_curves, plot_performance_profiles
 
-    curves: dict[str, list[list[float | None]]] = {}
-    for tunings in [m["tuning"], *m.get("tuning_replicates", {}).values()]:
-        for name, study in tunings.items():
-            if study.get("convergence_curve") is not None:
-                curves.setdefault(name, []).append(study["convergence_curve"])
     figures = out / "figures"
-    if curves:
-        path = plot_convergence_curves(curves, figures / "tuning_convergence.png")
+    conditions = m.get("tuning_conditions") or {
+        "ideal": {"0": m["tuning"], **m.get("tuning_replicates", {})}}  # fmt: skip
+    for condition, by_seed in conditions.items():
+        curves: dict[str, list[list[float | None]]] = {}
+        for tunings in by_seed.values():
+            for name, study in tunings.items():
+                if study.get("convergence_curve") is not None:
+                    curves.setdefault(name, []).append(study["convergence_curve"])
+        if not curves:
+            continue
+        name = "tuning_convergence.png" if condition == "ideal" else \
+            f"tuning_convergence_{condition}.png"  # fmt: skip
+        path = plot_convergence_curves(curves, figures / name)
         converged = sum(s.get("convergence", {}).get("converged", False)
-                        for tunings in [m["tuning"], *m.get("tuning_replicates", {}).values()]
-                        for s in tunings.values())  # fmt: skip
+                        for tunings in by_seed.values() for s in tunings.values())  # fmt: skip
         total = sum(len(v) for v in curves.values())
-        lines += [f"Convergence: {converged} of {total} tunings meet the rule (best feasible "
-                  "error improved by less than 1 % over the last 10 trials per parameter "
-                  "searched); the rest did not converge within their budget.", "",
-                  f"![convergence of every tuning]({path.relative_to(out)})", ""]  # fmt: skip
+        lines += [f"Convergence under the {condition} condition: {converged} of {total} tunings "
+                  "meet the rule (best feasible error improved by less than 1 % over the last "
+                  "10 trials per parameter searched); the rest did not converge within their "
+                  "budget.", "",
+                  f"![convergence of every tuning, {condition}]({path.relative_to(out)})",
+                  ""]  # fmt: skip
     by_law: dict[str, list[float | None]] = {}
     for runs in tuning_runs(m).values():
         for run in runs:

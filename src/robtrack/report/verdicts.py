@@ -174,30 +174,67 @@ def _tuned_status(comparisons: list[Any], law: str) -> tuple[str, list[str], lis
     return ("not shown" if larger else ("shown" if level else "undecided")), larger, smaller
 
 
-def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """Per paper law: at equal tuning effort, is its final-window error no larger than any
-    other law's at the same torque budget (held-out seeds, case 1, short horizon), with the
-    tuning's first sampler seed and again with each other one? A verdict that changes with the
-    sampler seed is undecided: it depends on the tuning run."""
-    from robtrack.comparison import PAPER_LAWS as PAPER
-    from robtrack.comparison import label, paired_comparisons
+#: the tuned held-out studies a verdict is drawn from, each tested under the condition its
+#: gains were tuned under (robtrack.report.declarations.TUNED_UNDER), and how the claim says it
+TUNED_VERDICT_STUDIES = {"tuned_case1": "", "tuned_sensing": "; tuned and tested under a 12-bit "
+                         "encoder with control sampled at 1 kHz",
+                         "tuned_long": "; tuned and tested over the long horizon"}  # fmt: skip
 
-    by_seed = {seed: paired_comparisons(runs) for seed, runs in tuning_runs(m).items()}
+
+def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """Per condition the report tuned under (ideal sensing over the short horizon, realistic
+    sensing, the long horizon) and per paper law: at equal tuning effort, is its final-window
+    error no larger than any other law's at the same torque budget (held-out seeds, case 1),
+    with the tuning's first sampler seed and again with each other one? A verdict that changes
+    with the sampler seed is undecided: it depends on the tuning run; a paper law whose tuned
+    gains break a budget on the held-out runs is not shown there."""
+    rows = []
+    for study, title in TUNED_VERDICT_STUDIES.items():
+        if study == "tuned_case1" or study in m["studies"]:
+            rows += _tuned_verdicts_of(m, study, title)
+    return rows
+
+
+def _tuned_labels(m: dict[str, Any], study: str) -> set[str]:
+    """The variants that the condition of ``study`` found feasible gains for (first seed)."""
+    from robtrack.report.declarations import TUNED_UNDER
+
+    first = str(m["horizons"]["tune_sampler_seeds"][0])
+    tunings = m.get("tuning_conditions", {}).get(TUNED_UNDER[study], {}).get(first)
+    if tunings is None:
+        return set(m.get("tuned_variants", {}))
+    return {name for name, found in tunings.items() if found.get("best") is not None}
+
+
+def _tuned_verdicts_of(m: dict[str, Any], study: str, title: str) -> list[tuple[str, str, str]]:
+    from robtrack.comparison import PAPER_LAWS as PAPER
+    from robtrack.comparison import infeasible_variants, label, paired_comparisons
+
+    by_seed = {seed: paired_comparisons(runs) for seed, runs in tuning_runs(m, study).items()}
     from robtrack.comparison import restart_comparisons
 
-    restarts = tuning_runs(m)
+    restarts = tuning_runs(m, study)
     over_restarts = restart_comparisons(restarts) if len(restarts) > 1 else []
     first = m["horizons"]["tune_sampler_seeds"][0]
-    runs = m["studies"].get("tuned_case1", [])
+    runs = m["studies"].get(study, [])
+    infeasible = infeasible_variants(runs)
     comparisons = by_seed[first]
     seeds = len({r["seed"] for r in runs})
-    t_final = m["t_final"].get("tuned_case1", [float("nan")])[0]
+    t_final = m["t_final"].get(study, [float("nan")])[0]
+    tuned = _tuned_labels(m, study)
     rows = []
     for law in PAPER:
         claim = (f"{law} at equal tuning effort tracks at least as well as every other law "
-                 "(final-window RMS e, every joint)")  # fmt: skip
+                 f"(final-window RMS e, every joint{title})")  # fmt: skip
         missing = [label(law, b) for b in m["horizons"]["tune_budgets"]
-                   if label(law, b) not in m.get("tuned_variants", {})]  # fmt: skip
+                   if label(law, b) not in tuned]  # fmt: skip
+        broken = {name: why for name, why in infeasible.items()
+                  if name.partition("@")[0] == law}  # fmt: skip
+        if broken:
+            rows.append((claim, "not shown", "infeasible at this budget on the held-out runs ("
+                         f"case 1, {t_final:g} s, {seeds} seeds, sampler seed {first}): "
+                         + "; ".join(f"{name}: {', '.join(why)}" for name, why in broken.items())))  # fmt: skip
+            continue
         status, larger, smaller = _tuned_status(comparisons, law)
         if not any(c.label.startswith(f"{law}@") for c in comparisons):
             rows.append((claim, "undecided", f"no tuned comparison ran (no feasible gains: "
@@ -206,8 +243,8 @@ def _tuned_verdicts(m: dict[str, Any]) -> list[tuple[str, str, str]]:
         evidence = (f"case 1, {t_final:g} s, {seeds} held-out seeds, Holm over "
                     f"{len(comparisons)} comparisons, sampler seed {first}: larger than "
                     f"{', '.join(larger) or 'none'}; smaller than {', '.join(smaller) or 'none'}; "
-                    "the rest undecided or equal; the long horizon and realistic sensing in "
-                    "section 10"
+                    "the rest undecided or equal, or not ranked (a law infeasible at this budget "
+                    "on the held-out runs); section 10 holds the tables"
                     + (f"; no feasible gains for {', '.join(missing)}" if missing else ""))  # fmt: skip
         statuses = {first: status}
         for seed, replicated in by_seed.items():
