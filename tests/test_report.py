@@ -305,13 +305,21 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
                                 ("long", m["horizons"]["tune_long_horizons"])):  # fmt: skip
         for study in m["tuning_conditions"][condition]["0"].values():
             assert study["fidelity"]["horizons"] == list(horizons)
-            assert study["settings"]["no_drifting"] == (condition == "long")
+            assert study["settings"]["no_drifting"] is False  # measured, not a constraint
         assert m["tuning_cost"][condition]["trials"] > 0
     assert max(m["horizons"]["tune_long_horizons"]) == m["t_final"]["tuned_long"][0]
     assert max(m["horizons"]["tune_horizons"]) == m["t_final"]["tuned_case1"][0]
     long_labels = {n for n, s in m["tuning_conditions"]["long"]["0"].items() if s["best"]}
     assert {r["variant"] for r in m["studies"]["tuned_long"]} == long_labels
     assert "budgets held out |" in text
+    # the yardsticks: the hand family and 4× the trials, run on the same held-out seeds
+    for name in ("family", "4x"):
+        assert {r["seed"] for r in m["studies"][f"tuned_case1_{name}"]} == held_out
+    for study in m["yardsticks"]["family"].values():
+        assert study["hand_family"]["factors"][0] < 1.0 < study["hand_family"]["factors"][-1]
+    for name, study in m["yardsticks"]["4x"].items():
+        assert study["settings"]["trials"] == 4 * m["tuning"][name]["settings"]["trials"]
+    assert "### Is the protocol's budget enough?" in text
     assert "### Does a tuned verdict survive another tuning run?" in text
     assert f"The same over {m['t_final']['tuned_long'][0]:g} s" in text
     # the paper's claims apart from robtrack's own questions

@@ -538,3 +538,48 @@ def test_a_drifting_training_run_makes_a_trial_infeasible_when_asked():
     asked = _constraints(metrics, TuneSettings(law="adrc", no_drifting=True), 0, 1)
     assert dict(zip(CONSTRAINTS, asked, strict=True))["runs_drifting"] == 1.0
     assert all(v <= 0 for v in _constraints(metrics, TuneSettings(law="adrc"), 0, 1))
+
+
+@pytest.mark.parametrize("law", sorted(CONTROLLERS))
+def test_every_registered_hand_family_turns_tunables_only(law):
+    """The hand family (the protocol's yardstick) scales declared tunables, never a key the
+    tuner cannot search; every law the report compares declares one."""
+    from robtrack.comparison import TUNED_LAWS
+
+    spec = CONTROLLERS[law]
+    assert set(spec.hand_family) <= set(spec.tunables)
+    assert all(exponent != 0 for exponent in spec.hand_family.values())
+    if law in TUNED_LAWS:
+        assert spec.hand_family
+
+
+def test_the_hand_family_runs_its_points_after_the_scenarios_own_values(tmp_path, monkeypatch):
+    """--hand-family: trial 0 is the scenario's gains (factor 1), then each factor whose point
+    lies within the ranges, the family's keys scaled by s**exponent and nothing else moved;
+    the best feasible one is tuned.yaml as for a tuning."""
+    from robtrack.tuning import FAMILY_FACTORS
+
+    settings = TuneSettings(law="slotine_li", trials=1, seeds=1, hand_family=True)
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "f", QUICK, progress=False)
+    family = study["hand_family"]
+    assert family["keys"] == {"controller.slotine_lambda": 1.0, "controller.slotine_kd": 1.0}
+    assert set(family["factors"]) <= set(FAMILY_FACTORS) and 1.0 in family["factors"]
+    assert study["trials_complete"] == len(family["factors"]) > 4
+    start = study["start"]["parameters"]
+    import csv
+
+    with open(tmp_path / "f" / "trials.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    ratios = sorted(float(r["param_slotine_kd"]) / start["slotine_kd"] for r in rows)
+    assert ratios == pytest.approx(family["factors"])
+    for r in rows:
+        s = float(r["param_slotine_kd"]) / start["slotine_kd"]
+        assert float(r["param_slotine_lambda"]) == pytest.approx(start["slotine_lambda"] * s)
+        assert float(r["param_slotine_gamma"]) == start["slotine_gamma"]
+    assert family["best_factor"] in family["factors"]
+    import dataclasses
+
+    monkeypatch.setitem(CONTROLLERS, "adrc", dataclasses.replace(CONTROLLERS["adrc"],
+                                                                 hand_family={}))  # fmt: skip
+    with pytest.raises(InputError, match="hand family"):
+        TuneSettings(law="adrc", hand_family=True).check()

@@ -470,6 +470,14 @@ def tune(
             "horizon is infeasible.",
         ),
     ] = False,
+    hand_family: Annotated[
+        bool,
+        typer.Option(
+            "--hand-family",
+            help="Run the law's one-parameter hand family (its registry entry's hand_family, "
+            "factors 1/8 … 8 in √2 steps) instead of sampling: the yardstick for a tuning.",
+        ),
+    ] = False,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -496,7 +504,7 @@ def tune(
                                 patience_per_parameter=patience_per_parameter,
                                 horizons=_horizons(horizons),
                                 reduction_factor=reduction_factor,
-                                no_drifting=no_drifting)  # fmt: skip
+                                no_drifting=no_drifting, hand_family=hand_family)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 

@@ -5,8 +5,8 @@ under the conditions it is then tested under, run on held-out seeds and compared
 The procedure, the same for every law of :data:`TUNED_LAWS`:
 
 - tuned on case 1 under each condition of :func:`conditions` (``ideal``: exact sensing and
-  continuous control; ``sensing``: :data:`SENSING`; ``long``: the long horizon, a training run
-  drifting there making a trial infeasible), at each peak-torque budget of the plan
+  continuous control; ``sensing``: :data:`SENSING`; ``long``: the long horizon), at each
+  peak-torque budget of the plan
   (:data:`TORQUE_BUDGETS` [N·m] in the full report, the larger one alone in its quick form),
   with the torque variation after the transient capped at :data:`VARIATION_BUDGET` [N·m/s]
   (against gains that buy error with chattering): TPE with sampler seed 0, ``trials`` (at
@@ -34,7 +34,7 @@ from __future__ import annotations
 import contextlib
 import statistics
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -69,11 +69,15 @@ def conditions(short: tuple[float, ...], long: tuple[float, ...],
                sensing: bool) -> tuple[Condition, ...]:  # fmt: skip
     """The report's three conditions: ``ideal`` (exact sensing, continuous control, training
     horizons ``short``), ``sensing`` (:data:`SENSING`, the same horizons; when ``sensing``) and
-    ``long`` (training horizons ``long``, no training run drifting at the longest)."""
+    ``long`` (training horizons ``long``)."""
     found = [Condition("ideal", short)]
     if sensing:
         found.append(Condition("sensing", short, dict(SENSING)))
-    found.append(Condition("long", long, no_drifting=True))
+    # the drift verdict is measured on the held-out runs, not a constraint of the long
+    # condition: over 300 s it calls training runs of every law drifting (Theorem 1's estimate
+    # only grows; ADRC, without an estimate, had 2 of 3 and 1 of 3 training runs drifting at
+    # its two candidates that reached 300 s), so it would leave no law feasible gains
+    found.append(Condition("long", long))
     return tuple(found)
 
 
@@ -118,11 +122,12 @@ def study_folder(out: Path, condition: str, law: str, budget: float, seed: int) 
 
 def tune_every_law(
     configs: Path, out: Path, plan: TuningPlan, user: Sequence[str], workers: int | None,
-    progress: bool,
+    progress: bool, hand_family: bool = False,
 ) -> dict[str, dict[int, dict[str, dict[str, Any]]]]:  # fmt: skip
     """Tune every law of :data:`TUNED_LAWS` at every budget with every sampler seed of the plan
     under every condition, into :func:`study_folder` (resumed when there), on one pool of
-    workers; condition → sampler seed → label → study.json content."""
+    workers; condition → sampler seed → label → study.json content. ``hand_family``: run each
+    law's one-parameter hand family instead of sampling (the protocol's yardstick)."""
     import os
     import shutil
     import sys
@@ -150,9 +155,11 @@ def tune_every_law(
                             horizons=condition.horizons,
                             reduction_factor=plan.reduction_factor,
                             no_drifting=condition.no_drifting,
+                            hand_family=hand_family,
                         )
                         if progress:
-                            print(f"robtrack report: tuning {label(law, budget)} under "
+                            what = "hand family of" if hand_family else "tuning"
+                            print(f"robtrack report: {what} {label(law, budget)} under "
                                   f"{condition.name} ({settings.trials} trials × {plan.seeds} "
                                   f"seeds, sampler seed {seed})", file=sys.stderr,
                                   flush=True)  # fmt: skip
@@ -328,6 +335,54 @@ def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
                 [a[s]["rms_error_final"][j] for s in seeds],
                 [b[s]["rms_error_final"][j] for s in seeds],
             )
+    return compare_paired(family) if family else []
+
+
+#: the yardsticks a tuning is checked against (held-out study suffix → what it is)
+YARDSTICKS = {"family": "the law's one-parameter hand family", "4x": "4× the trials"}
+
+
+def yardstick_plans(plan: TuningPlan) -> dict[str, TuningPlan]:
+    """The tunings a protocol's result must be at least as good as, under its first condition
+    with its first sampler seed: the hand family (run with ``hand_family``) and the same
+    protocol given 4× its trials."""
+    first = (plan.conditions[0],)
+    seed = plan.sampler_seeds[:1]
+    return {"family": replace(plan, conditions=first, sampler_seeds=seed),
+            "4x": replace(plan, conditions=first, sampler_seeds=seed, trials=4 * plan.trials,
+                          trials_per_parameter=4 * plan.trials_per_parameter)}  # fmt: skip
+
+
+def yardstick_comparisons(
+    tuned: Sequence[dict[str, Any]], yardsticks: Mapping[str, Sequence[dict[str, Any]]]
+) -> list[Any]:
+    """Each tuned variant against the same variant of each yardstick (name → its held-out runs
+    on the same seeds), per joint, on final-window RMS e over the seeds neither diverged: one
+    Holm family. "larger": the protocol's gains are worse than the yardstick's beyond the 5 %
+    tolerance: its budget is not enough for that law."""
+    from robtrack.stats import compare_paired
+
+    def by_variant(runs: Sequence[dict[str, Any]]) -> dict[str, dict[int, dict[str, Any]]]:
+        found: dict[str, dict[int, dict[str, Any]]] = {}
+        for run in runs:
+            if not run["summary"]["diverged"]:
+                found.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
+        return found
+
+    mine = by_variant(tuned)
+    family: dict[str, tuple[list[float], list[float]]] = {}
+    for name, runs in yardsticks.items():
+        theirs = by_variant(runs)
+        for variant, a in mine.items():
+            b = theirs.get(variant, {})
+            seeds = sorted(set(a) & set(b))
+            if len(seeds) < 2:
+                continue
+            for j in range(len(a[seeds[0]]["rms_error_final"])):
+                family[f"{variant} vs {name}, joint {j + 1}"] = (
+                    [a[s]["rms_error_final"][j] for s in seeds],
+                    [b[s]["rms_error_final"][j] for s in seeds],
+                )
     return compare_paired(family) if family else []
 
 

@@ -104,6 +104,11 @@ class TuneSettings:
     #: a trial one of whose training runs at the longest horizon has the drift verdict
     #: "drifting" (:mod:`robtrack.drift`) is infeasible: gains that drift are not chosen
     no_drifting: bool = False
+    #: instead of sampling, run the law's one-parameter hand family
+    #: (``ControllerSpec.hand_family``) at each factor of :data:`FAMILY_FACTORS` whose point
+    #: lies within the searched ranges, after the scenario's own values (factor 1): the
+    #: yardstick a tuned law must be at least as good as
+    hand_family: bool = False
 
     @property
     def budget(self) -> int:
@@ -146,10 +151,17 @@ class TuneSettings:
             raise InputError("--horizons: needs increasing horizons [s]")
         if self.reduction_factor < 2:
             raise InputError("--reduction-factor: needs a whole number of at least 2")
+        if self.hand_family and not CONTROLLERS[self.law].hand_family:
+            raise InputError(f"--hand-family: {self.law} declares no hand family (its registry "
+                             "entry's hand_family)")  # fmt: skip
 
 
 #: the most training horizons a multi-fidelity study may have
 MAX_HORIZONS = 8
+#: the hand family's factors s: √2 steps from 1/8 to 8
+FAMILY_FACTORS = tuple(2.0 ** (k / 2) for k in range(-6, 7))
+#: the user attribute that holds a hand-family trial's factor
+FAMILY_ATTRIBUTE = "family_factor"
 
 
 class OtherStudyError(InputError):
@@ -421,9 +433,17 @@ def tune(
                                       states=(optuna.trial.TrialState.RUNNING,)):  # fmt: skip
             study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
         _enqueue_start(study, start)
+        trials = settings.trials
+        if settings.hand_family:
+            if start is None:
+                raise InputError(f"--hand-family: the scenario's {settings.law} gains are not "
+                                 "a point of the search space: no family starts there")  # fmt: skip
+            points = family_points(space, n, start, ranges, spec.hand_family)
+            _enqueue_family(study, points)
+            trials = len(points) + 1  # the start is the family's factor 1
         done = len(study.get_trials(deepcopy=False,
                                     states=(optuna.trial.TrialState.COMPLETE,)))  # fmt: skip
-        remaining = max(0, settings.trials - done)
+        remaining = max(0, trials - done)
         if stop_after is not None:
             remaining = min(remaining, stop_after)
 
@@ -507,6 +527,40 @@ def _enqueue_start(study: Any, start: Mapping[str, float] | None) -> None:
                                                                        states=states)):  # fmt: skip
         return
     study.enqueue_trial(dict(start), user_attrs={START_ATTRIBUTE: True})
+
+
+def family_points(space: Mapping[str, Any], n: int, start: Mapping[str, float],
+                  ranges: Mapping[str, tuple[float, float]],
+                  family: Mapping[str, float]) -> list[tuple[float, dict[str, float]]]:  # fmt: skip
+    """The hand family's points but the start (factor 1): (s, parameters) for each factor s
+    of :data:`FAMILY_FACTORS` whose point lies within ``ranges``, each family key × s**its
+    exponent (every joint of a per-joint key), the other parameters at ``start``."""
+    from robtrack.search_space import parameter_names
+
+    names = parameter_names(space, n)
+    found = []
+    for factor in FAMILY_FACTORS:
+        if factor == 1.0:
+            continue
+        point = dict(start)
+        for key, exponent in family.items():
+            for name in names[f"controller.{key}"]:
+                point[name] = start[name] * factor**exponent
+        if all(ranges[name][0] <= v <= ranges[name][1] for name, v in point.items()):
+            found.append((factor, point))
+    return found
+
+
+def _enqueue_family(study: Any, points: Sequence[tuple[float, dict[str, float]]]) -> None:
+    """Queue the family's points not yet completed or queued (a resume queues the rest)."""
+    import optuna
+
+    states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.WAITING)
+    had = {t.user_attrs.get(FAMILY_ATTRIBUTE) for t in study.get_trials(deepcopy=False,
+                                                                       states=states)}  # fmt: skip
+    for factor, point in points:
+        if factor not in had:
+            study.enqueue_trial(point, user_attrs={FAMILY_ATTRIBUTE: factor})
 
 
 def trial_sampler_seed(sampler_seed: int, index: int) -> int:
@@ -789,6 +843,15 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
             "matrix gain, an unset value, or ≤ 0 on a log scale)"
         ),
         "best_is_start": best is not None and start is not None and best.number == start.number,
+        "hand_family": None
+        if not settings.hand_family
+        else {
+            "keys": {f"controller.{k}": e for k, e in spec.hand_family.items()},
+            "factors": sorted({float(t.user_attrs.get(FAMILY_ATTRIBUTE, 1.0)) for t in complete}),
+            "best_factor": None
+            if best is None
+            else float(best.user_attrs.get(FAMILY_ATTRIBUTE, 1.0)),
+        },
         "limited_by_range": limited,
         "convergence": {
             "rule": (

@@ -113,6 +113,11 @@ class ControllerSpec:
     #: the keys ``robtrack tune`` searches (robtrack.tuning), each with its range; every law
     #: declares some, so every law is tuned by the same procedure and budget
     tunables: dict[str, Tunable] = field(default_factory=dict)
+    #: the one-parameter family a hand tuner turns (the tuning protocol's yardstick,
+    #: ``robtrack tune --hand-family``): each key of ``tunables`` here is its scenario value
+    #: × s**exponent for one factor s, the rest stay at the scenario's values (a PD's
+    #: bandwidth: kp ∝ s², kv ∝ s)
+    hand_family: dict[str, float] = field(default_factory=dict)
     #: a check of the scenario's ``controller`` section across the law's settings: the
     #: section → an error message, or None when it is fine (it must not import numba)
     check: Callable[[Any], str | None] | None = None
@@ -167,6 +172,8 @@ _BOUNDARY = {"delta": Tunable(1e-3, 5.0), "upsilon": Tunable(1e-3, 10.0),
 #: Theorem 1's ρ and r (inequality (13) and its linear term z/(2ρ²); P is solved per trial)
 _THEOREM1 = {"rho": Tunable(0.1, 5.0), "r": Tunable(0.1, 5.0)}
 _PAPER_TUNABLES = {**_GAINS, **_M0, "gamma": Tunable(0.05, 20.0), **_BOUNDARY}
+#: a PD loop's bandwidth as one knob: kp ∝ s², kv ∝ s keeps its damping ratio
+_BANDWIDTH = {"kp": 2.0, "kv": 1.0}
 
 
 def _hinf_check(controller: Any) -> str | None:
@@ -185,16 +192,16 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "theorem1": ControllerSpec(
         module="paper", law="theorem1", summary="Theorem 1: adaptive H∞ (eqs. 11–12)",
         states=(_ESTIMATE,), estimate="estimate", inequality="13", settings=_PAPER_SETTINGS,
-        tunables={**_PAPER_TUNABLES, **_THEOREM1},
+        tunables={**_PAPER_TUNABLES, **_THEOREM1}, hand_family=_BANDWIDTH,
     ),
     "theorem2": ControllerSpec(
         module="paper", law="theorem2", summary="Theorem 2: adaptive bound (22–23)",
         states=(_ESTIMATE,), estimate="estimate", inequality="24", settings=_PAPER_SETTINGS,
-        tunables=_PAPER_TUNABLES,
+        tunables=_PAPER_TUNABLES, hand_family=_BANDWIDTH,
     ),
     "pd": ControllerSpec(
         module="paper", law="pd", summary="PD ablation τ = M0 v, no robust term",
-        settings=_PAPER_SETTINGS, tunables={**_GAINS, **_M0},
+        settings=_PAPER_SETTINGS, tunables={**_GAINS, **_M0}, hand_family=_BANDWIDTH,
     ),
     "hinf": ControllerSpec(
         module="nominal", law="hinf",
@@ -206,10 +213,13 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                                        "Q12 = 0) [1/s]", 0.0, True)},
         check=_hinf_check,
         tunables={"beta": Tunable(1e-3, 1.0), "hinf_rate": Tunable(0.1, 30.0)},
+        # the gain 1/β and the rate λ of the error's dynamics together
+        hand_family={"beta": -1.0, "hinf_rate": 1.0},
     ),
     "computed_torque": ControllerSpec(
         module="nominal", law="computed_torque",
         summary="computed torque on a nominal model", nominal_model=True, tunables=_GAINS,
+        hand_family=_BANDWIDTH,
     ),
     "adrc": ControllerSpec(
         module="adrc", law="adrc",
@@ -222,6 +232,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         settings={"omega_o": Setting(60.0, "ESO bandwidth ω_o [rad/s]", 0.0, True),
                   "omega_c": Setting(10.0, "controller bandwidth ω_c [rad/s]", 0.0, True)},
         tunables={"omega_o": Tunable(5.0, 300.0), "omega_c": Tunable(1.0, 60.0)},
+        # Gao 2003's one-knob bandwidth tuning: ω_o a fixed multiple of ω_c
+        hand_family={"omega_o": 1.0, "omega_c": 1.0},
         uses_observer=False,
     ),
     "pd_gravity_dirty": ControllerSpec(
@@ -232,7 +244,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         nominal_model=True,
         settings={"dirty_pole": Setting(50.0, "a of ϑ = a s/(s + a) q [rad/s]",
                                         0.0, True)},
-        tunables={**_GAINS, **_M0, "dirty_pole": Tunable(5.0, 500.0)},
+        tunables={**_GAINS, **_M0, "dirty_pole": Tunable(5.0, 500.0)}, hand_family=_BANDWIDTH,
         uses_observer=False,
     ),
     "slotine_li": ControllerSpec(
@@ -247,6 +259,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                   "slotine_gamma": Setting(1.0, "Γ of θ̂' = −Γ W_rᵀ s", 0.0, True)},
         tunables={"slotine_lambda": Tunable(0.5, 50.0), "slotine_kd": Tunable(1.0, 500.0),
                   "slotine_gamma": Tunable(0.01, 100.0)},
+        hand_family={"slotine_lambda": 1.0, "slotine_kd": 1.0},  # Λ and K_D together
     ),
     "dcal": ControllerSpec(
         module="dcal", law="dcal",
@@ -263,6 +276,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                                         "Stribeck ones), or one per column of [Y, f] (θ, then "
                                         "α per joint)", 0.0, per_parameter=True)},
         tunables={"dcal_k": Tunable(1.0, 1000.0), "dcal_gamma": Tunable(0.01, 100.0)},
+        hand_family={"dcal_k": 1.0},
         uses_observer=False,
     ),
     "gsopd": ControllerSpec(
@@ -280,6 +294,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                   "kv": Tunable(0.5, 100.0, per_joint=True),
                   "gsopd_k0": Tunable(1.0, 300.0), "gsopd_k1": Tunable(1.0, 300.0),
                   "gsopd_alpha": Tunable(0.001, 1.0)},
+        hand_family=_BANDWIDTH,
         uses_observer=False,
     ),
     "loria": ControllerSpec(
@@ -293,6 +308,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         tunables={"kp": Tunable(1.0, 400.0, per_joint=True),
                   "kv": Tunable(0.5, 100.0, per_joint=True),
                   "loria_a": Tunable(0.1, 300.0), "loria_b": Tunable(0.1, 300.0)},
+        hand_family=_BANDWIDTH,
         uses_observer=False,
     ),
 }  # fmt: skip

@@ -427,6 +427,18 @@ def run_studies(
     check_held_out(range(max(h.tuned_seeds, h.tuned_long_seeds)), plan.seeds)
     for name, content in tuned_studies(h, variants).items():
         run(name, content)
+    # is the protocol's budget enough? its ideal tuning against the law's hand family and
+    # against the same protocol with 4× the trials, on the same held-out seeds of case 1
+    from robtrack.comparison import yardstick_plans
+
+    m["yardsticks"] = {}
+    for name, yardstick in yardstick_plans(plan).items():
+        found = tune_every_law(CONFIGS, out / f"tuning-{name}", yardstick, list(overrides),
+                               workers, progress, hand_family=name == "family")  # fmt: skip
+        m["yardsticks"][name] = found["ideal"][first]
+        held_out = tuned_studies(h, {"ideal": tuned_variants(found["ideal"][first])})
+        if "tuned_case1" in held_out:
+            run(f"tuned_case1_{name}", held_out["tuned_case1"])
     # the tuning again with the other sampler seeds, on the same held-out seeds
     for seed in others:
         replicated = {name: tuned_variants(by_seed[seed]) for name, by_seed in tunings.items()}

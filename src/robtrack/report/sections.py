@@ -743,15 +743,16 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
               "the best third of the trials that reached it; only a trial that finished the "
               "longest can be chosen): "
               + "; ".join(f"{name} over {' → '.join(f'{x:g}' for x in horizons[name])} s"
-                          + (" (a training run drifting at the longest makes a trial infeasible)"
-                             if name == "long" else "")
                           + (f", {c['trials']} trials in {c['studies']} studies, "
                              f"{c['simulated_seconds']:.4g} simulated seconds"
                              + (f" ({c['share_of_single_fidelity']:.0%} of every trial at the "
                                 "longest)" if c.get("share_of_single_fidelity") else "")
                              if (c := cost.get(name)) else "")
                           for name in m.get("tuning_conditions", {"ideal": None}))
-              + ". Every budget is checked again on the held-out runs (a divergence, the peak "
+              + ". The drift verdict is measured on the held-out runs, not a constraint of "
+              "the tuning: over 300 s it calls training runs of every law drifting, ADRC's "
+              "too, so as a constraint it would leave no law gains. Every budget is checked "
+              "again on the held-out runs (a divergence, the peak "
               "over runs and joints, the median torque variation): a law that breaks one there "
               "is \"infeasible at this budget\" and not ranked. The defaults-only comparison "
               "is section 8.", ""]  # fmt: skip
@@ -810,6 +811,7 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
                              f"{c.a_smaller_in} of {c.pairs} | {c.p_adjusted:.2g} | "
                              f"{c.verdict} |")  # fmt: skip
         lines.append("")
+    _yardsticks_table(m, lines)
     _replicates_table(m, lines)
     for study in ("tuned_case1", "tuned_sensing", "tuned_long"):
         _restarts_table(m, lines, study)
@@ -850,6 +852,48 @@ def _tuning_table(condition: str, tuning: dict[str, Any], lines: list[str]) -> N
                             sorted((study.get("limited_by_range") or {}).items())) or "no"  # fmt: skip
         lines.append(f"| {name} | {study['trials_feasible']} of {study['trials_complete']} | "
                      f"{best['values'][0]:.3g} | {converged} | {limited} | {keys} |")  # fmt: skip
+    lines.append("")
+
+
+def _yardsticks_table(m: dict[str, Any], lines: list[str]) -> None:
+    """Is the protocol's budget enough? Each law's ideal tuning against its hand family and
+    against the same protocol with 4× the trials, on the same held-out seeds."""
+    from robtrack.comparison import YARDSTICKS, yardstick_comparisons
+
+    tuned = m["studies"].get("tuned_case1", [])
+    found = {name: m["studies"][f"tuned_case1_{name}"] for name in YARDSTICKS
+             if f"tuned_case1_{name}" in m["studies"]}  # fmt: skip
+    if not tuned or not found:
+        return
+    comparisons = yardstick_comparisons(tuned, found)
+    t_final = m["t_final"]["tuned_case1"][0]
+    seeds = len({r["seed"] for r in tuned})
+    factors = {name: (study.get("hand_family") or {}).get("best_factor")
+               for name, study in m.get("yardsticks", {}).get("family", {}).items()}  # fmt: skip
+    larger = [c for c in comparisons if c.verdict == "larger"]
+    lines += ["### Is the protocol's budget enough?", "",
+              "Each law's tuning (ideal condition, sampler seed "
+              f"{m['horizons']['tune_sampler_seeds'][0]}) against two yardsticks tuned on the "
+              "same training seeds within the same budgets: the law's one-parameter hand family "
+              "(its registry entry's `hand_family`, e.g. a PD's bandwidth kp ∝ s², kv ∝ s, "
+              "factors 1/8 … 8 in √2 steps, `robtrack tune --hand-family`) and the same "
+              "protocol given 4× its trials; all run on the same "
+              f"{seeds} held-out seeds of case 1 over {t_final:g} s (a is the protocol's tuning; "
+              f"Holm over the {len(comparisons)} comparisons of this table). \"larger\": the "
+              "yardstick tracks better beyond the 5 % tolerance, so the protocol's budget is not "
+              f"enough for that law: {len(larger)} of {len(comparisons)} comparisons.", "",
+              "| law @ budget vs yardstick, joint | medians [rad] | median difference [95 % CI] "
+              "| a smaller in | Holm p | verdict |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for c in comparisons:
+        low, high = c.interval
+        variant, _, rest = c.label.partition(" vs ")
+        name = rest.split(",")[0]
+        shown = YARDSTICKS[name] + (f" (s = {factors[variant]:.3g})"
+                                    if name == "family" and factors.get(variant) else "")  # fmt: skip
+        lines.append(f"| {variant} vs {shown}, {rest.split(', ')[1]} | {c.median_a:.3g} vs "
+                     f"{c.median_b:.3g} | {c.median_difference:+.2g} [{low:+.2g}, {high:+.2g}] "
+                     f"| {c.a_smaller_in} of {c.pairs} | {c.p_adjusted:.2g} | "
+                     f"{c.verdict} |")  # fmt: skip
     lines.append("")
 
 

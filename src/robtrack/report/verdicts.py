@@ -139,7 +139,38 @@ def _held_at_every_horizon(m: dict[str, Any], row: tuple[str, str, str]) -> tupl
 def questions(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     """(question, verdict, evidence) rows for what robtrack asks beyond the paper: realistic
     sensing, the baselines at their defaults, and every law at equal tuning effort."""
-    return [_sensing_verdict(m), *_baseline_verdicts(m), *_tuned_verdicts(m)]
+    return [_sensing_verdict(m), *_baseline_verdicts(m), *_protocol_verdict(m),
+            *_tuned_verdicts(m)]  # fmt: skip
+
+
+def _protocol_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """Is the tuning protocol's budget enough: is every law's tuning at least as good as its
+    one-parameter hand family and as the same protocol with 4× the trials, on held-out seeds?"""
+    from robtrack.comparison import YARDSTICKS, yardstick_comparisons
+
+    tuned = m["studies"].get("tuned_case1", [])
+    found = {name: m["studies"][f"tuned_case1_{name}"] for name in YARDSTICKS
+             if f"tuned_case1_{name}" in m["studies"]}  # fmt: skip
+    if not tuned or not found:
+        return []
+    comparisons = yardstick_comparisons(tuned, found)
+    claim = ("the tuning protocol's gains are at least as good as each law's one-parameter hand "
+             "family and as the same protocol with 4× the trials (held-out seeds)")  # fmt: skip
+    larger = [c.label for c in comparisons if c.verdict == "larger"]
+    undecided = sum(c.verdict == "undecided" for c in comparisons)
+    seeds = len({r["seed"] for r in tuned})
+    evidence = (f"case 1, ideal sensing, {m['t_final']['tuned_case1'][0]:g} s, {seeds} held-out "
+                f"seeds, Holm over {len(comparisons)} comparisons: the yardstick better beyond "
+                f"5 % in {len(larger)}" + (f" ({', '.join(larger)})" if larger else "")
+                + f", undecided in {undecided}; section 10, \"Is the protocol's budget "
+                "enough?\"")  # fmt: skip
+    if larger:
+        status = "not shown"
+    elif undecided or not comparisons:
+        status = "undecided"
+    else:
+        status = "shown"
+    return [(claim, status, evidence)]
 
 
 def tuning_runs(m: dict[str, Any], study: str = "tuned_case1") -> dict[int, list[dict[str, Any]]]:
