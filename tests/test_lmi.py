@@ -235,3 +235,36 @@ def test_a_solve_that_ends_optimal_inaccurate_warns_nobody_and_keeps_its_status(
         assert solvers._solve(Problem("Solution may be inaccurate.")) == "optimal_inaccurate"
     with pytest.warns(UserWarning, match="something else"):
         solvers._solve(Problem("something else"))
+
+
+def test_a_repeated_solve_gives_the_same_p_without_solving_again(monkeypatch):
+    """A study's trial solves its gains' P once per worker, not once per training run: the same
+    inputs give the first solve's result (a copy), other inputs solve anew, and the memo stays
+    bounded."""
+    import numpy as np
+
+    from robtrack.lmi import for_scenario
+    from robtrack.scenario import load_scenario
+
+    monkeypatch.setattr(for_scenario, "_SOLVED", {})
+    calls = []
+    solve = for_scenario._solve_for_scenario
+
+    def counted(*args):
+        calls.append(1)
+        return solve(*args)
+
+    monkeypatch.setattr(for_scenario, "_solve_for_scenario", counted)
+    scenario = load_scenario(CONFIGS / "case1.yaml", ["controller.P=solve"])
+    first = for_scenario.solve_for_scenario(scenario)
+    first.P[0, 0] = np.nan  # a caller's edit does not reach the memo
+    again = for_scenario.solve_for_scenario(load_scenario(CONFIGS / "case1.yaml",
+                                                          ["controller.P=solve"]))  # fmt: skip
+    assert len(calls) == 1 and np.isfinite(again.P).all()
+    fresh = solve(scenario, for_scenario.scenario_matrices(scenario), scenario.controller.lmi)
+    assert np.array_equal(again.P, fresh.P)  # what a solve gives, to the bit
+    for kp in range(40, 40 + for_scenario.SOLVED_MEMO_SIZE + 2):
+        given = ["controller.P=solve", f"controller.kp={kp}"]
+        for_scenario.solve_for_scenario(load_scenario(CONFIGS / "case1.yaml", given))
+    assert len(for_scenario._SOLVED) == for_scenario.SOLVED_MEMO_SIZE
+    assert len(calls) == 1 + for_scenario.SOLVED_MEMO_SIZE + 2

@@ -70,10 +70,42 @@ def validate_P_matrix(P: np.ndarray, where: str = "controller.P") -> None:
         raise InputError(f"{where}: P is not positive definite (smallest eigenvalue {lam:.4g})")
 
 
+#: solved P by their inputs, most recent last: a study's trial runs its gains on every training
+#: seed and horizon, and each run would solve the same LMI again (about 40 ms, more than the
+#: kernel of a 10 s case-1 run); the solver is deterministic, so a memo changes no number
+_SOLVED: dict[tuple[Any, ...], checks.PResult] = {}
+#: how many solutions the memo keeps (a few trials' worth per worker)
+SOLVED_MEMO_SIZE = 32
+
+
+def _memo_key(m: dict[str, Any], settings: Any) -> tuple[Any, ...]:
+    """Everything a solve depends on, as exact bytes: the matrices (with their shapes), c, the
+    inequality and the whole ``controller.lmi`` section (objective, margin, cap, weights)."""
+    arrays = tuple((np.asarray(m[k], dtype=float).shape, np.asarray(m[k], dtype=float).tobytes())
+                   for k in ("A", "B", "Q", "H"))  # fmt: skip
+    return (m["inequality"], float(m["c"]), *arrays, settings.model_dump_json())
+
+
 def solve_for_scenario(scenario: Scenario) -> checks.PResult:
-    """Solve the scenario's inequality; InputError if A is not Hurwitz or no P exists."""
+    """Solve the scenario's inequality; InputError if A is not Hurwitz or no P exists. A solve
+    of the same inputs as one of the last :data:`SOLVED_MEMO_SIZE` gives its result again (a
+    copy of its P)."""
+    import dataclasses
+
     m = scenario_matrices(scenario)
     settings = scenario.controller.lmi
+    key = _memo_key(m, settings)
+    if key in _SOLVED:
+        found = _SOLVED[key]
+        return dataclasses.replace(found, P=found.P.copy())
+    result = _solve_for_scenario(scenario, m, settings)
+    _SOLVED[key] = dataclasses.replace(result, P=result.P.copy())
+    while len(_SOLVED) > SOLVED_MEMO_SIZE:
+        del _SOLVED[next(iter(_SOLVED))]
+    return result
+
+
+def _solve_for_scenario(scenario: Scenario, m: dict[str, Any], settings: Any) -> checks.PResult:
     checks.require_hurwitz(m["A"], "controller.kp/kv")
     _require_attenuation_order(scenario, m)
     if m["inequality"] == "24":
