@@ -718,11 +718,13 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
 
     def run_rounds(workers: Any) -> None:
         def run_all(batches: list[list[RunTask]]) -> list[Any]:
-            futures = [workers.submit(batch) for batch in batches]
-            pending = set(futures)
+            # one future per run, not per trial: a round's last horizon often holds one trial,
+            # whose seeds then share the workers instead of waiting on one of them
+            futures = [[workers.submit([task]) for task in batch] for batch in batches]
+            pending = {future for batch in futures for future in batch}
             while pending:
                 pending -= workers.first_done(pending)
-            return [future.result() for future in futures]
+            return [[row for future in batch for row in future.result()] for batch in futures]
 
         for trials in rounds():
             run_round(trials, run_all)
