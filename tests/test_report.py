@@ -456,3 +456,31 @@ def test_a_tuned_law_that_breaks_a_budget_on_held_out_runs_is_not_ranked():
          "tuned_variants": {"theorem1@300": {}, "adrc@300": {}, "hinf@300": {}}}  # fmt: skip
     (_, status, evidence), _ = _tuned_verdicts(m)
     assert status == "not shown" and "variation 575 > 500 N·m/s" in evidence
+
+
+def test_the_projection_rule_is_predicted_from_phi_star_before_its_runs(quick_report):
+    """Issue 42: per setting the report runs nowhere else, the bounds come from φ*'s bracket
+    and the margin (below: predicted to settle, above: to diverge), the runs use seeds no other
+    study does, and the table counts a hit only where the run did what was predicted."""
+    from robtrack.report.declarations import PROJECTION_MARGIN, PROSPECTIVE, PROSPECTIVE_SEEDS
+    from robtrack.report.verdicts import prospective_outcomes
+
+    m = json.loads((quick_report / "measurements.json").read_text())
+    assert set(m["prospective"]) == set(PROSPECTIVE)
+    for entry in m["prospective"].values():
+        bracket, bounds = entry["bracket"], entry["bounds"]
+        assert bounds["below"] == pytest.approx(bracket["low"] * (1 - PROJECTION_MARGIN))
+        assert bounds["above"] == pytest.approx(bracket["high"] * (1 + PROJECTION_MARGIN))
+    runs = m["studies"]["prospective"]
+    assert {r["seed"] for r in runs} <= set(PROSPECTIVE_SEEDS)
+    others = {r["seed"] for name, study in m["studies"].items() if name != "prospective"
+              for r in study}  # fmt: skip
+    assert not others & set(PROSPECTIVE_SEEDS)
+    for row in prospective_outcomes(m):
+        for run, summary in zip(row["runs"], [r["summary"] for r in runs
+                                              if r["variant"] == f"{row['setting']}@{row['side']}"],
+                                strict=True):  # fmt: skip
+            settled = not summary["diverged"] and summary["drift_verdict"] == "settled"
+            assert run["hit"] == (settled if row["side"] == "below" else summary["diverged"])
+    text = (quick_report / "REPORT.md").read_text()
+    assert "#### The projection rule, tested prospectively" in text

@@ -98,6 +98,7 @@ class Horizons:
     checked: tuple[float, ...]  # [s] the horizons the drift verdicts are read at (horizons_*)
     threshold_horizon: float  # [s] each frozen-estimate run of the φ* bisection per ε …
     threshold_tolerance: float  # … until the bracket's ratio is within 1 + this
+    prospective_seeds: int  # seeds per projection bound of the prospective test (PROSPECTIVE)
 
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
@@ -109,7 +110,7 @@ FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, co
                 tuned_seeds=20, tuned_long_seeds=12, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
                 checked=(300.0, 1000.0, 3000.0), threshold_horizon=20.0,
-                threshold_tolerance=0.05)  # fmt: skip
+                threshold_tolerance=0.05, prospective_seeds=3)  # fmt: skip
 QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compare_seeds=2,
                  baseline_seeds=2, sensing_seeds=1, divergence=6.0,
                  divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizons=(1.0, 2.0),
@@ -119,7 +120,7 @@ QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compar
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
                  chain_seeds=1, chain_robots=("puma560",),
                  checked=(2.0, 4.0, 6.0), threshold_horizon=2.0,
-                 threshold_tolerance=0.5)  # fmt: skip
+                 threshold_tolerance=0.5, prospective_seeds=1)  # fmt: skip
 #: the robustness modifications and a retuning, each on its own, against the long horizon's
 #: divergence at the shipped ε = 0.005 (case 1): variant → overrides
 REMEDIES = {
@@ -448,6 +449,11 @@ def run_studies(
                 run(replicate_name(study, seed), found[study])
     m["thresholds"] = thresholds(h, overrides)
     m["thresholds_p_scale"] = p_scale_thresholds(h, overrides)
+    # the projection rule, tested prospectively: predicted from φ* before the runs
+    m["prospective"] = prospective_bounds(h, overrides)
+    content = prospective_study(h, m["prospective"])
+    if content is not None:
+        run("prospective", content)
     return m
 
 
@@ -486,6 +492,55 @@ def _bracket(given: Sequence[str], h: Horizons) -> dict[str, Any] | None:
     return {"low": result.low, "high": result.high, "runs": len(result.runs),
             "horizon": result.horizon, "tolerance": result.tolerance,
             "seeds": list(result.seeds)}  # fmt: skip
+
+
+#: the projection rule's prospective test (issue 42): case-1 settings the report runs nowhere
+#: else (name → overrides), each with φ* bracketed first and then a projection bound
+#: PROJECTION_MARGIN below the bracket's low end, predicted to settle, and as far above its
+#: high end, predicted to diverge, run to the divergence study's horizon on PROSPECTIVE_SEEDS
+PROSPECTIVE = {
+    "eps_0.004": {"observer.eps": 0.004},
+    "eps_0.007": {"observer.eps": 0.007},
+    "encoder_12bit_1khz": {"sensing.counts_per_revolution": 4096, "control.period": 0.001},
+    "p_cap_4": {"controller.P": "solve", "controller.lmi.max_eigenvalue": 4.0},
+    "gains_20": {"controller.kp": [20.0, 20.0], "controller.kv": [20.0, 20.0],
+                 "controller.P": "solve"},
+}  # fmt: skip
+PROJECTION_MARGIN = 0.25
+#: switching seeds no other study of the report runs (theirs are 0 … N−1 and 10¹² + k)
+PROSPECTIVE_SEEDS = (7001, 7002, 7003)
+
+
+def prospective_bounds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """Per setting of :data:`PROSPECTIVE`: φ*'s bracket and the two projection bounds it
+    predicts from (``below``: settles, ``above``: diverges); {} for a law without the
+    estimate, and a setting whose bisection found no bracket has no bounds."""
+    found: dict[str, dict[str, Any]] = {}
+    for name, setting in PROSPECTIVE.items():
+        given = [*overrides, *(f"{k}={json.dumps(v)}" for k, v in setting.items())]
+        bracket = _bracket(given, h)
+        if bracket is None:
+            return {}
+        bounds = None
+        if bracket["low"] is not None and bracket["high"] is not None:
+            bounds = {"below": bracket["low"] * (1 - PROJECTION_MARGIN),
+                      "above": bracket["high"] * (1 + PROJECTION_MARGIN)}  # fmt: skip
+        found[name] = {"bracket": bracket, "bounds": bounds, "overrides": setting}
+    return found
+
+
+def prospective_study(h: Horizons, predicted: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """The sweep that tests the predictions: ``<setting>@below`` and ``<setting>@above``, each
+    the setting with its projection bound, over the divergence study's horizon."""
+    variants = {f"{name}@{side}": {**entry["overrides"], "controller.projection": bound}
+                for name, entry in predicted.items() if entry["bounds"]
+                for side, bound in entry["bounds"].items()}  # fmt: skip
+    if not variants:
+        return None
+    seeds = list(PROSPECTIVE_SEEDS[: h.prospective_seeds])
+    return dict(base="case1.yaml", seeds=seeds, variants=variants,
+                overrides={"simulation.t_final": h.divergence, "simulation.record_dt": 0.01,
+                           "output.final_window": min(5.0, h.divergence / 2)})  # fmt: skip
 
 
 def p_scale_thresholds(h: Horizons, overrides: Sequence[str]) -> dict[str, dict[str, Any]]:

@@ -36,6 +36,7 @@ from robtrack.report.verdicts import (
     _variant_medians,
     _verdict_counts,
     checked_verdicts,
+    prospective_outcomes,
     questions,
     sensing_cells,
     tuning_runs,
@@ -463,6 +464,43 @@ def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines += ["", f"No run diverged within {horizon:g} s: no figure of time to divergence.",
                   ""]  # fmt: skip
     _horizons_table(out, runs, horizon, lines)
+    _prospective_table(m, lines)
+
+
+def _prospective_table(m: dict[str, Any], lines: list[str]) -> None:
+    """The projection rule's predictions, made from φ* before the runs, against the runs."""
+    from robtrack.report.declarations import PROJECTION_MARGIN, PROSPECTIVE
+
+    rows = prospective_outcomes(m)
+    if not m.get("prospective"):
+        return
+    horizon = m["t_final"].get("prospective", [float("nan")])[0]
+    hits = sum(run["hit"] for r in rows for run in r["runs"])
+    total = sum(len(r["runs"]) for r in rows)
+    lines += ["#### The projection rule, tested prospectively", "",
+              f"For each of {len(PROSPECTIVE)} case-1 settings the report runs nowhere else, φ* "
+              "was bracketed first (as above), and two projection bounds were chosen from it "
+              f"before any run: {PROJECTION_MARGIN:.0%} below the bracket's low end, predicted "
+              f"to settle, and {PROJECTION_MARGIN:.0%} above its high end, predicted to "
+              f"diverge; each was then run {horizon:g} s on switching seeds no other study uses. "
+              "A \"settle\" is a hit when the run finishes with the drift verdict settled, a "
+              f"\"diverge\" when it diverges: {hits} of {total} runs as predicted.", "",
+              "| setting | φ* bracket | bound | predicted | runs | hits |",
+              "|---|---|---|---|---|---|"]  # fmt: skip
+    for name, entry in m["prospective"].items():
+        bracket = entry["bracket"]
+        shown = ("no bracket found" if bracket["low"] is None or bracket["high"] is None
+                 else f"{bracket['low']:.4g}–{bracket['high']:.4g}")  # fmt: skip
+        mine = [r for r in rows if r["setting"] == name]
+        if not mine:
+            lines.append(f"| {name} | {shown} | – | – | – | – |")
+            continue
+        for r in mine:
+            outcomes = "; ".join(run["outcome"] for run in r["runs"]) or "–"
+            predicted = "settles" if r["side"] == "below" else "diverges"
+            lines.append(f"| {name} | {shown} | {r['bound']:.4g} | {predicted} | {outcomes} | "
+                         f"{sum(run['hit'] for run in r['runs'])} of {len(r['runs'])} |")  # fmt: skip
+    lines.append("")
 
 
 def _threshold_value(bracket: dict[str, Any]) -> float | None:

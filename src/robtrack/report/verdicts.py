@@ -139,8 +139,56 @@ def _held_at_every_horizon(m: dict[str, Any], row: tuple[str, str, str]) -> tupl
 def questions(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     """(question, verdict, evidence) rows for what robtrack asks beyond the paper: realistic
     sensing, the baselines at their defaults, and every law at equal tuning effort."""
-    return [_sensing_verdict(m), *_baseline_verdicts(m), *_protocol_verdict(m),
-            *_tuned_verdicts(m)]  # fmt: skip
+    return [_sensing_verdict(m), *_projection_verdict(m), *_baseline_verdicts(m),
+            *_protocol_verdict(m), *_tuned_verdicts(m)]  # fmt: skip
+
+
+def prospective_outcomes(m: dict[str, Any]) -> list[dict[str, Any]]:
+    """The projection rule's predictions against what the runs did: per setting and side
+    (``below``: predicted to settle, ``above``: to diverge) its bound and, per run, the outcome
+    and whether it is a hit (below: finished and settled; above: diverged)."""
+    runs = m["studies"].get("prospective", [])
+    found = []
+    for name, entry in (m.get("prospective") or {}).items():
+        for side, bound in (entry["bounds"] or {}).items():
+            mine = [r["summary"] for r in runs if r["variant"] == f"{name}@{side}"]
+            outcomes = []
+            for summary in mine:
+                if summary["diverged"]:
+                    outcome, hit = (
+                        f"diverged at {summary['divergence_time']:.4g} s",
+                        side == "above",
+                    )
+                else:
+                    verdict = summary.get("drift_verdict") or "–"
+                    outcome, hit = verdict, side == "below" and verdict == "settled"
+                outcomes.append({"outcome": outcome, "hit": hit})
+            found.append({"setting": name, "side": side, "bound": bound,
+                          "bracket": entry["bracket"], "runs": outcomes})  # fmt: skip
+    return found
+
+
+def _projection_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The design rule, tested prospectively: does a projection below φ* settle and one above
+    it diverge, on settings the report runs nowhere else?"""
+    from robtrack.report.declarations import PROJECTION_MARGIN
+
+    rows = [r for r in prospective_outcomes(m) if r["runs"]]
+    if not rows:
+        return []
+    horizon = m["t_final"]["prospective"][0]
+    runs = [run for r in rows for run in r["runs"]]
+    hits = sum(run["hit"] for run in runs)
+    claim = (f"a projection {PROJECTION_MARGIN:.0%} below the frozen-estimate threshold φ* "
+             f"settles and one {PROJECTION_MARGIN:.0%} above it diverges (robtrack's design rule, "
+             "predicted before the runs on settings run nowhere else)")  # fmt: skip
+    misses = sorted({f"{r['setting']}@{r['side']}" for r in rows for run in r["runs"]
+                     if not run["hit"]})  # fmt: skip
+    evidence = (f"case 1, {horizon:g} s, {len({r['setting'] for r in rows})} settings × 2 bounds × "
+                f"{_seeds(len(rows[0]['runs']))}: {hits} of {len(runs)} runs as predicted"
+                + (f"; missed: {', '.join(misses)}" if misses else "")
+                + "; section 5, \"The projection rule, tested prospectively\"")  # fmt: skip
+    return [(claim, "shown" if hits == len(runs) else "not shown", evidence)]
 
 
 def _protocol_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
