@@ -685,3 +685,39 @@ def plot_performance_profiles(values: dict[str, list[float | None]], path: Path,
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     return _save(fig, path, fmt)
+
+
+#: the verdict matrix's cell marks: what a comparison's verdict says, in one glyph
+VERDICT_MARKS = {"smaller": "<", "larger": ">", "equal": "=",
+                 "undecided: depends on the tuning run": "±"}  # fmt: skip
+
+
+def plot_verdict_matrix(cells: Sequence[tuple[str, str, float, str]], path: Path, title: str,
+                        fmt: str = "png") -> Path:  # fmt: skip
+    """The paper's laws (rows: ``<law>@<budget>, joint j``) against every other law (columns),
+    each cell coloured by the probability of improvement P(a < b) (blue: a smaller, red:
+    larger, white: ½) and marked by its verdict (:data:`VERDICT_MARKS`; "?" undecided).
+    ``cells``: (row, column, probability, verdict)."""
+    plt = _pyplot()
+    rows = list(dict.fromkeys(row for row, _, _, _ in cells))
+    columns = list(dict.fromkeys(column for _, column, _, _ in cells))
+    grid = np.full((len(rows), len(columns)), np.nan)
+    marks = {}
+    for row, column, probability, verdict in cells:
+        grid[rows.index(row), columns.index(column)] = probability
+        marks[rows.index(row), columns.index(column)] = VERDICT_MARKS.get(verdict, "?")
+    width = max(COLUMN_WIDTH * 1.6, 1.2 + 0.55 * len(columns))
+    fig, ax = plt.subplots(figsize=(width, 1.0 + 0.28 * max(1, len(rows))))
+    image = ax.imshow(np.ma.masked_invalid(grid), cmap="RdBu", vmin=0.0, vmax=1.0,
+                      aspect="auto")  # fmt: skip
+    for (i, j), mark in marks.items():
+        ax.text(j, i, mark, ha="center", va="center", fontsize=7)
+    ax.set_xticks(range(len(columns)), columns, rotation=45, ha="right", fontsize=6)
+    ax.set_yticks(range(len(rows)), rows, fontsize=6)
+    bar = fig.colorbar(image, ax=ax, fraction=0.04)
+    bar.set_label("P(a < b)", fontsize=7)
+    bar.ax.tick_params(labelsize=6)
+    ax.set_title(f"{title}: < smaller, > larger, = equal, ± depends on the tuning run, "
+                 "? undecided", fontsize=7)  # fmt: skip
+    fig.tight_layout()
+    return _save(fig, path, fmt)

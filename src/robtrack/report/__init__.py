@@ -32,6 +32,9 @@ from robtrack.report.declarations import (
     FULL,
     MAP_GRID,
     MAP_P_CAPS,
+    PROJECTION_MARGIN,
+    PROSPECTIVE,
+    PROSPECTIVE_SEEDS,
     QUICK,
     REMEDIES,
     REMEDY_SWEEP,
@@ -65,7 +68,7 @@ from robtrack.report.verdicts import questions, sensing_cells, verdicts
 #: the report's interface: the study declarations (robtrack.report.declarations), the verdicts
 #: (robtrack.report.verdicts) and the report itself; the sections are robtrack.report.sections
 __all__ = ["BASELINES", "CHAIN_LAWS", "CONFIGS", "DIVERGENCE_EPS", "FULL", "MAP_GRID", "MAP_P_CAPS",
-           "QUICK", "REMEDIES", "REMEDY_SWEEP", "SENSED_REMEDIES", "Horizons", "build_report",
+           "PROJECTION_MARGIN", "PROSPECTIVE", "PROSPECTIVE_SEEDS", "QUICK", "REMEDIES", "REMEDY_SWEEP", "SENSED_REMEDIES", "Horizons", "build_report",
            "divergence_fit", "questions", "run_studies", "sensing_cells", "studies", "thresholds",
            "verdicts"]  # fmt: skip
 

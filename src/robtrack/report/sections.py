@@ -852,7 +852,7 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     _yardsticks_table(m, lines)
     _replicates_table(m, lines)
     for study in ("tuned_case1", "tuned_sensing", "tuned_long"):
-        _restarts_table(m, lines, study)
+        _restarts_table(out, m, lines, study)
     _replicates_long_table(m, lines)
     _tuning_figures(out, m, lines)
     fronts = {label(law, b): front_points(study_folder(out / "tuning", "ideal", law, b, 0))
@@ -971,7 +971,8 @@ def _replicates_table(m: dict[str, Any], lines: list[str]) -> None:
               "|---|" + "---|" * len(seeds) + "---|", *rows, ""]  # fmt: skip
 
 
-def _restarts_table(m: dict[str, Any], lines: list[str], study: str = "tuned_case1") -> None:
+def _restarts_table(out: Path, m: dict[str, Any], lines: list[str],
+                    study: str = "tuned_case1") -> None:  # fmt: skip
     """A tuned comparison (held-out ``study``) with the tuning run as a unit of inference:
     every restart (sampler seed) × held-out seed, its probability of improvement with a
     stratified bootstrap interval, and whether the sign depends on the tuning run."""
@@ -1013,7 +1014,16 @@ def _restarts_table(m: dict[str, Any], lines: list[str], study: str = "tuned_cas
         lines.append(f"| {c.label} | {c.restarts[0]} and {c.restarts[1]} × {c.seeds} | "
                      f"{c.probability:.2f} {interval} | {c.pairs_smaller} / "
                      f"{c.pairs_larger} of {c.pairs} | {c.verdict} |")  # fmt: skip
-    lines.append("")
+    from robtrack.plots import plot_verdict_matrix
+
+    cells = []
+    for c in found:
+        pair, joint = c.label.split(", joint ")
+        paper, other = pair.split(" vs ")
+        cells.append((f"{paper}, joint {joint}", other, c.probability, c.verdict))
+    figure = plot_verdict_matrix(cells, out / "figures" / f"verdict_matrix_{study}.png",
+                                 f"{where}, {t_final:g} s")  # fmt: skip
+    lines += ["", f"![the verdicts, coloured by P(a < b)](figures/{figure.name})", ""]
 
 
 def _tuning_figures(out: Path, m: dict[str, Any], lines: list[str]) -> None:
