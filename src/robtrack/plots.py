@@ -711,7 +711,9 @@ def plot_verdict_matrix(cells: Sequence[tuple[str, str, float, str]], path: Path
     image = ax.imshow(np.ma.masked_invalid(grid), cmap="RdBu", vmin=0.0, vmax=1.0,
                       aspect="auto")  # fmt: skip
     for (i, j), mark in marks.items():
-        ax.text(j, i, mark, ha="center", va="center", fontsize=7)
+        dark = abs(grid[i, j] - 0.5) > 0.3  # white on the saturated ends of the map
+        ax.text(j, i, mark, ha="center", va="center", fontsize=7,
+                color="white" if dark else "black")  # fmt: skip
     ax.set_xticks(range(len(columns)), columns, rotation=45, ha="right", fontsize=6)
     ax.set_yticks(range(len(rows)), rows, fontsize=6)
     bar = fig.colorbar(image, ax=ax, fraction=0.04)
