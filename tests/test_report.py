@@ -413,6 +413,9 @@ def test_the_answer_is_on_the_first_screen_and_phi_star_stands_beside_the_diverg
     m = json.loads((quick_report / "measurements.json").read_text())
     head = text.split("## 1. ", 1)[0]
     assert "## In short" in head and "Quick mode: every verdict below" in head
+    # and the figure that says it: the drift verdict of every long-horizon setting per horizon
+    assert "![the drift verdict at each horizon](figures/verdict_strip.png)" in head
+    assert (quick_report / "figures" / "verdict_strip.png").is_file()
     for claim, verdict, _ in [*verdicts(m), *questions(m)]:
         assert f"| {claim} | **{verdict}** |" in head
     assert set(m["thresholds"]) == {f"{eps:g}" for eps in report.DIVERGENCE_EPS}

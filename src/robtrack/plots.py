@@ -723,3 +723,45 @@ def plot_verdict_matrix(cells: Sequence[tuple[str, str, float, str]], path: Path
                  "? undecided", fontsize=7)  # fmt: skip
     fig.tight_layout()
     return _save(fig, path, fmt)
+
+
+#: the drift verdicts' colours, from settled to gone (robtrack.drift)
+VERDICT_COLOURS = {"settled": "#1a9850", "borderline": "#fee08b", "undetermined": "#d9d9d9",
+                   "drifting": "#fc8d59", "diverged": "#d73027",
+                   "not reached": "#ffffff"}  # fmt: skip
+
+
+def plot_verdict_strip(rows: dict[str, dict[float, dict[str, int]]], path: Path, title: str,
+                       fmt: str = "png") -> Path:  # fmt: skip
+    """Each setting (row) at each checked horizon [s] (column): one bar split by the share of
+    its runs per drift verdict (:data:`VERDICT_COLOURS`; ``rows``: label → horizon → verdict →
+    runs), so whether anything settles, and when it stops, reads at a glance."""
+    plt = _pyplot()
+    horizons = sorted({h for counts in rows.values() for h in counts})
+    fig, ax = plt.subplots(figsize=(COLUMN_WIDTH * 2.0, 0.6 + 0.32 * max(1, len(rows))))
+    labels = list(rows)
+    for i, label in enumerate(labels):
+        for j, horizon in enumerate(horizons):
+            counts = rows[label].get(horizon, {})
+            total = sum(counts.values()) or 1
+            left = float(j)
+            for verdict, colour in VERDICT_COLOURS.items():
+                share = counts.get(verdict, 0) / total
+                if share:
+                    ax.barh(i, 0.9 * share, left=left, height=0.7, color=colour,
+                            edgecolor="white", linewidth=0.3)  # fmt: skip
+                    left += 0.9 * share
+    ax.set_yticks(range(len(labels)), labels, fontsize=6)
+    ax.invert_yaxis()
+    ax.set_xticks([j + 0.45 for j in range(len(horizons))],
+                  [f"{h:g} s" for h in horizons], fontsize=7)  # fmt: skip
+    ax.set_xlim(-0.05, len(horizons))
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in VERDICT_COLOURS.values()]
+    ax.legend(handles, list(VERDICT_COLOURS), fontsize=6, ncol=len(VERDICT_COLOURS),
+              loc="upper center", bbox_to_anchor=(0.5, -0.12 if len(labels) > 3 else -0.3),
+              frameon=False)  # fmt: skip
+    ax.set_title(title, fontsize=8)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+    fig.tight_layout()
+    return _save(fig, path, fmt)

@@ -101,7 +101,7 @@ def _build_report(out: Path, quick: bool, overrides: Sequence[str], workers: int
         workers = 1  # a few short runs: in-process beats starting worker processes
     m = run_studies(out, h, overrides, workers, progress)
     lines = _header(m, quick)
-    _in_short(m, quick, lines)
+    _in_short(m, quick, lines, out)
     _table1(lines)
     _p_section(lines)
     _figures(out, m, lines)

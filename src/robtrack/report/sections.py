@@ -94,9 +94,10 @@ def _header(m: dict[str, Any], quick: bool) -> list[str]:
     return [*lines, ""]
 
 
-def _in_short(m: dict[str, Any], quick: bool, lines: list[str]) -> None:
+def _in_short(m: dict[str, Any], quick: bool, lines: list[str], out: Path | None = None) -> None:
     """The answer on the first screen: every claim's and question's verdict with the runs it
-    rests on (the same verdicts as §6, whose evidence column gives the numbers), and φ*."""
+    rests on (the same verdicts as §6, whose evidence column gives the numbers), φ*, and the
+    figure that says it: the drift verdict of every long-horizon setting at every horizon."""
     lines += ["## In short", ""]
     if quick:
         lines += ["**Quick mode: every verdict below is about runs of a few seconds and a few "
@@ -114,6 +115,21 @@ def _in_short(m: dict[str, Any], quick: bool, lines: list[str]) -> None:
                      "estimate frozen the loop of case 1 is stable only below a threshold φ* ("
                      + ", ".join(shown) + "; §5, time to divergence against ε).")  # fmt: skip
         lines.append("")
+    if out is not None and "horizons_case1" in m["studies"]:
+        from robtrack.plots import plot_verdict_strip
+
+        rows = {}
+        for case in (1, 2):
+            for variant in HORIZON_VARIANTS:
+                label = variant.replace("_", " ").replace("eps ", "ε = ")
+                if variant == "observer":
+                    label = f"ε = {_runs(m, f'horizons_case{case}', variant)[0]['eps']:g} (shipped)"
+                rows[f"case {case}, {label}"] = {
+                    h: dict(c) for h, c in checked_verdicts(m, case, variant).items()}  # fmt: skip
+        figure = plot_verdict_strip(rows, out / "figures" / "verdict_strip.png",
+                                    "does the paper's loop settle? the drift verdict of every run "
+                                    "at each horizon (§5)")  # fmt: skip
+        lines += [f"![the drift verdict at each horizon](figures/{figure.name})", ""]
     lines += ["The evidence of each verdict, with its numbers, is in §6 and the sections it "
               "names.", ""]  # fmt: skip
 
