@@ -294,3 +294,27 @@ def test_a_resolved_scenario_renders_entry_by_entry_as_one_whole_dump(config):
         scenario = load_scenario(CONFIGS / config, overrides)
         whole = dump_yaml(scenario.model_dump(mode="json"), sort_keys=False, allow_unicode=True)
         assert scenario.to_yaml() == whole
+
+
+def test_on_a_terminal_progress_is_richs_bar_shown_from_the_start(monkeypatch):
+    """Issue 43: a sweep's bar is rich's, up before the first batch returns (its compiles and
+    worker start-up show as "starting"), and stopped at the end or on an error."""
+    import io
+    import sys
+
+    from robtrack import batch
+
+    screen = io.StringIO()
+    screen.isatty = lambda: True  # type: ignore[method-assign]
+    monkeypatch.setattr(sys, "stderr", screen)
+    bar = batch.Progress(3)
+    assert bar.bar is not None and bar.bar.live.is_started
+    bar.update([{"status": "ok"}, {"status": "error"}])
+    bar.update([{"status": "ok"}])
+    assert bar.bar is None  # done: stopped
+    assert "3/3" in screen.getvalue() and "failed 1" in screen.getvalue()
+    again = batch.Progress(5)
+    again.close()
+    again.close()  # closing twice (an error after the end) is harmless
+    quiet = batch.Progress(5, enabled=False)
+    assert quiet.bar is None

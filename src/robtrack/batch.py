@@ -133,7 +133,8 @@ def _refuse_other_code(row: dict[str, Any], expected: str) -> None:
 
 
 class Progress:
-    """Progress of a sweep on stderr: a one-line bar on a terminal, plain lines (every tenth of
+    """Progress of a sweep on stderr: rich's live bar on a terminal (shown from the start, so
+    the first batch's compile and worker start-up are not silence), plain lines (every tenth of
     the runs) otherwise. The time left is estimated from the rate since the first batch came
     back, so worker start-up and compilation do not skew it."""
 
@@ -145,6 +146,23 @@ class Progress:
         self.terminal = sys.stderr.isatty()
         self.first: tuple[float, int] | None = None
         self.next_line = 0
+        self.bar: Any = None
+        if self.enabled and self.terminal:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, SpinnerColumn, TextColumn
+            from rich.progress import Progress as RichProgress
+
+            self.bar = RichProgress(SpinnerColumn(), TextColumn("robtrack"), BarColumn(),
+                                    MofNCompleteColumn(), TextColumn("{task.description}"),
+                                    console=Console(stderr=True), transient=False)  # fmt: skip
+            self.task = self.bar.add_task("starting (compiles, workers)", total=total)
+            self.bar.start()
+
+    def close(self) -> None:
+        """Stop the live bar (an interrupted sweep leaves the terminal as it found it)."""
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
 
     def time_left(self) -> float:
         """Seconds left at the rate since the first batch, NaN before the second."""
@@ -166,13 +184,15 @@ class Progress:
         eta = "?" if math.isnan(left) else f"{left:5.1f} s"
         text = (f"{self.verb} {self.done}/{self.total}, failed {self.failed}, "
                 f"remaining {self.total - self.done}, left {eta}")  # fmt: skip
-        if self.terminal:
-            width = 30
-            filled = int(width * self.done / self.total)
-            sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {text}  ")
+        if self.bar is not None:
+            shown = f"{self.verb}, failed {self.failed}, left {eta}"
+            self.bar.update(self.task, completed=self.done, description=shown)
             if self.done == self.total:
-                sys.stderr.write("\n")
-        elif self.done >= self.next_line or self.done == self.total:
+                self.close()
+            return
+        if self.terminal:
+            return
+        if self.done >= self.next_line or self.done == self.total:
             sys.stderr.write(f"robtrack: {text}\n")
             self.next_line = self.done + max(1, self.total // 10)
         sys.stderr.flush()
@@ -440,11 +460,14 @@ def _run_sweep_locked(
     try:
         _run_batches(batches, executor, scheduler, workers, on_done)
     except KeyboardInterrupt:
+        bar.close()
         # what finished is kept: the partial summary, then the interruption goes on
         for run_id, result in store.recover(runs, rows).items():
             rows[run_id] = summary_row(by_id[run_id], result)
         write_csv(out / "summary.partial.csv", [rows[r.run_id] for r in runs if r.run_id in rows])
         raise
+    finally:
+        bar.close()  # an error's line then starts on a clean line; a no-op when done
     ordered = [rows[run.run_id] for run in runs if run.run_id in rows]
     figure_paths: list[Path] = []
     if not interrupted:

@@ -672,9 +672,12 @@ def validate(
                 from robtrack.simulation import build_system
 
                 bar = Progress(len(cells), enabled=not quiet and len(cells) > 1, verb="checked")
-                for cell in cells:
-                    build_system(cell)
-                    bar.update([{"status": "ok"}])
+                try:
+                    for cell in cells:
+                        build_system(cell)
+                        bar.update([{"status": "ok"}])
+                finally:
+                    bar.close()  # a refusal's line starts on a clean line
                 scenarios = "scenario" if len(cells) == 1 else "scenarios"
                 return f"sweep of {len(runs)} runs, {len(cells)} distinct {scenarios} checked"
             scenario = load_scenario(path, set_ or [])
