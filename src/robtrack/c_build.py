@@ -36,8 +36,12 @@ from robtrack.errors import InputError
 from robtrack.processes import pid_alive
 
 #: the flags of every generated library: ISO C99, so gcc contracts no a·b + c into a fused
-#: multiply-add (-ffp-contract=off says so twice) and every operation rounds as numba's does
-CFLAGS = ("-O2", "-std=c99", "-ffp-contract=off", "-shared", "-fPIC", "-fno-math-errno")
+#: multiply-add (-ffp-contract=off says so twice) and every operation rounds as numba's does;
+#: -O3 (no -ffast-math: no reassociation) ran the translated case-1 kernel 2–14 % faster than
+#: -O2 here (three alternating pairs over 100 s with its summary: 1.01–1.05 against 0.88–0.99
+#: M steps/s, the same numbers to the bit); no -march=native (5 % more), so an artefact in a
+#: shared cache runs on any x86-64 that loads it
+CFLAGS = ("-O3", "-std=c99", "-ffp-contract=off", "-shared", "-fPIC", "-fno-math-errno")
 
 
 def library_dir(folder: str = "chains") -> Path:
