@@ -540,3 +540,32 @@ def test_a_sweep_tidies_what_killed_workers_left_in_its_runs_folder_once(tmp_pat
                                                       "kept"]  # fmt: skip
     assert (runs / ".d.tmp-mine" / "notes.txt").read_text() == "keep"
     assert (runs / "a__seed1" / "summary.json").is_file()
+
+
+def test_no_lock_file_is_left_beside_an_output_and_a_removed_one_is_not_trusted(tmp_path):
+    """Issue 43: a writer removes its ``.<name>.lock`` as it ends; a writer that opened the
+    file before it was removed takes the lock of the file now at the path, not the stale one."""
+    import fcntl
+
+    from robtrack.io import writer_lock
+
+    out = tmp_path / "run"
+    code, output = invoke("run", CONFIGS / "case1.yaml", "--out", out, "--no-plots",
+                          "--set", "simulation.t_final=0.2")  # fmt: skip
+    assert code == 0, output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    # a stale handle: the lock file replaced under a writer that had opened it
+    lock = tmp_path / ".other.lock"
+    with writer_lock(tmp_path / "other"):
+        assert lock.is_file()
+        stale = os.open(lock, os.O_RDWR)
+    assert not lock.exists()
+    from robtrack.io import _same_file
+
+    assert not _same_file(stale, lock)  # a writer holding this would open the path again
+    fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # the stale inode: lockable, guards nothing
+    try:
+        with writer_lock(tmp_path / "other"):  # the path's file is new: this writer gets it
+            assert lock.is_file()
+    finally:
+        os.close(stale)

@@ -12,7 +12,7 @@ import os
 import re
 import tempfile
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
@@ -77,16 +77,30 @@ def writer_lock(target: str | Path) -> Iterator[None]:
 
     target = absolute(target)
     parent = target.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(parent / f".{target.name}.lock", os.O_RDWR | os.O_CREAT, 0o666)
-    except OSError as exc:
-        raise InputError(f"{target}: cannot write the output folder ({exc.strerror})") from None
+    path = parent / f".{target.name}.lock"
+
+    def opened() -> int:
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            return os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise InputError(f"{target}: cannot write the output folder "
+                             f"({exc.strerror})") from None  # fmt: skip
+
+    fd = opened()
+    held = False
     try:
         deadline = None
         while True:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                if not _same_file(fd, path):
+                    # the holder before us removed the file as it finished (below): this lock
+                    # guards nothing; take the lock of the file now at the path instead
+                    os.close(fd)
+                    fd = opened()
+                    continue
+                held = True
                 break
             except BlockingIOError:
                 holder = _recorded_pid(fd)
@@ -103,7 +117,23 @@ def writer_lock(target: str | Path) -> Iterator[None]:
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         yield
     finally:
+        if held and os.getpid() == _recorded_pid(fd):
+            # no lock file is left beside the output: removed while still held, so a writer
+            # that opened it meanwhile finds it gone and takes the next one (_same_file); a
+            # kill leaves it, and the next writer reuses it
+            with suppress(OSError):
+                path.unlink()
         os.close(fd)
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    """Whether the open file ``fd`` is still the file at ``path``."""
+    try:
+        found = path.stat()
+    except OSError:
+        return False
+    mine = os.fstat(fd)
+    return (mine.st_dev, mine.st_ino) == (found.st_dev, found.st_ino)
 
 
 @contextmanager
