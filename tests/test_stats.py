@@ -56,7 +56,16 @@ def test_the_table_shows_the_final_error_with_its_interval():
         mid, low, high = median_interval([factor * v for v in values])
         assert f"{mid:.4g} [{low:.3g}, {high:.3g}]" in text
     single = comparison_table(rows[:1])
-    assert "[" not in single.split("\n")[2]  # one run: no interval
+    tracking = single.split("Tracking:")[1].split("\n")[4]  # the table's one row
+    assert tracking.startswith("| a |") and "[" not in tracking  # one run: no interval
+    # three tables, narrow enough for a page: every metric in exactly one of them
+    from robtrack.rows import TABLE_GROUPS, TABLE_METRICS
+
+    grouped = [m for _, metrics in TABLE_GROUPS for m in metrics]
+    assert sorted(grouped) == sorted(m for m, _ in TABLE_METRICS) and len(set(grouped)) == len(
+        grouped
+    )
+    assert max(line.count("|") for line in text.splitlines()) - 1 <= 8
 
 
 def test_probability_of_improvement_against_a_plain_count():

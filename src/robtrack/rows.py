@@ -156,13 +156,30 @@ def _joint_columns(rows: list[dict[str, Any]], key: str) -> list[str]:
 MAX_LISTED = 200
 
 
+#: table.md's tables, each narrow enough for a page: the runs' counts, then the metrics of
+#: TABLE_METRICS in two groups (the tracking error, the torque)
+TABLE_GROUPS = (
+    ("Tracking", ("rms_error_transient", "rms_error_final", "rms_error", "max_abs_error_final",
+                  "velocity_estimate_error_rms")),
+    ("Torque", ("peak_torque", "torque_range", "torque_range_after_transient",
+                "torque_variation_rate", "torque_high_frequency_share")),
+)  # fmt: skip
+
+
 def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ()) -> str:
-    """Markdown: one row per (variant, grid cell) with its ok / diverged / failed counts and the
-    median over its ok runs of each metric, per joint (joint 1 / joint 2 / …). Diverged and
-    failed runs are listed under the table instead of entering the medians."""
-    escape = [label.replace("|", "\\|") for _, label in TABLE_METRICS]
-    header = ["variant", *grid_paths, "ok", "diverged", "failed", "drift of the ok runs", *escape]
-    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    """Markdown: one row per (variant, grid cell) in three tables, its ok / diverged / failed
+    counts and drift verdicts, then the median over its ok runs of each metric, per joint
+    (joint 1 / joint 2 / …), the tracking error apart from the torque (:data:`TABLE_GROUPS`).
+    Diverged and failed runs are listed under the tables instead of entering the medians."""
+    labels = {metric: label.replace("|", "\\|") for metric, label in TABLE_METRICS}
+    keys = ["variant", *grid_paths]
+
+    def table(columns: Sequence[str]) -> list[str]:
+        header = [*keys, *columns]
+        return ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+
+    lines = table(["ok", "diverged", "failed", "drift of the ok runs"])
+    groups = {title: table([labels[m] for m in metrics]) for title, metrics in TABLE_GROUPS}
     left_out: list[str] = []
     for key, group in group_rows(rows, grid_paths).items():
         counts = status_counts(group)
@@ -193,7 +210,11 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
         verdicts = Counter(str(r.get("drift_verdict") or "–") for r in ok)
         drift = ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items())) or "–"
         counts_cells = [str(counts["ok"]), diverged, str(counts["error"]), drift]
-        lines.append("| " + " | ".join([*key, *counts_cells, *cells]) + " |")
+        lines.append("| " + " | ".join([*key, *counts_cells]) + " |")
+        by_metric = dict(zip((m for m, _ in TABLE_METRICS), cells, strict=True))
+        for title, metrics in TABLE_GROUPS:
+            groups[title].append("| " + " | ".join([*key, *(by_metric[m] for m in metrics)])
+                                 + " |")  # fmt: skip
         for r in group:
             if len(left_out) == MAX_LISTED:
                 break
@@ -205,6 +226,8 @@ def comparison_table(rows: list[dict[str, Any]], grid_paths: Sequence[str] = ())
             elif r["status"] == "error":
                 left_out.append(f"- {r['run_id']}: failed: {r['error']}")
     text = "\n".join(lines) + "\n"
+    for title, group in groups.items():
+        text += f"\n{title}:\n\n" + "\n".join(group) + "\n"
     text += (
         "\nMedians over the runs that finished ok; per joint, joint 1 / joint 2 / …; the "
         "final-window RMS e with the 95 % bootstrap interval of its median "
