@@ -583,3 +583,24 @@ def test_the_hand_family_runs_its_points_after_the_scenarios_own_values(tmp_path
                                                                  hand_family={}))  # fmt: skip
     with pytest.raises(InputError, match="hand family"):
         TuneSettings(law="adrc", hand_family=True).check()
+
+
+def test_studies_tuned_at_once_on_a_shared_pool_are_the_studies_tuned_one_by_one(
+    tmp_path, monkeypatch
+):
+    """The report tunes two studies at a time on one pool of workers: each study is still a
+    function of its own settings and seed, so the trials equal those of the serial tuning."""
+    from robtrack import comparison
+
+    monkeypatch.setattr(comparison, "TUNED_LAWS", ("adrc", "hinf"))
+    ideal = comparison.Condition("ideal", (0.3, 0.6))
+    plan = comparison.TuningPlan(trials=4, seeds=1, budgets=(300.0,), conditions=(ideal,))
+    serial = comparison.tune_every_law(CONFIGS, tmp_path / "one", plan, QUICK[1:], 1, False)
+    shared = comparison.tune_every_law(CONFIGS, tmp_path / "two", plan, QUICK[1:], 2, False)
+    for name in ("adrc@300", "hinf@300"):
+        a, b = serial["ideal"][0][name], shared["ideal"][0][name]
+        assert a["convergence_curve"] == b["convergence_curve"] and a["fidelity"] == b["fidelity"]
+        law = name.split("@")[0]
+        rows = [(tmp_path / run / "ideal" / f"{law}-300" / "trials.csv").read_text()
+                for run in ("one", "two")]  # fmt: skip
+        assert rows[0] == rows[1]

@@ -120,66 +120,96 @@ def study_folder(out: Path, condition: str, law: str, budget: float, seed: int) 
     return folder / f"{law}-{budget:g}"
 
 
+#: studies tuned at once on the report's shared pool: one study's rounds leave the workers
+#: idle while its sampler asks and its horizons wait for their slowest run, and a second
+#: study's runs fill those gaps (each study stays a function of its own settings and seed)
+STUDIES_AT_ONCE = 2
+
+
 def tune_every_law(
     configs: Path, out: Path, plan: TuningPlan, user: Sequence[str], workers: int | None,
     progress: bool, hand_family: bool = False,
 ) -> dict[str, dict[int, dict[str, dict[str, Any]]]]:  # fmt: skip
     """Tune every law of :data:`TUNED_LAWS` at every budget with every sampler seed of the plan
     under every condition, into :func:`study_folder` (resumed when there), on one pool of
-    workers; condition → sampler seed → label → study.json content. ``hand_family``: run each
-    law's one-parameter hand family instead of sampling (the protocol's yardstick)."""
+    workers, :data:`STUDIES_AT_ONCE` studies at a time; condition → sampler seed → label →
+    study.json content. ``hand_family``: run each law's one-parameter hand family instead of
+    sampling (the protocol's yardstick)."""
     import os
-    import shutil
     import sys
+    from concurrent.futures import ThreadPoolExecutor
 
     from robtrack.batch import worker_pool
-    from robtrack.tuning import OtherStudyError, TuneSettings, tune
+    from robtrack.tuning import TuneSettings
 
     count = workers or os.cpu_count() or 1
+    jobs = []
+    for condition in plan.conditions:
+        given = [f"{k}={v}" for k, v in condition.overrides.items()]
+        for seed in plan.sampler_seeds:
+            for law in TUNED_LAWS:
+                for budget in plan.budgets:
+                    settings = TuneSettings(
+                        law=law,
+                        trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
+                        seeds=plan.seeds,
+                        torque_budget=budget,
+                        variation_budget=VARIATION_BUDGET,
+                        sampler_seed=seed,
+                        workers=count,
+                        horizons=condition.horizons,
+                        reduction_factor=plan.reduction_factor,
+                        no_drifting=condition.no_drifting,
+                        hand_family=hand_family,
+                    )
+                    folder = study_folder(out, condition.name, law, budget, seed)
+                    where = (condition.name, seed, label(law, budget))
+                    jobs.append((where, (configs / "case1.yaml", settings, folder,
+                                         [*given, *user])))  # fmt: skip
+
+    def run(job: tuple[Any, Any], pool: Any) -> dict[str, Any]:
+        (condition, seed, name), arguments = job
+        if progress:
+            what = "hand family of" if hand_family else "tuning"
+            print(f"robtrack report: {what} {name} under {condition} ({arguments[1].trials} "
+                  f"trials × {plan.seeds} seeds, sampler seed {seed})", file=sys.stderr,
+                  flush=True)  # fmt: skip
+        return _tune_or_retune(arguments, pool)
+
     studies: dict[str, dict[int, dict[str, dict[str, Any]]]] = {}
     with worker_pool("local", None, count) if count > 1 else contextlib.nullcontext() as pool:
-        for condition in plan.conditions:
-            given = [f"{k}={v}" for k, v in condition.overrides.items()]
-            for seed in plan.sampler_seeds:
-                found = studies.setdefault(condition.name, {}).setdefault(seed, {})
-                for law in TUNED_LAWS:
-                    for budget in plan.budgets:
-                        settings = TuneSettings(
-                            law=law,
-                            trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
-                            seeds=plan.seeds,
-                            torque_budget=budget,
-                            variation_budget=VARIATION_BUDGET,
-                            sampler_seed=seed,
-                            workers=count,
-                            horizons=condition.horizons,
-                            reduction_factor=plan.reduction_factor,
-                            no_drifting=condition.no_drifting,
-                            hand_family=hand_family,
-                        )
-                        if progress:
-                            what = "hand family of" if hand_family else "tuning"
-                            print(f"robtrack report: {what} {label(law, budget)} under "
-                                  f"{condition.name} ({settings.trials} trials × {plan.seeds} "
-                                  f"seeds, sampler seed {seed})", file=sys.stderr,
-                                  flush=True)  # fmt: skip
-                        folder = study_folder(out, condition.name, law, budget, seed)
-                        arguments = (configs / "case1.yaml", settings, folder, [*given, *user])
-                        try:
-                            found[label(law, budget)] = tune(*arguments, progress=False,
-                                                             pool=pool)  # fmt: skip
-                        except OtherStudyError:
-                            # a study of other code or settings in the report's own folder: as
-                            # the report's sweeps re-run their runs after a change of code, its
-                            # tuning starts over (only a folder robtrack's tune wrote is removed)
-                            from robtrack.ownership import marker_kind
-
-                            if marker_kind(folder) != "tune":
-                                raise
-                            shutil.rmtree(folder)
-                            found[label(law, budget)] = tune(*arguments, progress=False,
-                                                             pool=pool)  # fmt: skip
+        if pool is None:
+            results = [run(job, None) for job in jobs]
+        else:
+            threads = ThreadPoolExecutor(STUDIES_AT_ONCE)
+            try:
+                results = list(threads.map(lambda job: run(job, pool), jobs))
+            finally:
+                # on Ctrl-C or a failure no study waits for another: the pool's exit stops
+                # the workers, and the other thread's study ends with them
+                threads.shutdown(wait=False, cancel_futures=True)
+    for ((condition, seed, name), _), study in zip(jobs, results, strict=True):
+        studies.setdefault(condition, {}).setdefault(seed, {})[name] = study
     return studies
+
+
+def _tune_or_retune(arguments: tuple[Any, ...], pool: Any) -> dict[str, Any]:
+    """One study (resumed when there); a study of other code or settings in the report's own
+    folder is tuned again from scratch, as the report's sweeps re-run their runs after a change
+    of code (only a folder robtrack's tune wrote is removed)."""
+    import shutil
+
+    from robtrack.ownership import marker_kind
+    from robtrack.tuning import OtherStudyError, tune
+
+    try:
+        return tune(*arguments, progress=False, pool=pool)
+    except OtherStudyError:
+        folder = arguments[2]
+        if marker_kind(folder) != "tune":
+            raise
+        shutil.rmtree(folder)
+        return tune(*arguments, progress=False, pool=pool)
 
 
 def _parameters(scenario: Path, law: str) -> int:
