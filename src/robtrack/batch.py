@@ -138,10 +138,14 @@ class Progress:
     the runs) otherwise. The time left is estimated from the rate since the first batch came
     back, so worker start-up and compilation do not skew it."""
 
-    def __init__(self, total: int, enabled: bool = True, verb: str = "done") -> None:
+    def __init__(self, total: int, enabled: bool = True, verb: str = "done",
+                 label: str = "robtrack",
+                 first: str = "starting (compiles, workers)") -> None:  # fmt: skip
         self.total, self.done, self.failed = total, 0, 0
         #: what the count says was done (``validate`` checks scenarios, it runs nothing)
         self.verb = verb
+        #: shown after the counts on the live bar (a tuning's best error so far)
+        self.note = ""
         self.enabled = enabled and total > 0
         self.terminal = sys.stderr.isatty()
         self.first: tuple[float, int] | None = None
@@ -152,10 +156,11 @@ class Progress:
             from rich.progress import BarColumn, MofNCompleteColumn, SpinnerColumn, TextColumn
             from rich.progress import Progress as RichProgress
 
-            self.bar = RichProgress(SpinnerColumn(), TextColumn("robtrack"), BarColumn(),
-                                    MofNCompleteColumn(), TextColumn("{task.description}"),
+            self.bar = RichProgress(SpinnerColumn(), TextColumn(label.replace("[", "\\[")),
+                                    BarColumn(), MofNCompleteColumn(),
+                                    TextColumn("{task.description}"),
                                     console=Console(stderr=True), transient=False)  # fmt: skip
-            self.task = self.bar.add_task("starting (compiles, workers)", total=total)
+            self.task = self.bar.add_task(first, total=total)
             self.bar.start()
 
     def close(self) -> None:
@@ -186,6 +191,8 @@ class Progress:
                 f"remaining {self.total - self.done}, left {eta}")  # fmt: skip
         if self.bar is not None:
             shown = f"{self.verb}, failed {self.failed}, left {eta}"
+            if self.note:
+                shown = f"{self.verb}, {self.note}, left {eta}"
             self.bar.update(self.task, completed=self.done, description=shown)
             if self.done == self.total:
                 self.close()

@@ -644,6 +644,13 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         study.tell(trial, _objective_values(metrics, settings.objective))
 
     told = 0
+    terminal = progress and count > 0 and sys.stderr.isatty()
+    bar = None
+    if terminal:  # rich's live bar, up before the first round's compiles and runs
+        from robtrack.batch import Progress
+
+        bar = Progress(count, label=f"robtrack tune {settings.law}", verb="trials told",
+                       first="starting (compiles, workers)")  # fmt: skip
 
     def report() -> None:
         if not progress:
@@ -654,6 +661,10 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         feasible = [t for t in study.get_trials(deepcopy=False) if t.values and _feasible(t)]
         best = min((t.values[0] for t in feasible), default=math.nan)
         shown = "no feasible trial yet" if math.isnan(best) else f"best error {best:.4g} rad"
+        if bar is not None:
+            bar.note = shown
+            bar.update([{"status": "ok"}])
+            return
         sys.stderr.write(
             f"robtrack tune {settings.law}: trial {done_before + told}/"
             f"{done_before + count}, {shown}, left {eta}\n"
@@ -711,13 +722,24 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             report()
         end_round()
 
+    try:
+        _execute(rounds, run_round, settings, executor, scheduler, pool, execute_batch)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _execute(rounds: Callable[[], Iterator[list[Any]]], run_round: Callable[..., None],
+             settings: TuneSettings, executor: str, scheduler: str | None, pool: Any,
+             execute_batch: Callable[..., Any]) -> None:  # fmt: skip
+    """Run every round: here (one worker), on ``pool``, or on a pool of its own."""
     if pool is None and executor != "dask" and settings.workers <= 1:
         for trials in rounds():
             run_round(trials, lambda batches: [execute_batch(b) for b in batches])
         return
 
     def run_rounds(workers: Any) -> None:
-        def run_all(batches: list[list[RunTask]]) -> list[Any]:
+        def run_all(batches: list[list[Any]]) -> list[Any]:
             # one future per run, not per trial: a round's last horizon often holds one trial,
             # whose seeds then share the workers instead of waiting on one of them
             futures = [[workers.submit([task]) for task in batch] for batch in batches]
