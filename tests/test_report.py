@@ -398,6 +398,9 @@ def test_the_quick_reports_prose_has_no_nan_none_or_bad_plurals(quick_report):
     import re
 
     text = (quick_report / "REPORT.md").read_text()
+    # issue 43: no bare verdict a full report may refute; every one is marked quick
+    assert not re.search(r"\| \*\*(shown|not shown|undecided)\*\* \|", text)
+    assert "| quick, not a verdict: " in text
     assert not re.search(r"\bnan\b", text), "a NaN leaked into the report's prose"
     assert "ε = none" not in text and not re.search(r"\b1 seeds\b", text)
     assert "sampler seeds 1 " not in text
@@ -417,7 +420,7 @@ def test_the_answer_is_on_the_first_screen_and_phi_star_stands_beside_the_diverg
     assert "![the drift verdict at each horizon](figures/verdict_strip.png)" in head
     assert (quick_report / "figures" / "verdict_strip.png").is_file()
     for claim, verdict, _ in [*verdicts(m), *questions(m)]:
-        assert f"| {claim} | **{verdict}** |" in head
+        assert f"| {claim} | quick, not a verdict: {verdict} |" in head
     assert set(m["thresholds"]) == {f"{eps:g}" for eps in report.DIVERGENCE_EPS}
     for eps, bracket in m["thresholds"].items():
         assert bracket["low"] < bracket["high"] <= bracket["low"] * (1 + bracket["tolerance"])

@@ -176,7 +176,9 @@ def tune_every_law(
                   flush=True)  # fmt: skip
         return _tune_or_retune(arguments, pool)
 
-    studies: dict[str, dict[int, dict[str, dict[str, Any]]]] = {}
+    # every condition and sampler seed has its entry, even with no law to tune
+    studies: dict[str, dict[int, dict[str, dict[str, Any]]]] = {
+        c.name: {seed: {} for seed in plan.sampler_seeds} for c in plan.conditions}  # fmt: skip
     with worker_pool("local", None, count) if count > 1 else contextlib.nullcontext() as pool:
         if pool is None:
             results = [run(job, None) for job in jobs]
@@ -189,7 +191,7 @@ def tune_every_law(
                 # the workers, and the other thread's study ends with them
                 threads.shutdown(wait=False, cancel_futures=True)
     for ((condition, seed, name), _), study in zip(jobs, results, strict=True):
-        studies.setdefault(condition, {}).setdefault(seed, {})[name] = study
+        studies[condition][seed][name] = study
     return studies
 
 

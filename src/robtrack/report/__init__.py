@@ -62,6 +62,7 @@ from robtrack.report.sections import (
     _table1,
     _tuned_section,
     divergence_fit,
+    verdict_cell,
 )
 from robtrack.report.verdicts import questions, sensing_cells, verdicts
 
@@ -114,10 +115,10 @@ def _build_report(out: Path, quick: bool, overrides: Sequence[str], workers: int
     lines += ["## 6. The paper's claims", "",
               "Each verdict names the horizon and the seeds it rests on.", "",
               "| claim | verdict | evidence |", "|---|---|---|"]  # fmt: skip
-    lines += [f"| {c} | **{v}** | {e} |" for c, v, e in verdicts(m)]
+    lines += [f"| {c} | {verdict_cell(v, quick)} | {e} |" for c, v, e in verdicts(m)]
     lines += ["", "### robtrack's own questions (the paper does not ask them)", "",
               "| question | verdict | evidence |", "|---|---|---|"]  # fmt: skip
-    lines += [f"| {c} | **{v}** | {e} |" for c, v, e in questions(m)]
+    lines += [f"| {c} | {verdict_cell(v, quick)} | {e} |" for c, v, e in questions(m)]
     lines.append("")
     _sensitivity(m, lines)
     _baselines_section(m, lines)

@@ -94,6 +94,12 @@ def _header(m: dict[str, Any], quick: bool) -> list[str]:
     return [*lines, ""]
 
 
+def verdict_cell(verdict: str, quick: bool) -> str:
+    """A verdict as the claims tables show it: bold, or in the quick form marked as about its
+    few seconds of runs, never a bare "shown" the full report may refute."""
+    return f"quick, not a verdict: {verdict}" if quick else f"**{verdict}**"
+
+
 def _in_short(m: dict[str, Any], quick: bool, lines: list[str], out: Path | None = None) -> None:
     """The answer on the first screen: every claim's and question's verdict with the runs it
     rests on (the same verdicts as §6, whose evidence column gives the numbers), φ*, and the
@@ -106,7 +112,7 @@ def _in_short(m: dict[str, Any], quick: bool, lines: list[str], out: Path | None
     lines += ["| the paper's claim, or robtrack's question | verdict | on |", "|---|---|---|"]
     for claim, verdict, evidence in [*verdicts(m), *questions(m)]:
         basis = evidence.split(":", 1)[0].split(";")[0] if ":" in evidence else "–"
-        lines.append(f"| {claim} | **{verdict}** | {basis} |")
+        lines.append(f"| {claim} | {verdict_cell(verdict, quick)} | {basis} |")
     found = {eps: _threshold_value(b) for eps, b in (m.get("thresholds") or {}).items()}
     shown = [f"{value:.3g} at ε = {eps}" for eps, value in found.items() if value is not None]
     lines.append("")
