@@ -33,6 +33,7 @@ from scale import (
     kernel_vs_lean,
     monte_carlo,
     shards_100k,
+    tuning_kernel_share,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -449,6 +450,9 @@ def main() -> None:
         ),
         "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
         "monte_carlo": step("1,000-seed Monte Carlo on 2 workers (about 3 min)", monte_carlo),
+        "tuning": step(
+            "a tuning study against its kernel-bound time (about 1 min)", tuning_kernel_share
+        ),
         "dask": step("10,000 runs on Dask and on the local pool (about 3 min)", dask_vs_local),
         "shards_100k": step(
             "100,000-run sharded sweep, killed and resumed (about 10 min)", shards_100k
@@ -560,6 +564,10 @@ def main() -> None:
           f"{mc['fraction_of_kernel_bound']:.2f} of the kernel-bound {mc['kernel_bound_s']:.1f} s; "
           f"worker start {mc['worker_start_s']:.2f} s; per run: "
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in mc["per_run"].items()))  # fmt: skip
+    tu = results["tuning"]
+    print(f"Tuning study (Theorem 1, {tu['trials']} trials × 3 seeds, 10 → 20 s, 2 workers): "
+          f"{tu['wall_s']:.1f} s against its kernel-bound {tu['kernel_bound_s']:.1f} s: "
+          f"{tu['fraction_of_kernel_bound']:.2f} of kernel-bound")  # fmt: skip
     ph = mc["phased"]
     print(f"  again, phase by phase: {ph['wall_s']:.1f} s ({ph['fraction_of_kernel_bound']:.2f} "
           f"of kernel-bound): to the first batch {ph['before_batches_s']:.2f} s, batches "

@@ -269,6 +269,31 @@ def monte_carlo(runs: int = 1000, workers: int = 2) -> dict:
     return out
 
 
+def tuning_kernel_share(workers: int = 2) -> dict:
+    """A tuning study as the report runs one (Theorem 1 on case 1 at 150 N·m, 3 training seeds,
+    ideal horizons 10 → 20 s, 24 trials) on ``workers`` workers: its wall time against its
+    kernel-bound time (the trials' kernel time, robtrack's own measure, over the workers)."""
+    from robtrack.tuning import TuneSettings, tune
+
+    settings = TuneSettings(law="theorem1", trials=24, seeds=3, torque_budget=150.0,
+                            variation_budget=500.0, workers=workers,
+                            horizons=(10.0, 20.0))  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        tune(CASE1, settings, Path(tmp) / "warm", progress=False, stop_after=1)  # compiled
+        start = time.perf_counter()
+        study = tune(CASE1, settings, Path(tmp) / "study", progress=False)
+        wall = time.perf_counter() - start
+    bound = study["kernel_seconds"] / workers
+    return {
+        "trials": study["trials_complete"],
+        "wall_s": wall,
+        "kernel_seconds": study["kernel_seconds"],
+        "kernel_bound_s": bound,
+        "fraction_of_kernel_bound": bound / wall,
+        "simulated_seconds": study["fidelity"]["simulated_seconds"],
+    }
+
+
 def per_run_overhead(runs: int = 30) -> dict:
     """Median seconds per case-1 run (20 s) of each part of a sweep run, in-process."""
     from robtrack.experiment import run_summary

@@ -511,6 +511,8 @@ def _should_stop(study: Any, context: _StudyContext) -> bool:
                                                tolerance)  # fmt: skip
 
 
+#: the user attribute of a trial's kernel time [s] (robtrack.metrics' wall_time_s, summed)
+KERNEL_ATTRIBUTE = "kernel_s"
 #: the user attribute that marks the trial of the scenario's own values
 START_ATTRIBUTE = "scenario_start"
 
@@ -633,8 +635,11 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         return trial_metrics(results)
 
     def finish(trial: Any, metrics: dict[str, Any], reached: int, rung_errors: list[Any],
-               drifting: int) -> None:  # fmt: skip
+               drifting: int, kernel_s: float) -> None:  # fmt: skip
         trial.set_user_attr("metrics", metrics)
+        # the kernels' own time over every horizon the trial ran [s]: what the tuning would
+        # cost if nothing but the simulation took time (a measure, never an input)
+        trial.set_user_attr(KERNEL_ATTRIBUTE, kernel_s)
         if last:
             trial.set_user_attr("rung_errors", rung_errors)
         limits = _constraints(metrics, settings, last - reached, drifting)
@@ -691,7 +696,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         values = [suggestions(trial) for trial in trials]
         # the objective at each horizon of every trial told before (None: infeasible there)
         before = [t.user_attrs.get("rung_errors") or [] for t in _complete(study)] if last else []
-        state = [{"reached": 0, "errors": [], "metrics": None, "drifting": 0} for _ in trials]
+        state = [{"reached": 0, "errors": [], "metrics": None, "drifting": 0, "kernel_s": 0.0}
+                 for _ in trials]  # fmt: skip
         live = list(range(len(trials)))
         for rung in range(last + 1):
             results = run_all([tasks_of(trials[i], values[i], rung) for i in live])
@@ -700,6 +706,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 metrics = checked(result)
                 entry = state[i]
                 entry["reached"], entry["metrics"] = rung, metrics
+                entry["kernel_s"] += sum(float(r["summary"].get("wall_time_s") or 0.0)
+                                         for r in result if r["summary"])  # fmt: skip
                 if rung == last:
                     entry["drifting"] = drifting_runs(result)
                     continue
@@ -717,7 +725,14 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             if not live:
                 break
         for trial, entry in zip(trials, state, strict=True):
-            finish(trial, entry["metrics"], entry["reached"], entry["errors"], entry["drifting"])
+            finish(
+                trial,
+                entry["metrics"],
+                entry["reached"],
+                entry["errors"],
+                entry["drifting"],
+                entry["kernel_s"],
+            )
             told += 1
             report()
         end_round()
@@ -890,6 +905,8 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
         },
         "convergence_curve": curve,
         "fidelity": _fidelity(complete, context),
+        # Σ of the trials' kernel time [s]: the study's kernel-bound time is this / workers
+        "kernel_seconds": sum(float(t.user_attrs.get(KERNEL_ATTRIBUTE) or 0.0) for t in complete),
         "front_size": len(front),
         "provenance": {"robtrack_version": __version__, "code_hash": code_hash},
     }
