@@ -555,10 +555,11 @@ def report(
 ) -> None:
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
-    The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law three
-    times and runs the tuned laws on held-out seeds (44 min of wall time on 2 cores at the last
-    full report; docs/results.md states its wall and CPU time); its runs are reused by content
-    hash on the next call.
+    The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law five
+    times under each tested condition and runs the tuned laws on held-out seeds: about 3.5 h on
+    2 cores, projected from its studies timed one by one (docs/performance.md; the last full
+    report, with the earlier 10 s tuning, took 44 min); its runs are reused by content hash on
+    the next call.
     """
 
     def body() -> int:
