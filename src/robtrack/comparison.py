@@ -32,8 +32,9 @@ The procedure, the same for every law of :data:`TUNED_LAWS`:
 from __future__ import annotations
 
 import contextlib
+import json
 import statistics
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -145,7 +146,7 @@ def tune_every_law(
     count = workers or os.cpu_count() or 1
     jobs = []
     for condition in plan.conditions:
-        given = [f"{k}={v}" for k, v in condition.overrides.items()]
+        given = [f"{k}={json.dumps(v)}" for k, v in condition.overrides.items()]
         for seed in plan.sampler_seeds:
             for law in TUNED_LAWS:
                 for budget in plan.budgets:
@@ -351,23 +352,37 @@ def paired_comparisons(runs: Sequence[dict[str, Any]]) -> list[Any]:
     not ranked; :func:`unranked_pairs` names those pairs."""
     from robtrack.stats import compare_paired
 
-    infeasible = infeasible_variants(runs)
-    by: dict[str, dict[int, dict[str, Any]]] = {}
-    for run in runs:
-        if not run["summary"]["diverged"] and run["variant"] not in infeasible:
-            by.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
+    by = _finished_by_variant(runs, skip=set(infeasible_variants(runs)))
     family: dict[str, tuple[list[float], list[float]]] = {}
     for budget, paper, other, a, b in _law_pairs(by):
-        seeds = sorted(set(a) & set(b))
-        if len(seeds) < 2:
-            continue
-        joints = len(a[seeds[0]]["rms_error_final"])
-        for j in range(joints):
-            family[f"{label(paper, budget)} vs {other}, joint {j + 1}"] = (
-                [a[s]["rms_error_final"][j] for s in seeds],
-                [b[s]["rms_error_final"][j] for s in seeds],
-            )
+        _add_joints(family, f"{label(paper, budget)} vs {other}", a, b)
     return compare_paired(family) if family else []
+
+
+def _finished_by_variant(runs: Sequence[dict[str, Any]], skip: Collection[str] = ()
+                         ) -> dict[str, dict[int, dict[str, Any]]]:  # fmt: skip
+    """Variant → seed → summary of the runs that did not diverge (variants in ``skip`` left
+    out)."""
+    by: dict[str, dict[int, dict[str, Any]]] = {}
+    for run in runs:
+        if not run["summary"]["diverged"] and run["variant"] not in skip:
+            by.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
+    return by
+
+
+def _add_joints(family: dict[str, tuple[list[float], list[float]]], name: str,
+                a: Mapping[int, dict[str, Any]],
+                b: Mapping[int, dict[str, Any]]) -> None:  # fmt: skip
+    """``name, joint j`` → both sides' final-window RMS e over the seeds a and b share (none
+    with fewer than two)."""
+    seeds = sorted(set(a) & set(b))
+    if len(seeds) < 2:
+        return
+    for j in range(len(a[seeds[0]]["rms_error_final"])):
+        family[f"{name}, joint {j + 1}"] = (
+            [a[s]["rms_error_final"][j] for s in seeds],
+            [b[s]["rms_error_final"][j] for s in seeds],
+        )
 
 
 #: the yardsticks a tuning is checked against (held-out study suffix → what it is)
@@ -394,27 +409,12 @@ def yardstick_comparisons(
     tolerance: its budget is not enough for that law."""
     from robtrack.stats import compare_paired
 
-    def by_variant(runs: Sequence[dict[str, Any]]) -> dict[str, dict[int, dict[str, Any]]]:
-        found: dict[str, dict[int, dict[str, Any]]] = {}
-        for run in runs:
-            if not run["summary"]["diverged"]:
-                found.setdefault(run["variant"], {})[run["seed"]] = run["summary"]
-        return found
-
-    mine = by_variant(tuned)
+    mine = _finished_by_variant(tuned)
     family: dict[str, tuple[list[float], list[float]]] = {}
     for name, runs in yardsticks.items():
-        theirs = by_variant(runs)
+        theirs = _finished_by_variant(runs)
         for variant, a in mine.items():
-            b = theirs.get(variant, {})
-            seeds = sorted(set(a) & set(b))
-            if len(seeds) < 2:
-                continue
-            for j in range(len(a[seeds[0]]["rms_error_final"])):
-                family[f"{variant} vs {name}, joint {j + 1}"] = (
-                    [a[s]["rms_error_final"][j] for s in seeds],
-                    [b[s]["rms_error_final"][j] for s in seeds],
-                )
+            _add_joints(family, f"{variant} vs {name}", a, theirs.get(variant, {}))
     return compare_paired(family) if family else []
 
 

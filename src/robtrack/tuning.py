@@ -601,7 +601,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     from the trials told before and this round's earlier ones (:func:`promoted`), so the
     study stays independent of the workers' count and timing."""
     from robtrack import provenance
-    from robtrack.batch import RunTask, _refuse_other_code, execute_batch
+    from robtrack.batch import RunTask, _refuse_other_code
     from robtrack.search_space import search_space, suggested_values
 
     expected = provenance.code_hash()
@@ -738,16 +738,18 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         end_round()
 
     try:
-        _execute(rounds, run_round, settings, executor, scheduler, pool, execute_batch)
+        _execute(rounds, run_round, settings, executor, scheduler, pool)
     finally:
         if bar is not None:
             bar.close()
 
 
 def _execute(rounds: Callable[[], Iterator[list[Any]]], run_round: Callable[..., None],
-             settings: TuneSettings, executor: str, scheduler: str | None, pool: Any,
-             execute_batch: Callable[..., Any]) -> None:  # fmt: skip
+             settings: TuneSettings, executor: str, scheduler: str | None,
+             pool: Any) -> None:  # fmt: skip
     """Run every round: here (one worker), on ``pool``, or on a pool of its own."""
+    from robtrack.batch import execute_batch
+
     if pool is None and executor != "dask" and settings.workers <= 1:
         for trials in rounds():
             run_round(trials, lambda batches: [execute_batch(b) for b in batches])
@@ -919,7 +921,8 @@ def _reached(trial: Any, context: _StudyContext) -> int:
     if len(context.horizons) < 2:
         return 0
     constraints = trial.user_attrs.get("constraints") or []
-    short = int(constraints[3]) if len(constraints) > 3 else 0
+    where = CONSTRAINTS.index("horizons_short")
+    short = int(constraints[where]) if len(constraints) > where else 0
     return len(context.horizons) - 1 - short
 
 

@@ -41,6 +41,7 @@ from robtrack.report.verdicts import (
     sensing_cells,
     tuning_runs,
     verdicts,
+    yardstick_results,
 )
 
 # --- the document ------------------------------------------------------------------------------
@@ -918,14 +919,12 @@ def _tuning_table(condition: str, tuning: dict[str, Any], lines: list[str]) -> N
 def _yardsticks_table(m: dict[str, Any], lines: list[str]) -> None:
     """Is the protocol's budget enough? Each law's ideal tuning against its hand family and
     against the same protocol with 4× the trials, on the same held-out seeds."""
-    from robtrack.comparison import YARDSTICKS, yardstick_comparisons
+    from robtrack.comparison import YARDSTICKS
 
-    tuned = m["studies"].get("tuned_case1", [])
-    found = {name: m["studies"][f"tuned_case1_{name}"] for name in YARDSTICKS
-             if f"tuned_case1_{name}" in m["studies"]}  # fmt: skip
-    if not tuned or not found:
+    comparisons = yardstick_results(m)
+    if comparisons is None:
         return
-    comparisons = yardstick_comparisons(tuned, found)
+    tuned = m["studies"]["tuned_case1"]
     t_final = m["t_final"]["tuned_case1"][0]
     seeds = len({r["seed"] for r in tuned})
     factors = {name: (study.get("hand_family") or {}).get("best_factor")

@@ -191,17 +191,24 @@ def _projection_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
     return [(claim, "shown" if hits == len(runs) else "not shown", evidence)]
 
 
-def _protocol_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
-    """Is the tuning protocol's budget enough: is every law's tuning at least as good as its
-    one-parameter hand family and as the same protocol with 4× the trials, on held-out seeds?"""
+def yardstick_results(m: dict[str, Any]) -> list[Any] | None:
+    """The ideal condition's tuned laws against each yardstick's on the same held-out seeds
+    (robtrack.comparison.yardstick_comparisons), or None when the report ran no yardstick."""
     from robtrack.comparison import YARDSTICKS, yardstick_comparisons
 
     tuned = m["studies"].get("tuned_case1", [])
     found = {name: m["studies"][f"tuned_case1_{name}"] for name in YARDSTICKS
              if f"tuned_case1_{name}" in m["studies"]}  # fmt: skip
-    if not tuned or not found:
+    return yardstick_comparisons(tuned, found) if tuned and found else None
+
+
+def _protocol_verdict(m: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """Is the tuning protocol's budget enough: is every law's tuning at least as good as its
+    one-parameter hand family and as the same protocol with 4× the trials, on held-out seeds?"""
+    comparisons = yardstick_results(m)
+    if comparisons is None:
         return []
-    comparisons = yardstick_comparisons(tuned, found)
+    tuned = m["studies"]["tuned_case1"]
     claim = ("the tuning protocol's gains are at least as good as each law's one-parameter hand "
              "family and as the same protocol with 4× the trials (held-out seeds)")  # fmt: skip
     larger = [c.label for c in comparisons if c.verdict == "larger"]
