@@ -569,3 +569,14 @@ def test_no_lock_file_is_left_beside_an_output_and_a_removed_one_is_not_trusted(
             assert lock.is_file()
     finally:
         os.close(stale)
+
+
+def test_a_users_file_where_the_lock_file_goes_is_neither_truncated_nor_removed(tmp_path):
+    """robtrack deletes only what it wrote: a file of the lock's name holding anything but a
+    pid is the user's, and the writer exits 2 naming it, leaving it byte for byte."""
+    notes = tmp_path / ".run.lock"
+    notes.write_text("my notes, not a lock\n")
+    code, output = invoke("run", CONFIGS / "case1.yaml", "--out", tmp_path / "run",
+                          "--no-plots", "--set", "simulation.t_final=0.2")  # fmt: skip
+    assert code == 2 and "did not write" in output and ".run.lock" in output
+    assert notes.read_text() == "my notes, not a lock\n" and not (tmp_path / "run").exists()

@@ -100,6 +100,11 @@ def writer_lock(target: str | Path) -> Iterator[None]:
                     os.close(fd)
                     fd = opened()
                     continue
+                if not _lock_content(fd):
+                    # a file of that name that robtrack did not write (its lock holds a pid or
+                    # nothing): not truncated, not removed
+                    raise InputError(f"{path}: a file robtrack did not write is where its lock "
+                                     "goes; nothing was changed (move it away)")  # fmt: skip
                 held = True
                 break
             except BlockingIOError:
@@ -124,6 +129,15 @@ def writer_lock(target: str | Path) -> Iterator[None]:
             with suppress(OSError):
                 path.unlink()
         os.close(fd)
+
+
+def _lock_content(fd: int) -> bool:
+    """Whether the open file ``fd`` reads as a writer lock's: empty, or one pid and a newline."""
+    try:
+        data = os.pread(fd, 64, 0)
+    except OSError:
+        return False
+    return data == b"" or (data.endswith(b"\n") and data[:-1].isdigit() and len(data) <= 21)
 
 
 def _same_file(fd: int, path: Path) -> bool:
