@@ -266,6 +266,48 @@ def test_a_resumed_study_asks_what_the_uninterrupted_one_asked(tmp_path):
     assert len(through) == 12 and trials(out) == through
 
 
+def test_a_study_interrupted_inside_a_round_stores_the_rounds_before_and_resumes_to_them(
+    tmp_path, monkeypatch
+):
+    """The rounds run on a copy in memory and study.db is written after each: an interrupt
+    inside a round leaves study.db and study.json at the last whole round (the writer's work
+    under way completed), and the resume goes on to the very trials of the study that ran
+    through, numbered alike."""
+    import csv
+
+    import optuna
+
+    import robtrack.batch
+
+    settings = TuneSettings(law="adrc", trials=8, seeds=1, sampler_seed=3, workers=1)
+
+    def trials(out) -> list[dict[str, str]]:
+        with open(out / "trials.csv", newline="") as f:
+            return [{k: v for k, v in row.items() if k.startswith("param_") or k in ("error",
+                     "trial")} for row in csv.DictReader(f)]  # fmt: skip
+
+    tune(CONFIGS / "case1.yaml", settings, tmp_path / "through", QUICK, progress=False)
+    real = robtrack.batch.execute_batch
+    calls = []
+
+    def interrupted(batch):
+        calls.append(1)
+        if len(calls) == 6:  # the first trial of the third round
+            raise KeyboardInterrupt
+        return real(batch)
+
+    monkeypatch.setattr(robtrack.batch, "execute_batch", interrupted)
+    out = tmp_path / "resumed"
+    with pytest.raises(KeyboardInterrupt):
+        tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    stored = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{out / 'study.db'}")
+    assert [t.state for t in stored.trials] == [optuna.trial.TrialState.COMPLETE] * 4
+    assert json.loads((out / "study.json").read_text())["storage"]["trials"] == 4
+    monkeypatch.setattr(robtrack.batch, "execute_batch", real)
+    tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    assert trials(out) == trials(tmp_path / "through") and len(trials(out)) == 8
+
+
 def _context(settings, summary):
     from robtrack.search_space import search_space
     from robtrack.tuning import _StudyContext
@@ -332,15 +374,16 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     # even written from such a storage directly, the outputs hold the law's keys only
     import optuna
 
-    from robtrack.tuning import _write_outputs
+    from robtrack.tuning import _Snapshot, _write_outputs
 
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     from robtrack.io import write_json, write_text
     from robtrack.yaml_files import dump_yaml
 
     context = _context(settings, first)
-    _write_outputs(study, context, out, [0], "case1.yaml", [], first["settings"],
-                   CONTROLLERS["adrc"], "x", write_json, write_text, dump_yaml)  # fmt: skip
+    _write_outputs(_Snapshot.of(study), context, out, study, [0], "case1.yaml", [],
+                   first["settings"], CONTROLLERS["adrc"], "x", write_json, write_text,
+                   dump_yaml)  # fmt: skip
     text = (out / "tuned.yaml").read_text()
     assert "passwd" not in text and "t_final" not in text
     assert set(json.loads((out / "study.json").read_text())["best"]["overrides"]) == {
@@ -351,8 +394,9 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     connection.close()
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     with pytest.raises(UntrustedStudyError, match="declared range"):
-        _write_outputs(study, context, out, [0], "case1.yaml", [], first["settings"],
-                       CONTROLLERS["adrc"], "x", write_json, write_text, dump_yaml)  # fmt: skip
+        _write_outputs(_Snapshot.of(study), context, out, study, [0], "case1.yaml", [],
+                       first["settings"], CONTROLLERS["adrc"], "x", write_json, write_text,
+                       dump_yaml)  # fmt: skip
 
 
 @pytest.mark.parametrize("case", ["settings deleted", "no study.json", "foreign study"])
@@ -420,8 +464,12 @@ def test_a_start_killed_mid_trial_is_queued_again(tmp_path):
     settings = TuneSettings(law="adrc", trials=2, seeds=1)
     tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False, stop_after=0)
     storage = f"sqlite:///{out / 'study.db'}"
-    orphan = optuna.load_study(study_name="robtrack", storage=storage).ask()  # the start, killed
-    assert orphan.params == {} and orphan.user_attrs.get("scenario_start")
+    # the start is queued in the working copy only: study.db holds no trial yet
+    stored = optuna.load_study(study_name="robtrack", storage=storage)
+    assert stored.get_trials() == []
+    # a trial a killed process left running in study.db (queued or running: never finished)
+    orphan = stored.ask()
+    assert orphan.params == {}
     study = tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
     assert study["start"] is not None and study["start"]["trial"] == 1
     assert study["trials_complete"] == 2

@@ -15,6 +15,11 @@ foreign (another program's Optuna study) or edited. So:
   parameters, each checked to be one of the law's declared tunables, within its range: what
   reaches ``tuned.yaml`` is never a key or value the storage made up.
 
+The study is worked on in memory (:func:`working_copy`) and written back to ``study.db`` once
+per round (:func:`persist`): one transaction per trial, where Optuna's own SQLite storage
+commits every parameter, attribute and constraint (898 commits for 24 trials), which left the
+workers idle while the study's process waited on the disk.
+
 Every refusal is an :class:`robtrack.errors.InputError` (exit 2) naming the file, never quoting
 it. What is out of scope (docs/security.md): a user who rewrites both files consistently can
 forge a study; robtrack has no secret to sign them with.
@@ -104,6 +109,54 @@ def open_study(db: Path, directions: list[str], sampler: Any) -> Any:
             raise DiskFullError(str(db)) from None
         raise InputError(f"{db}: not a tuning study robtrack can open "
                          f"({type(exc).__name__}); nothing was changed") from None  # fmt: skip
+
+
+def working_copy(stored: Any, sampler: Any) -> Any:
+    """An in-memory study holding ``stored``'s attributes and trials, numbered as there.
+
+    ``stored`` must hold finished trials only (:func:`retire_unfinished` first): a queued or
+    running trial there would be a number the copy reuses."""
+    import optuna
+
+    memory = optuna.create_study(storage=optuna.storages.InMemoryStorage(),
+                                 directions=stored.directions, sampler=sampler,
+                                 study_name=STUDY_NAME)  # fmt: skip
+    for key, value in stored.user_attrs.items():
+        memory.set_user_attr(key, value)
+    trials = sorted(stored.get_trials(deepcopy=False), key=lambda t: t.number)
+    if any(not t.state.is_finished() for t in trials):
+        raise ValueError("working_copy: the stored study holds unfinished trials")
+    memory.add_trials(trials)
+    if [t.number for t in memory.get_trials(deepcopy=False)] != [t.number for t in trials]:
+        raise ValueError("working_copy: the stored trials are not numbered 0, 1, …")
+    return memory
+
+
+def retire_unfinished(stored: Any) -> int:
+    """Mark every queued or running trial of ``stored`` failed (a killed process left it; the
+    tuning queues what it still needs in its working copy); returns how many."""
+    import optuna
+
+    state = optuna.trial.TrialState
+    unfinished = stored.get_trials(deepcopy=False, states=(state.WAITING, state.RUNNING))
+    for trial in unfinished:
+        stored._storage.set_trial_state_values(trial._trial_id, state=state.FAIL)
+    return len(unfinished)
+
+
+def persist(trials: Sequence[Any], stored: Any) -> int:
+    """Write to ``stored`` the finished ``trials`` (a working copy's, by number) it does not
+    hold yet, up to the first unfinished one (a queued trial is asked, and numbered, in order,
+    so what a round finished is a prefix); returns how many were written. A kill mid-round
+    loses that round's trials only: the stored ones stay numbered as the copy numbered them."""
+    held = len(stored.get_trials(deepcopy=False))
+    new = []
+    for trial in trials[held:]:
+        if not trial.state.is_finished():
+            break
+        new.append(trial)
+    stored.add_trials(new)
+    return len(new)
 
 
 def _trial_record(trial: Any) -> dict[str, Any]:

@@ -411,7 +411,7 @@ def tune(
     import optuna
 
     from robtrack.io import owned_folder
-    from robtrack.study_storage import check_binding, open_study
+    from robtrack.study_storage import check_binding, open_study, retire_unfinished, working_copy
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
@@ -419,19 +419,20 @@ def tune(
     directions = ["minimize"] * (2 if settings.objective in FRONT_EFFORT else 1)
     with owned_folder(out, "tune") as out:
         db = out / "study.db"
-        study = open_study(db, directions, _sampler(settings, settings.sampler_seed))
-        check_binding(db, out / "study.json", study, key, slack=settings.round_size)
-        stored = study.user_attrs.get("settings")
+        sampler = _sampler(settings, settings.sampler_seed)
+        stored_study = open_study(db, directions, sampler)
+        check_binding(db, out / "study.json", stored_study, key, slack=settings.round_size)
+        stored = stored_study.user_attrs.get("settings")
         if stored is None:
-            study.set_user_attr("settings", key)
+            stored_study.set_user_attr("settings", key)
         elif stored != key:
             changed = sorted(k for k in key if stored.get(k) != key[k])
             raise OtherStudyError(f"{out}: holds a study of other settings "
                                   f"({', '.join(changed)}): tune into another folder")  # fmt: skip
-        # trials a killed process left running never finished: they do not count
-        for trial in study.get_trials(deepcopy=False,
-                                      states=(optuna.trial.TrialState.RUNNING,)):  # fmt: skip
-            study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
+        # trials a killed process left queued or running never finished: they do not count
+        retire_unfinished(stored_study)
+        # the rounds work on a copy in memory, written back to study.db after each round
+        study = working_copy(stored_study, sampler)
         _enqueue_start(study, start)
         trials = settings.trials
         if settings.hand_family:
@@ -453,27 +454,29 @@ def tune(
         if stop_after is None and _should_stop(study, context):
             remaining = 0  # converged before (a resume of a finished study runs nothing)
 
-        def record() -> dict[str, Any]:
-            # after every round: study.json vouches for the storage's trials (a resume checks)
-            return _write_outputs(study, context, out, seeds, scenario_path, overrides, key,
-                                  spec, provenance.code_hash(), write_json, write_text,
-                                  dump_yaml)  # fmt: skip
+        def record() -> Callable[[], dict[str, Any]]:
+            # the study as this round left it, taken here: the writer reads the snapshot while
+            # the next round's trials are asked and told
+            snapshot = _Snapshot.of(study)
+            return lambda: _write_outputs(snapshot, context, out, stored_study, seeds,
+                                          scenario_path, overrides, key, spec,
+                                          provenance.code_hash(), write_json, write_text,
+                                          dump_yaml)  # fmt: skip
 
-        recorded: list[dict[str, Any]] = []
+        with _Writer() as writer:
 
-        def after_round() -> bool:
-            recorded.append(record())
-            # the convergence record() just measured: stop when the rule is a stopping one
-            convergence = recorded[-1]["convergence"]
-            return convergence["stopping"] and convergence["converged"]
+            def after_round() -> bool:
+                writer.submit(record())
+                return _should_stop(study, context)
 
-        rungs = [rung_overrides(h, scenario.output.final_window, scenario.output.transient)
-                 for h in settings.horizons] or [[]]  # fmt: skip
-        _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
-                    done, time.perf_counter(), executor, scheduler, pool, after_round,
-                    context, rungs)  # fmt: skip
-        # the last round wrote the outputs already; a study with nothing to run writes them now
-        summary = recorded[-1] if recorded else record()
+            rungs = [rung_overrides(h, scenario.output.final_window, scenario.output.transient)
+                     for h in settings.horizons] or [[]]  # fmt: skip
+            _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
+                        done, time.perf_counter(), executor, scheduler, pool, after_round,
+                        context, rungs)  # fmt: skip
+            if writer.last is None:  # a study with nothing to run writes its outputs now
+                writer.submit(record())
+        summary = writer.last.result()
     return summary
 
 
@@ -777,20 +780,70 @@ def _execute(rounds: Callable[[], Iterator[list[Any]]], run_round: Callable[...,
         run_rounds(opened)
 
 
-def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[int],
-                   scenario_path: str | Path, overrides: Sequence[str], key: dict[str, Any],
-                   spec: Any, code_hash: str, write_json: Any, write_text: Any,
-                   dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
+@dataclass(frozen=True)
+class _Snapshot:
+    """A study's trials as a round left them (Optuna's finished trials do not change)."""
+
+    #: every trial, by number (the finished ones a prefix but for queued ones)
+    trials: list[Any]
+    #: the completed trials, by number
+    complete: list[Any]
+    #: the Pareto front (a two-objective study; else empty)
+    best_trials: list[Any]
+    sampler: str
+
+    @classmethod
+    def of(cls, study: Any) -> _Snapshot:
+        front = list(study.best_trials) if len(study.directions) > 1 else []
+        trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
+        return cls(trials, _complete(study), front, type(study.sampler).__name__)
+
+
+class _Writer:
+    """Writes a study's rounds to disk on one thread while the next round runs: the storage's
+    SQL (about 50 statements a trial) would otherwise keep the workers waiting. One write at a
+    time, in round order; leaving the ``with`` waits for the last, and a failed write raises
+    on the next submit or there."""
+
+    def __init__(self) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="robtrack-study-writer")
+        self.last: Any = None
+
+    def submit(self, write: Callable[[], dict[str, Any]]) -> None:
+        if self.last is not None:
+            self.last.result()
+        self.last = self._pool.submit(write)
+
+    def __enter__(self) -> _Writer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        # an interrupted study still completes the write under way: study.db and study.json
+        # stay a pair a resume trusts
+        self._pool.shutdown(wait=True)
+        if exc[0] is None and self.last is not None:
+            self.last.result()
+
+
+def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, stored: Any,
+                   seeds: list[int], scenario_path: str | Path, overrides: Sequence[str],
+                   key: dict[str, Any], spec: Any, code_hash: str, write_json: Any,
+                   write_text: Any, dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
+    """Store the snapshot's new trials in ``stored`` (study.db), then write the outputs that
+    vouch for them and read them: trials.csv, front.csv, tuned.yaml, study.json."""
     import optuna
 
     from robtrack import __version__
     from robtrack.rows import write_csv
     from robtrack.search_space import limited_by_range, parameters
-    from robtrack.study_storage import binding
+    from robtrack.study_storage import binding, persist
 
+    persist(snapshot.trials, stored)
     settings, n = context.settings, context.n
     tunables = parameters(context.space, n)
-    complete = _complete(study)
+    complete = snapshot.complete
     db = out / "study.db"
     # every trial's keys rebuilt from its parameters, checked against the study's space and
     # ranges: what the outputs say never comes from what the storage holds besides
@@ -812,7 +865,8 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
     front: list[Any] = []
     if settings.objective in FRONT_EFFORT:
         effort = FRONT_EFFORT[settings.objective]
-        front = sorted((t for t in study.best_trials if _feasible(t)), key=lambda t: t.values[0])
+        front = sorted((t for t in snapshot.best_trials if _feasible(t)),
+                       key=lambda t: t.values[0])  # fmt: skip
         write_csv(out / "front.csv", [{"trial": t.number, "error": t.values[0],
                                        effort: t.values[1],
                                        **keys[t.number]} for t in front])  # fmt: skip
@@ -842,7 +896,7 @@ def _write_outputs(study: Any, context: _StudyContext, out: Path, seeds: list[in
         "overrides": list(overrides),
         "settings": key,
         "sampler": {
-            "name": type(study.sampler).__name__,
+            "name": snapshot.sampler,
             "seed": settings.sampler_seed,
             "seed_of_trial": "numpy SeedSequence([seed, index]).generate_state(1)[0]",
             "library": f"optuna {optuna.__version__}",
