@@ -199,6 +199,10 @@ def test_the_command_line_tunes_and_refuses_bad_settings_with_exit_2(tmp_path):
     bad = robtrack("tune", CONFIGS / "case1.yaml", "--law", "nope", "--out", tmp_path / "x")
     assert bad.returncode == 2 and "unknown controller" in bad.stderr
     assert not (tmp_path / "x").exists()
+    bad = robtrack("tune", CONFIGS / "case1.yaml", "--law", "adrc", "--sampler", "grid",
+                   "--out", tmp_path / "x")  # fmt: skip
+    assert bad.returncode == 2 and "--sampler" in bad.stderr and "cmaes" in bad.stderr
+    assert not (tmp_path / "x").exists()
 
 
 def test_the_report_tunes_again_where_its_folder_holds_another_study(tmp_path, monkeypatch):
@@ -222,14 +226,16 @@ def test_the_report_tunes_again_where_its_folder_holds_another_study(tmp_path, m
     )
 
 
-def test_a_study_is_the_same_on_one_worker_or_two(tmp_path):
+@pytest.mark.parametrize("sampler", ["tpe", "cmaes"])
+def test_a_study_is_the_same_on_one_worker_or_two(tmp_path, sampler):
     """Trials run in rounds, told in trial order: the sequence of suggestions and the best
     trial depend on the settings and the seed, never on how many workers ran it or which of a
     round's trials finished first (the report's tuned gains moved between runs before)."""
     import csv
 
     def trials(workers: int) -> list[dict[str, str]]:
-        settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler_seed=3, workers=workers)
+        settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler_seed=3, workers=workers,
+                                sampler=sampler)  # fmt: skip
         tune(CONFIGS / "case1.yaml", settings, tmp_path / str(workers), QUICK, progress=False)
         with open(tmp_path / str(workers) / "trials.csv", newline="") as f:
             return [{k: v for k, v in row.items() if k.startswith("param_") or k == "error"}
@@ -238,6 +244,53 @@ def test_a_study_is_the_same_on_one_worker_or_two(tmp_path):
     serial, parallel = trials(1), trials(2)
     # past TPE's 10 random start-up trials the suggestions depend on what was told, and when
     assert len(serial) == 12 and serial == parallel
+
+
+def test_cmaes_is_told_a_value_that_ranks_feasible_then_short_then_over_budget_then_lost():
+    from robtrack.tuning import INFEASIBLE_ERROR, ranked_value
+
+    feasible = ranked_value(0.02, [0, -10, -5, 0, 0])
+    short = ranked_value(0.01, [0, -10, -5, 1, 0])  # good at 10 s, did not go on
+    over = ranked_value(0.005, [0, 30, -5, 0, 0])
+    both = ranked_value(0.001, [0, 30, 100, 0, 0])
+    lost = ranked_value(float("nan"), [1, 1e12, 1e12, 0, 0])
+    assert feasible == 0.02
+    assert feasible < short < over < both < lost
+    assert ranked_value(0.3, [0, 0, 0, 1, 0]) < ranked_value(0.001, [0, 1, 0, 1, 0])
+    assert lost <= INFEASIBLE_ERROR * 9
+
+
+def test_cmaes_starts_from_the_best_feasible_trial_of_the_family(tmp_path):
+    """--family-first --sampler cmaes: the scenario's values, then the hand family's points,
+    then CMA-ES centred on the best feasible of them (x0), sampling every tunable."""
+    import optuna
+
+    from robtrack.study_storage import STUDY_NAME
+    from robtrack.tuning import _feasible, _sampler
+
+    settings = TuneSettings(law="slotine_li", trials=16, seeds=1, sampler="cmaes",
+                            family_first=True)  # fmt: skip
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "c", QUICK, progress=False)
+    assert study["trials_complete"] == 16
+    stored = optuna.load_study(study_name=STUDY_NAME,
+                               storage=f"sqlite:///{tmp_path / 'c' / 'study.db'}")  # fmt: skip
+    trials = stored.trials
+    family = [t for t in trials if "family_factor" in t.user_attrs]
+    assert trials[0].user_attrs.get("scenario_start") and len(family) > 4
+    queued = 1 + len(family)
+    assert all("family_factor" in t.user_attrs for t in trials[1:queued])
+    sampled = trials[queued:]
+    assert sampled and all(any(k.startswith("cma:") for k in t.system_attrs) for t in sampled)
+    best = min((t for t in trials[:queued] if _feasible(t)), key=lambda t: t.values[0])
+
+    class Prefix:  # the study as it stood when CMA-ES took over
+        directions = stored.directions
+
+        @staticmethod
+        def get_trials(deepcopy=False, states=None):
+            return [t for t in trials[:queued] if states is None or t.state in states]
+
+    assert _sampler(settings, 0, Prefix)._x0 == best.params
 
 
 def test_a_resumed_study_asks_what_the_uninterrupted_one_asked(tmp_path):

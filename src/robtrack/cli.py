@@ -478,6 +478,22 @@ def tune(
             "factors 1/8 … 8 in √2 steps) instead of sampling: the yardstick for a tuning.",
         ),
     ] = False,
+    sampler: Annotated[
+        str,
+        typer.Option(
+            "--sampler",
+            help="tpe (Optuna's TPE, constraint-aware) or cmaes (CMA-ES from the best feasible "
+            "trial told before it starts).",
+        ),
+    ] = "tpe",
+    family_first: Annotated[
+        bool,
+        typer.Option(
+            "--family-first",
+            help="Run the law's hand family first (after the scenario's own values), then "
+            "sample from there.",
+        ),
+    ] = False,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -504,7 +520,8 @@ def tune(
                                 patience_per_parameter=patience_per_parameter,
                                 horizons=_horizons(horizons),
                                 reduction_factor=reduction_factor,
-                                no_drifting=no_drifting, hand_family=hand_family)  # fmt: skip
+                                no_drifting=no_drifting, hand_family=hand_family,
+                                sampler=sampler, family_first=family_first)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 

@@ -100,6 +100,10 @@ class TuningPlan:
     trials_per_parameter: int = 0
     #: successive halving's η over each condition's training horizons
     reduction_factor: int = 3
+    #: each study's sampler (:data:`robtrack.tuning.SAMPLERS`)
+    sampler: str = "tpe"
+    #: each study runs the law's hand family first, then samples from its best
+    family_first: bool = False
 
     def trials_for(self, parameters: int) -> int:
         """The trials of a law that searches ``parameters`` parameters."""
@@ -162,6 +166,8 @@ def tune_every_law(
                         reduction_factor=plan.reduction_factor,
                         no_drifting=condition.no_drifting,
                         hand_family=hand_family,
+                        sampler=plan.sampler,
+                        family_first=plan.family_first and not hand_family,
                     )
                     folder = study_folder(out, condition.name, law, budget, seed)
                     where = (condition.name, seed, label(law, budget))

@@ -109,6 +109,13 @@ class TuneSettings:
     #: lies within the searched ranges, after the scenario's own values (factor 1): the
     #: yardstick a tuned law must be at least as good as
     hand_family: bool = False
+    #: the sampler after the queued trials: "tpe" (Optuna's TPE, which reads the trials'
+    #: constraints) or "cmaes" (CMA-ES from the best feasible trial told before it starts,
+    #: told :func:`ranked_value`: CMA-ES ranks values and knows no constraints)
+    sampler: str = "tpe"
+    #: queue the hand family's points after the scenario's own values, then sample: the search
+    #: starts from the law's one-knob family (its best a sampler's start)
+    family_first: bool = False
 
     @property
     def budget(self) -> int:
@@ -151,11 +158,18 @@ class TuneSettings:
             raise InputError("--horizons: needs increasing horizons [s]")
         if self.reduction_factor < 2:
             raise InputError("--reduction-factor: needs a whole number of at least 2")
-        if self.hand_family and not CONTROLLERS[self.law].hand_family:
+        if self.sampler not in SAMPLERS:
+            raise InputError(f"--sampler: expected one of {', '.join(SAMPLERS)}, "
+                             f"got {self.sampler!r}")  # fmt: skip
+        if self.sampler == "cmaes" and self.objective in FRONT_EFFORT:
+            raise InputError("--sampler: cmaes minimises one objective; a front needs tpe")
+        if (self.hand_family or self.family_first) and not CONTROLLERS[self.law].hand_family:
             raise InputError(f"--hand-family: {self.law} declares no hand family (its registry "
                              "entry's hand_family)")  # fmt: skip
 
 
+#: the samplers a study may use (:class:`TuneSettings`' ``sampler``)
+SAMPLERS = ("tpe", "cmaes")
 #: the most training horizons a multi-fidelity study may have
 MAX_HORIZONS = 8
 #: the hand family's factors s: √2 steps from 1/8 to 8
@@ -415,6 +429,9 @@ def tune(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    # the constraints are set for the outputs and the feasibility of the best trial; CMA-ES is
+    # told ranked_value, which carries them
+    warnings.filterwarnings("ignore", message="Constraints have been set, but CmaEsSampler")
 
     directions = ["minimize"] * (2 if settings.objective in FRONT_EFFORT else 1)
     with owned_folder(out, "tune") as out:
@@ -435,13 +452,15 @@ def tune(
         study = working_copy(stored_study, sampler)
         _enqueue_start(study, start)
         trials = settings.trials
-        if settings.hand_family:
+        if settings.hand_family or settings.family_first:
             if start is None:
-                raise InputError(f"--hand-family: the scenario's {settings.law} gains are not "
-                                 "a point of the search space: no family starts there")  # fmt: skip
+                option = "--hand-family" if settings.hand_family else "--family-first"
+                raise InputError(f"{option}: the scenario's {settings.law} gains are not a "
+                                 "point of the search space: no family starts there")  # fmt: skip
             points = family_points(space, n, start, ranges, spec.hand_family)
             _enqueue_family(study, points)
-            trials = len(points) + 1  # the start is the family's factor 1
+            if settings.hand_family:
+                trials = len(points) + 1  # the start is the family's factor 1
         done = len(study.get_trials(deepcopy=False,
                                     states=(optuna.trial.TrialState.COMPLETE,)))  # fmt: skip
         remaining = max(0, trials - done)
@@ -579,13 +598,44 @@ def trial_sampler_seed(sampler_seed: int, index: int) -> int:
     return int(np.random.SeedSequence([sampler_seed, index]).generate_state(1)[0])
 
 
-def _sampler(settings: TuneSettings, seed: int) -> Any:
+def _sampler(settings: TuneSettings, seed: int, study: Any = None) -> Any:
     import optuna
 
-    # the trials' constraints (trial.set_constraint) reach both samplers: ≤ 0 is feasible
+    # the trials' constraints (trial.set_constraint) reach TPE and NSGA-II: ≤ 0 is feasible
     if settings.objective in FRONT_EFFORT:
         return optuna.samplers.NSGAIISampler(seed=seed)
+    if settings.sampler == "cmaes":
+        import warnings
+
+        best = None if study is None else min(
+            (t for t in _complete(study) if _feasible(t)), key=lambda t: t.values[0],
+            default=None)  # fmt: skip
+        with warnings.catch_warnings():  # x0 and sigma0: deprecated in Optuna 5, kept until 6
+            warnings.simplefilter("ignore", FutureWarning)
+            return optuna.samplers.CmaEsSampler(
+                x0=None if best is None else dict(best.params), sigma0=CMAES_SIGMA,
+                seed=seed, n_startup_trials=0, warn_independent_sampling=False)  # fmt: skip
     return optuna.samplers.TPESampler(seed=seed)
+
+
+#: CMA-ES's initial step on the search space mapped to [0, 1] per parameter (log parameters in
+#: log): a tenth of each range about its start
+CMAES_SIGMA = 0.1
+
+
+def ranked_value(error: float, constraints: Sequence[float]) -> float:
+    """What CMA-ES is told: the error [rad] of a feasible trial; else ``INFEASIBLE_ERROR`` ×
+    the weight of what it violated (a horizon not reached 1, each budget broken 2, a run lost
+    8, :data:`CONSTRAINTS`' order), plus the error reached, so that a trial good at a short
+    horizon that did not go on ranks after every feasible trial and before one that broke a
+    budget, and a lost run last."""
+    lost, torque, variation, short, drifting = constraints
+    violated = 8 if lost > 0 else (2 * ((torque > 0) + (variation > 0) + (drifting > 0))
+                                   + (short > 0))  # fmt: skip
+    if not violated:
+        return error
+    reached = error if math.isfinite(error) else INFEASIBLE_ERROR
+    return INFEASIBLE_ERROR * violated + min(reached, INFEASIBLE_ERROR)
 
 
 def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, Any],
@@ -649,7 +699,10 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         trial.set_user_attr("constraints", limits)
         for name, value in zip(CONSTRAINTS, limits, strict=True):
             trial.set_constraint(name, value)
-        study.tell(trial, _objective_values(metrics, settings.objective))
+        values = _objective_values(metrics, settings.objective)
+        if settings.sampler == "cmaes":
+            values = [ranked_value(metrics["error"], limits)]
+        study.tell(trial, values)
 
     told = 0
     terminal = progress and count > 0 and sys.stderr.isatty()
@@ -683,7 +736,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         return
 
     def ask(index: int) -> Any:
-        study.sampler = _sampler(settings, trial_sampler_seed(settings.sampler_seed, index))
+        study.sampler = _sampler(settings, trial_sampler_seed(settings.sampler_seed, index),
+                                 study)  # fmt: skip
         return study.ask()
 
     def rounds() -> Iterator[list[Any]]:

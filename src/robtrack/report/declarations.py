@@ -412,7 +412,7 @@ def run_studies(
     plan = TuningPlan(h.tune_trials, h.tune_seeds,
                       conditions(h.tune_horizons, h.tune_long_horizons, h.tuned_full),
                       h.tune_budgets, h.tune_sampler_seeds,
-                      h.tune_trials_per_parameter)  # fmt: skip
+                      h.tune_trials_per_parameter, family_first=True)  # fmt: skip
     tunings = tune_every_law(CONFIGS, out / "tuning", plan, list(overrides), workers, progress)
     first, *others = h.tune_sampler_seeds
     # the ideal condition's tunings (the tables of each law's tuning), and every condition's

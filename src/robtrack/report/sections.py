@@ -793,8 +793,11 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
               + (f", {h['tune_trials_per_parameter']} per parameter searched"
                  if h.get("tune_trials_per_parameter") else "")
               + f", × {h['tune_seeds']} training seeds per law and "
-              "torque budget, the first trial the config's own gains "
-              f"(peak \\|τ_j\\| ≤ {', '.join(f'{b:g}' for b in h['tune_budgets'])} N·m; torque "
+              "torque budget, the first trial the config's own gains"
+              + (", then the points of the law's one-parameter hand family (the yardstick "
+                 "below), then the sampler from there "
+                 if any_study["settings"].get("family_first") else " ")
+              + f"(peak \\|τ_j\\| ≤ {', '.join(f'{b:g}' for b in h['tune_budgets'])} N·m; torque "
               f"variation after the transient ≤ {VARIATION_BUDGET:g} N·m/s), minimising the "
               "median final-window RMS e of the largest joint; the training seeds are 10¹² + k, "
               "every result below is on seeds 0 … N−1 (`robtrack.comparison`, docs/recipes.md). "
