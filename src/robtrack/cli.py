@@ -573,7 +573,7 @@ def report(
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
     The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law five
-    times under each tested condition and runs the tuned laws on held-out seeds: about 3.5 h on
+    times under each tested condition and runs the tuned laws on held-out seeds: about 2 h on
     2 cores, projected from its studies timed one by one (docs/performance.md; the last full
     report, with the earlier 10 s tuning, took 44 min); its runs are reused by content hash on
     the next call.
