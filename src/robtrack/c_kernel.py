@@ -244,8 +244,11 @@ def _pointer(array: np.ndarray, kind: Any) -> Any:
     return array.ctypes.data_as(kind)
 
 
-def runner(compiled: CompiledKernel) -> Callable[..., tuple]:
-    """A callable with :func:`robtrack.kernel.integrate`'s signature and results, over the C."""
+def runner(compiled: CompiledKernel,
+           watch: Callable[[np.ndarray], None] | None = None) -> Callable[..., tuple]:  # fmt: skip
+    """A callable with :func:`robtrack.kernel.integrate`'s signature and results, over the C.
+    ``watch`` (:class:`robtrack.run_progress.RunWatch`) is handed the time buffer, NaN-filled,
+    before the kernel starts writing it in order."""
 
     def integrate(x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, lay, par,
                   w, bounds, n, m, model, obs_kind, ctrl_kind, io_mode):  # fmt: skip
@@ -261,7 +264,9 @@ def runner(compiled: CompiledKernel) -> Callable[..., tuple]:
         x = np.array(x0, dtype=np.float64)  # a copy: the kernel steps it
         increment = np.empty(dim)
         n_rec = int(n_steps) // int(stride) + 2
-        times = np.empty(n_rec)
+        times = np.empty(n_rec) if watch is None else np.full(n_rec, np.nan)
+        if watch is not None:
+            watch(times)
         states = np.empty((n_rec, dim))
         desired = np.empty((n_rec, n))
         torques = np.empty((n_rec, n))

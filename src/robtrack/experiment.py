@@ -70,12 +70,14 @@ def simulate_summarized(
     command: Sequence[str] | None = None,
     extra: dict[str, Any] | None = None,
     scenario_yaml: bool = True,
+    watch: Any = None,
 ) -> tuple[SimulationResult, dict[str, Any]]:
     """Simulate ``scenario`` in memory: the result (with its provenance) and summary.json's
     content plus ``extra`` keys. Writes nothing; ``system`` is ``build_system(scenario)`` when
-    the caller has it already; ``scenario_yaml=False``: see :func:`robtrack.simulate`."""
+    the caller has it already; ``scenario_yaml=False`` and ``watch``: see
+    :func:`robtrack.simulate`."""
     system = build_system(scenario) if system is None else system
-    result = simulate(scenario, system, scenario_yaml)
+    result = simulate(scenario, system, scenario_yaml, watch)
     produced = result.trace.provenance
     kernel = {k: produced[k] for k in KERNEL_KEYS if k in produced}
     result.trace.provenance = run_provenance(overrides, command, produced.get("model_code"), kernel)
@@ -125,7 +127,17 @@ def run_scenario(
                     "compiling the simulation kernel for this model and controller (once, 10–30 s)"
                 )
                 print(f"robtrack: {message}...", file=sys.stderr, flush=True)
-        result, summary = simulate_summarized(scenario, system, overrides, command, extra)
+        watch = None
+        if announce:  # on a terminal, a live bar of the simulated time while the kernel runs
+            from robtrack.run_progress import terminal_watch
+
+            watch = terminal_watch(scenario.simulation.t_final, f"robtrack run {scenario.name}")
+        try:
+            result, summary = simulate_summarized(scenario, system, overrides, command, extra,
+                                                  watch=watch)  # fmt: skip
+        finally:
+            if watch is not None:
+                watch.close()
         if trace:
             write_trace(staging / "trace.h5", result.trace, scenario.output.compression)
         # the text the trace and summary.json's scenario_sha256 hold, not a second dump

@@ -8,6 +8,7 @@ does no I/O.
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import NamedTuple
@@ -215,9 +216,15 @@ def _model_code(plant: Plant) -> str | None:
 
 
 def simulate(
-    scenario: Scenario, system: System | None = None, scenario_yaml: bool = True
+    scenario: Scenario,
+    system: System | None = None,
+    scenario_yaml: bool = True,
+    watch: Callable[[np.ndarray], None] | None = None,
 ) -> SimulationResult:
     """Run one scenario and return its trace (partial if it diverged).
+
+    ``watch``: handed the generated C kernel's time buffer before the run, to show how far it
+    is (:class:`robtrack.run_progress.RunWatch`; not called for numba's kernel).
 
     The run stops at the first instant that passes one of the scenario's divergence bounds
     (``simulation.*_bound``); the trace then ends with that instant and says why. The trace
@@ -259,7 +266,7 @@ def simulate(
     # generated C where the variant has it (compiled in 1–3 s), else numba's kernel;
     # either is compiled or loaded here, outside the timing
     compiled = c_kernel.load(variant)
-    kernel = c_kernel.runner(compiled) if compiled else entry_point(kernel_args, variant)
+    kernel = c_kernel.runner(compiled, watch) if compiled else entry_point(kernel_args, variant)
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, reason_code = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
