@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from tests.conftest import CONFIGS, ROOT, in_a_process_of_its_own
@@ -705,3 +706,84 @@ def test_studies_tuned_at_once_on_a_shared_pool_are_the_studies_tuned_one_by_one
         rows = [(tmp_path / run / "ideal" / f"{law}-300" / "trials.csv").read_text()
                 for run in ("one", "two")]  # fmt: skip
         assert rows[0] == rows[1]
+
+
+def test_a_range_end_is_pushed_out_while_the_incumbent_sits_at_it():
+    from robtrack.search_space import WIDEN_FACTOR, widened_range, widened_ranges, widenings
+    from robtrack.tunable import Tunable
+
+    assert widened_range(1.0, 400.0, True, 0, 2) == (1.0, 400.0 * WIDEN_FACTOR**2)
+    assert widened_range(0.0, 1.0, False, 3, 1) == (0.0, 2.0)  # a linear floor at 0 stays
+    assert widenings((0.25, 1600.0), (1.0, 400.0), True, 2) == (1, 1)
+    assert widenings((0.25, 1601.0), (1.0, 400.0), True, 2) is None
+    assert widenings((1.0, 400.0 * 4**3), (1.0, 400.0), True, 2) is None  # beyond the most
+    space = {"controller.kp": Tunable(1.0, 400.0, log=True, per_joint=True)}
+    base = {"kp_1": (1.0, 400.0), "kp_2": (1.0, 400.0)}
+    # the incumbent at kp_2's high end: that end, and only it, goes out once per trial told
+    first = widened_ranges(space, 2, base, None, {"kp_1": 20.0, "kp_2": 390.0}, 2)
+    assert first == {"kp_1": (1.0, 400.0), "kp_2": (1.0, 1600.0)}
+    second = widened_ranges(space, 2, base, first, {"kp_1": 20.0, "kp_2": 1500.0}, 2)
+    assert second["kp_2"] == (1.0, 6400.0)
+    third = widened_ranges(space, 2, base, second, {"kp_1": 20.0, "kp_2": 6300.0}, 2)
+    assert third == second  # at most 2 widenings per end
+    # an incumbent that moved away keeps the range it has (a range never shrinks)
+    assert widened_ranges(space, 2, base, second, {"kp_1": 20.0, "kp_2": 50.0}, 2) == second
+
+
+def test_a_study_that_widens_goes_past_a_binding_range_and_a_resume_asks_alike(
+    tmp_path, monkeypatch
+):
+    """ADRC's observer bandwidth with a declared range that binds (5–6 rad/s): with --widen 2
+    the incumbent's end is pushed out (×4, twice at most), later trials are asked over the
+    wider range, study.json says so, and a study stopped and resumed asks the trials of the
+    one that ran through."""
+    import csv
+    import dataclasses
+
+    from robtrack.tunable import Tunable
+
+    spec = CONTROLLERS["adrc"]
+    narrow = dict(spec.tunables)
+    narrow["omega_o"] = Tunable(5.0, 6.0, log=True)
+    monkeypatch.setitem(CONTROLLERS, "adrc", dataclasses.replace(spec, tunables=narrow))
+    settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler_seed=0, widen=2)
+    given = [*QUICK, "controller.omega_o=6"]
+
+    def rows(out):
+        with open(out / "trials.csv", newline="") as f:
+            return [{k: v for k, v in r.items() if k.startswith("param_") or k == "error"}
+                    for r in csv.DictReader(f)]  # fmt: skip
+
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "w", given, progress=False)
+    assert study["search_space"]["omega_o"]["high"] == 6.0
+    assert study["widened"]["omega_o"]["high"] in (24.0, 96.0)
+    assert max(float(r["param_omega_o"]) for r in rows(tmp_path / "w")) > 6.0
+    out = tmp_path / "resumed"
+    tune(CONFIGS / "case1.yaml", settings, out, given, progress=False, stop_after=6)
+    tune(CONFIGS / "case1.yaml", settings, out, given, progress=False)
+    assert rows(out) == rows(tmp_path / "w")
+    with pytest.raises(InputError, match="--widen"):
+        TuneSettings(law="adrc", widen=1, sampler="cmaes").check()
+
+
+def test_a_trial_asked_over_a_range_no_widening_gives_is_refused():
+    from optuna.distributions import FloatDistribution
+    from optuna.trial import create_trial
+
+    from robtrack.search_space import search_space
+    from robtrack.study_storage import UntrustedStudyError
+    from robtrack.tuning import checked_overrides
+
+    space = search_space("adrc", None)
+    ranges = {"omega_o": (5.0, 300.0), "omega_c": (1.0, 60.0)}
+
+    def trial(high):
+        return create_trial(params={"omega_o": 1000.0, "omega_c": 10.0},
+                            distributions={"omega_o": FloatDistribution(5.0, high, log=True),
+                                           "omega_c": FloatDistribution(1.0, 60.0, log=True)},
+                            value=0.1)  # fmt: skip
+
+    assert checked_overrides(trial(1200.0), space, 2, ranges, "adrc", Path("s.db"), widen=1)
+    for high, widen in ((1200.0, 0), (4800.0, 1), (1000.5, 2)):
+        with pytest.raises(UntrustedStudyError, match="range"):
+            checked_overrides(trial(high), space, 2, ranges, "adrc", Path("s.db"), widen=widen)

@@ -494,6 +494,14 @@ def tune(
             "sample from there.",
         ),
     ] = False,
+    widen: Annotated[
+        int,
+        typer.Option(
+            "--widen",
+            help="Push a range's end out (×4 on a log scale) while the incumbent sits at it, "
+            "at most this many times per end (0: the declared ranges).",
+        ),
+    ] = 0,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -521,7 +529,8 @@ def tune(
                                 horizons=_horizons(horizons),
                                 reduction_factor=reduction_factor,
                                 no_drifting=no_drifting, hand_family=hand_family,
-                                sampler=sampler, family_first=family_first)  # fmt: skip
+                                sampler=sampler, family_first=family_first,
+                                widen=widen)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 

@@ -9,7 +9,9 @@ another section's keeps its path: ``observer.eps``).
 
 The scenario's own values are the study's first trial (:func:`start_point`), so a tuned law is
 never worse on its training runs than the file it was given. A declared range is widened to
-hold them (:func:`study_ranges`): the ranges a study searches are part of its settings.
+hold them (:func:`study_ranges`): the ranges a study searches are part of its settings. A
+study may push a range's end out while its incumbent sits there (:func:`widened_ranges`), a
+bounded number of times, so that a declared range does not decide where the search stops.
 Imports nothing heavy.
 """
 
@@ -162,3 +164,54 @@ def limited_by_range(params: Mapping[str, float], space: Mapping[str, Tunable], 
         if side is not None and not (side == "low" and not tunable.log and low == 0.0):
             found[name] = side
     return found
+
+
+#: one widening pushes a range's end out by this factor on a log scale (a power of 2: the ends
+#: stay exact), by the declared width on a linear one
+WIDEN_FACTOR = 4.0
+
+
+def widened_range(low: float, high: float, log: bool, lower: int,
+                  higher: int) -> tuple[float, float]:  # fmt: skip
+    """``[low, high]`` with its low end pushed out ``lower`` times and its high end ``higher``
+    times (:data:`WIDEN_FACTOR`); a linear range's low end at 0 is a floor and stays."""
+    if log:
+        return low / WIDEN_FACTOR**lower, high * WIDEN_FACTOR**higher
+    width = high - low
+    return (low if low == 0.0 else low - lower * width), high + higher * width
+
+
+def widenings(value: tuple[float, float], base: tuple[float, float], log: bool,
+              most: int) -> tuple[int, int] | None:  # fmt: skip
+    """The (low, high) widening counts, each at most ``most``, that make ``base`` into
+    ``value``; None when none does (a range no study of these settings asks with)."""
+    for lower in range(most + 1):
+        for higher in range(most + 1):
+            if widened_range(*base, log, lower, higher) == tuple(value):
+                return lower, higher
+    return None
+
+
+def widened_ranges(space: Mapping[str, Tunable], n: int, base: Mapping[str, tuple[float, float]],
+                   last: Mapping[str, tuple[float, float]] | None,
+                   incumbent: Mapping[str, float] | None, most: int) -> Ranges:  # fmt: skip
+    """The ranges the next trial is asked with: those of the ``last`` trial told (``base``
+    before any), each end pushed out once more where the ``incumbent`` (the best feasible
+    trial's parameters) sits at it (:func:`near_bound`) and it was pushed out fewer than
+    ``most`` times. A function of the trials told, so a resumed study asks as the uninterrupted
+    one did."""
+    ranges: Ranges = {}
+    for name, tunable in parameters(space, n).items():
+        counts = (0, 0) if last is None or name not in last else widenings(
+            last[name], base[name], tunable.log, most)  # fmt: skip
+        lower, higher = counts if counts is not None else (0, 0)
+        if incumbent is not None and name in incumbent:
+            low, high = widened_range(*base[name], tunable.log, lower, higher)
+            side = near_bound(incumbent[name], low, high, tunable.log)
+            floor = not tunable.log and base[name][0] == 0.0
+            if side == "low" and lower < most and not floor:
+                lower += 1
+            elif side == "high" and higher < most:
+                higher += 1
+        ranges[name] = widened_range(*base[name], tunable.log, lower, higher)
+    return ranges

@@ -116,6 +116,11 @@ class TuneSettings:
     #: queue the hand family's points after the scenario's own values, then sample: the search
     #: starts from the law's one-knob family (its best a sampler's start)
     family_first: bool = False
+    #: the most times each end of a parameter's range is pushed out (× or ÷
+    #: :data:`robtrack.search_space.WIDEN_FACTOR` on a log scale) while the incumbent sits at
+    #: it (within 5 % of the range on its scale): the declared ranges do not decide where the
+    #: search stops; 0: they do, and the outputs say which parameters were limited by them
+    widen: int = 0
 
     @property
     def budget(self) -> int:
@@ -163,6 +168,10 @@ class TuneSettings:
                              f"got {self.sampler!r}")  # fmt: skip
         if self.sampler == "cmaes" and self.objective in FRONT_EFFORT:
             raise InputError("--sampler: cmaes minimises one objective; a front needs tpe")
+        if not 0 <= self.widen <= MAX_WIDENINGS:
+            raise InputError(f"--widen: needs a whole number from 0 to {MAX_WIDENINGS}")
+        if self.widen and self.sampler == "cmaes":
+            raise InputError("--widen: CMA-ES keeps one search space; widening needs tpe")
         if (self.hand_family or self.family_first) and not CONTROLLERS[self.law].hand_family:
             raise InputError(f"--hand-family: {self.law} declares no hand family (its registry "
                              "entry's hand_family)")  # fmt: skip
@@ -170,6 +179,8 @@ class TuneSettings:
 
 #: the samplers a study may use (:class:`TuneSettings`' ``sampler``)
 SAMPLERS = ("tpe", "cmaes")
+#: the most times a study may push out each end of a range (4⁴ = 256× on a log scale)
+MAX_WIDENINGS = 4
 #: the most training horizons a multi-fidelity study may have
 MAX_HORIZONS = 8
 #: the hand family's factors s: √2 steps from 1/8 to 8
@@ -198,13 +209,14 @@ def check_held_out(test_seeds: Sequence[int], seeds_per_trial: int) -> None:
 
 def checked_overrides(trial: Any, space: Mapping[str, Any], n: int,
                       ranges: Mapping[str, tuple[float, float]], law: str,
-                      db: Path) -> dict[str, Any]:  # fmt: skip
+                      db: Path, widen: int = 0) -> dict[str, Any]:  # fmt: skip
     """The scenario keys of ``trial``, rebuilt from its Optuna parameters: exactly the study's
     search space for ``n`` joints (:mod:`robtrack.search_space`), each a finite number within
-    the study's range and drawn from the distribution robtrack asks with."""
+    the study's range (pushed out at most ``widen`` times at each end) and drawn from the
+    distribution robtrack asks with."""
     from optuna.distributions import FloatDistribution
 
-    from robtrack.search_space import suggested_values
+    from robtrack.search_space import suggested_values, widenings
     from robtrack.study_storage import UntrustedStudyError
 
     used: set[str] = set()
@@ -212,9 +224,12 @@ def checked_overrides(trial: Any, space: Mapping[str, Any], n: int,
     def value(name: str, low: float, high: float, log: bool) -> float:
         found = trial.params.get(name)
         distribution = trial.distributions.get(name)
+        asked = (getattr(distribution, "low", None), getattr(distribution, "high", None))
         if (not isinstance(found, int | float) or isinstance(found, bool)
-                or not math.isfinite(found) or not low <= found <= high
-                or distribution != FloatDistribution(low, high, log=log)):  # fmt: skip
+                or not isinstance(distribution, FloatDistribution)
+                or widenings(asked, (low, high), log, widen) is None
+                or distribution != FloatDistribution(*asked, log=log)
+                or not math.isfinite(found) or not asked[0] <= found <= asked[1]):  # fmt: skip
             raise UntrustedStudyError(f"{db}: trial {trial.number}'s parameter {name} is "
                                       f"not within {law}'s declared range "
                                       f"[{low:g}, {high:g}]")  # fmt: skip
@@ -520,6 +535,23 @@ class _StudyContext:
         return self.settings.patience_per_parameter * self.dimensions
 
 
+def asked_ranges(trial: Any) -> dict[str, tuple[float, float]]:
+    """The ranges ``trial`` was asked with (its Optuna distributions)."""
+    return {name: (d.low, d.high) for name, d in trial.distributions.items()}
+
+
+def next_ranges(complete: Sequence[Any], space: Mapping[str, Any], n: int,
+                base: Mapping[str, tuple[float, float]], widen: int) -> dict[str, Any]:  # fmt: skip
+    """The ranges the next trial is asked with, from the trials told (``complete``, by number):
+    :func:`robtrack.search_space.widened_ranges` from the last one's, about the best feasible."""
+    from robtrack.search_space import widened_ranges
+
+    last = asked_ranges(complete[-1]) if complete else None
+    feasible = [t for t in complete if _feasible(t)]
+    best = min(feasible, key=lambda t: t.values[0], default=None)
+    return widened_ranges(space, n, base, last, None if best is None else best.params, widen)
+
+
 def _complete(study: Any) -> list[Any]:
     import optuna
 
@@ -671,7 +703,10 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         def suggest(name: str, low: float, high: float, log: bool) -> float:
             return trial.suggest_float(name, low, high, log=log)
 
-        values = suggested_values(suggest, space, n, ranges)
+        asked = ranges
+        if settings.widen and ranges is not None:
+            asked = next_ranges(_complete(study), space, n, ranges, settings.widen)
+        values = suggested_values(suggest, space, n, asked)
         trial.set_user_attr("overrides", values)
         return values
 
@@ -901,7 +936,8 @@ def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, store
     db = out / "study.db"
     # every trial's keys rebuilt from its parameters, checked against the study's space and
     # ranges: what the outputs say never comes from what the storage holds besides
-    keys = {t.number: checked_overrides(t, context.space, n, context.ranges, settings.law, db)
+    keys = {t.number: checked_overrides(t, context.space, n, context.ranges, settings.law, db,
+                                        settings.widen)
             for t in complete}  # fmt: skip
     rows = []
     for trial in complete:
@@ -928,8 +964,11 @@ def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, store
     start = next((t for t in complete if t.user_attrs.get(START_ATTRIBUTE)), None)
     curve = best_curve(complete)
     tolerance = settings.tolerance or CONVERGENCE_TOLERANCE
+    # the ranges the search had at its end (the last trial's: the declared ones but where the
+    # study pushed an end out)
+    searched = asked_ranges(complete[-1]) if complete and settings.widen else dict(context.ranges)
     limited = {} if best is None else limited_by_range(best.params, context.space, n,
-                                                        context.ranges)  # fmt: skip
+                                                        searched)  # fmt: skip
     if best is not None:
         tuned = {"controller.type": settings.law, **keys[best.number]}
         if spec.needs_P:
@@ -975,6 +1014,13 @@ def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, store
         "search_space": {
             name: {"low": low, "high": high, "log": tunables[name].log}
             for name, (low, high) in context.ranges.items()
+        },
+        # where the study pushed an end out (settings.widen): each such parameter's range as
+        # the last trial was asked it
+        "widened": {
+            name: {"low": searched[name][0], "high": searched[name][1]}
+            for name in context.ranges
+            if tuple(searched[name]) != tuple(context.ranges[name])
         },
         "start": None
         if start is None
