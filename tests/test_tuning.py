@@ -787,3 +787,32 @@ def test_a_trial_asked_over_a_range_no_widening_gives_is_refused():
     for high, widen in ((1200.0, 0), (4800.0, 1), (1000.5, 2)):
         with pytest.raises(UntrustedStudyError, match="range"):
             checked_overrides(trial(high), space, 2, ranges, "adrc", Path("s.db"), widen=widen)
+
+
+def test_a_pickle_in_study_db_is_never_unpickled(tmp_path):
+    """Optuna's CMA-ES keeps its optimizer pickled in a trial's system attributes; study.db is
+    an input, so the working copy drops them: a crafted one placed there (which would write a
+    file when unpickled) does nothing on resume, and the study goes on."""
+    import pickle
+    import sqlite3
+
+    settings = TuneSettings(law="adrc", trials=12, seeds=1, sampler="cmaes")
+    out = tmp_path / "c"
+    tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False, stop_after=10)
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    with sqlite3.connect(out / "study.db") as connection:
+        rows = connection.execute("SELECT COUNT(*) FROM trial_system_attributes WHERE key LIKE "
+                                  "'cma:optimizer%'").fetchone()  # fmt: skip
+        assert rows[0] > 0  # CMA-ES did store its optimizer there
+        crafted = json.dumps(pickle.dumps(Payload()).hex())
+        connection.execute("UPDATE trial_system_attributes SET value_json = ? WHERE key LIKE "
+                           "'cma:optimizer%'", (crafted,))  # fmt: skip
+    connection.close()
+    study = tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
+    assert not marker.exists()
+    assert study["trials_complete"] == 12

@@ -126,10 +126,30 @@ def working_copy(stored: Any, sampler: Any) -> Any:
     trials = sorted(stored.get_trials(deepcopy=False), key=lambda t: t.number)
     if any(not t.state.is_finished() for t in trials):
         raise ValueError("working_copy: the stored study holds unfinished trials")
-    memory.add_trials(trials)
+    memory.add_trials([_without_pickles(t) for t in trials])
     if [t.number for t in memory.get_trials(deepcopy=False)] != [t.number for t in trials]:
         raise ValueError("working_copy: the stored trials are not numbered 0, 1, …")
     return memory
+
+
+#: the system attributes in which Optuna's CMA-ES keeps its optimizer pickled (plain, separable,
+#: with margin): never read back from a file
+PICKLED_PREFIXES = ("cma:", "sepcma:", "cmawm:")
+
+
+def _without_pickles(trial: Any) -> Any:
+    """``trial`` without the system attributes CMA-ES would unpickle: study.db is an input, and
+    a pickle from it would run whatever it was made to (study.json's digest vouches for the
+    trials, not for who wrote both files). A resumed CMA-ES study so starts its optimizer again
+    from the best feasible trial."""
+    import copy
+
+    kept = {k: v for k, v in trial.system_attrs.items() if not k.startswith(PICKLED_PREFIXES)}
+    if len(kept) == len(trial.system_attrs):
+        return trial
+    clean = copy.copy(trial)
+    clean.system_attrs = kept
+    return clean
 
 
 def retire_unfinished(stored: Any) -> int:
