@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
@@ -428,6 +429,7 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     # even written from such a storage directly, the outputs hold the law's keys only
     import optuna
 
+    from robtrack.study_storage import StoredStudy
     from robtrack.tuning import _Snapshot, _write_outputs
 
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
@@ -435,7 +437,7 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     from robtrack.yaml_files import dump_yaml
 
     context = _context(settings, first)
-    _write_outputs(_Snapshot.of(study), context, out, study, [0], "case1.yaml", [],
+    _write_outputs(_Snapshot.of(study), context, out, StoredStudy(study), [0], "case1.yaml", [],
                    first["settings"], CONTROLLERS["adrc"], "x", write_json, write_text,
                    dump_yaml)  # fmt: skip
     text = (out / "tuned.yaml").read_text()
@@ -448,9 +450,9 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     connection.close()
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     with pytest.raises(UntrustedStudyError, match="declared range"):
-        _write_outputs(_Snapshot.of(study), context, out, study, [0], "case1.yaml", [],
-                       first["settings"], CONTROLLERS["adrc"], "x", write_json, write_text,
-                       dump_yaml)  # fmt: skip
+        _write_outputs(_Snapshot.of(study), context, out, StoredStudy(study), [0],
+                       "case1.yaml", [], first["settings"], CONTROLLERS["adrc"], "x",
+                       write_json, write_text, dump_yaml)  # fmt: skip
 
 
 @pytest.mark.parametrize("case", ["settings deleted", "no study.json", "foreign study"])
@@ -816,3 +818,42 @@ def test_a_pickle_in_study_db_is_never_unpickled(tmp_path):
     study = tune(CONFIGS / "case1.yaml", settings, out, QUICK, progress=False)
     assert not marker.exists()
     assert study["trials_complete"] == 12
+
+
+def test_trials_stored_once_per_round_read_back_as_optunas_own_add_trials_stores_them(tmp_path):
+    """study.db's rows are written in one transaction per round (study_storage._add_finished);
+    read back by Optuna they are the trials Optuna's own add_trials would have stored: numbers,
+    states, times, parameters with their distributions, values (an infinite one too),
+    intermediate values, user and system attributes (constraints)."""
+    import optuna
+
+    from robtrack.study_storage import StoredStudy, open_study, working_copy
+
+    memory = optuna.create_study(storage=optuna.storages.InMemoryStorage())
+    for k in range(5):
+        trial = memory.ask()
+        x = trial.suggest_float("kp_1", 1.0, 400.0 * 4 ** (k // 3), log=True)
+        trial.suggest_float("delta", 0.0, 1.0)
+        trial.set_user_attr("metrics", {"error": 0.1 * k, "diverged": 0, "nan": float("nan")})
+        trial.set_user_attr("rung_errors", [0.2, None])
+        trial.set_constraint("runs_lost", float(k % 2))
+        trial.report(0.5 * x, step=0)
+        if k == 3:
+            memory.tell(trial, state=optuna.trial.TrialState.FAIL)
+        else:
+            memory.tell(trial, math.inf if k == 4 else 0.01 * x)
+    trials = sorted(memory.get_trials(deepcopy=False), key=lambda t: t.number)
+    ours = StoredStudy(open_study(tmp_path / "ours.db", ["minimize"], None))
+    assert ours.persist(trials[:2]) == 2 and ours.persist(trials) == 3  # one round, the next
+    theirs = open_study(tmp_path / "theirs.db", ["minimize"], None)
+    theirs.add_trials(trials)
+
+    def read(db):
+        return optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}").trials
+
+    assert read(tmp_path / "ours.db") == read(tmp_path / "theirs.db")
+    assert [t.number for t in read(tmp_path / "ours.db")] == [0, 1, 2, 3, 4]
+    copy = working_copy(
+        optuna.load_study(study_name="robtrack", storage=f"sqlite:///{tmp_path / 'ours.db'}"), None
+    )
+    assert len(copy.trials) == 5

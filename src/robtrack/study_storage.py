@@ -16,9 +16,9 @@ foreign (another program's Optuna study) or edited. So:
   reaches ``tuned.yaml`` is never a key or value the storage made up.
 
 The study is worked on in memory (:func:`working_copy`) and written back to ``study.db`` once
-per round (:func:`persist`): one transaction per trial, where Optuna's own SQLite storage
-commits every parameter, attribute and constraint (898 commits for 24 trials), which left the
-workers idle while the study's process waited on the disk.
+per round (:meth:`StoredStudy.persist`): one transaction per round, as rows of Optuna's own
+models, where Optuna's storage commits every parameter, attribute and constraint after looking
+it up (898 commits for 24 trials; 36–47 ms of CPU a trial against 3–8 ms).
 
 Every refusal is an :class:`robtrack.errors.InputError` (exit 2) naming the file, never quoting
 it. What is out of scope (docs/security.md): a user who rewrites both files consistently can
@@ -164,19 +164,75 @@ def retire_unfinished(stored: Any) -> int:
     return len(unfinished)
 
 
-def persist(trials: Sequence[Any], stored: Any) -> int:
-    """Write to ``stored`` the finished ``trials`` (a working copy's, by number) it does not
-    hold yet, up to the first unfinished one (a queued trial is asked, and numbered, in order,
-    so what a round finished is a prefix); returns how many were written. A kill mid-round
-    loses that round's trials only: the stored ones stay numbered as the copy numbered them."""
-    held = len(stored.get_trials(deepcopy=False))
-    new = []
-    for trial in trials[held:]:
-        if not trial.state.is_finished():
-            break
-        new.append(trial)
-    stored.add_trials(new)
-    return len(new)
+class StoredStudy:
+    """The study in ``study.db`` as the tuning writes it: the Optuna study, and how many trials
+    it holds (counted once; then by what :meth:`persist` added, rather than read back)."""
+
+    def __init__(self, study: Any) -> None:
+        self.study = study
+        self.held = len(study.get_trials(deepcopy=False))
+
+    def persist(self, trials: Sequence[Any]) -> int:
+        """Write the finished ``trials`` (a working copy's, by number) the storage does not
+        hold yet, up to the first unfinished one (a queued trial is asked, and numbered, in
+        order, so what a round finished is a prefix); returns how many were written. A kill
+        mid-round loses that round's trials only: the stored ones stay numbered as the copy
+        numbered them."""
+        new = []
+        for trial in trials[self.held :]:
+            if not trial.state.is_finished():
+                break
+            new.append(trial)
+        if new:
+            _add_finished(self.study, new)
+            self.held += len(new)
+        return len(new)
+
+
+def _add_finished(stored: Any, trials: Sequence[Any]) -> None:
+    """Add finished ``trials`` to ``stored``'s SQLite storage in one transaction, as rows of
+    Optuna's own models, numbered as they are. Optuna's ``add_trial`` writes the same rows but
+    looks each parameter and attribute up first (a parameter's lookup scans the study's earlier
+    ones), about 50 statements a trial and 0.1 s of CPU, which the workers of a 2-core machine
+    miss; these trials come from the working copy, where Optuna already checked them."""
+    from optuna.distributions import distribution_to_json
+    from optuna.storages._rdb import models
+    from optuna.storages._rdb.storage import _create_scoped_session
+
+    backend = getattr(stored._storage, "_backend", stored._storage)  # under the cache
+    with _create_scoped_session(backend.scoped_session) as session:
+        rows = [models.TrialModel(number=t.number, study_id=stored._study_id, state=t.state,
+                                  datetime_start=t.datetime_start,
+                                  datetime_complete=t.datetime_complete)
+                for t in trials]  # fmt: skip
+        session.add_all(rows)
+        session.flush()  # the rows' trial ids
+        for trial, row in zip(trials, rows, strict=True):
+            tid = row.trial_id
+            for name, value in trial.params.items():
+                distribution = trial.distributions[name]
+                session.add(models.TrialParamModel(
+                    trial_id=tid, param_name=name,
+                    param_value=distribution.to_internal_repr(value),
+                    distribution_json=distribution_to_json(distribution)))  # fmt: skip
+            for objective, value in enumerate(trial.values or []):
+                stored_value, kind = models.TrialValueModel.value_to_stored_repr(value)
+                session.add(models.TrialValueModel(
+                    trial_id=tid, objective=objective, value=stored_value,
+                    value_type=kind))  # fmt: skip
+            for step, value in trial.intermediate_values.items():
+                stored_value, kind = (
+                    models.TrialIntermediateValueModel.intermediate_value_to_stored_repr(value)
+                )
+                session.add(models.TrialIntermediateValueModel(
+                    trial_id=tid, step=step, intermediate_value=stored_value,
+                    intermediate_value_type=kind))  # fmt: skip
+            for model, attrs in (
+                (models.TrialUserAttributeModel, trial.user_attrs),
+                (models.TrialSystemAttributeModel, trial.system_attrs),
+            ):
+                for key, value in attrs.items():
+                    session.add(model(trial_id=tid, key=key, value_json=json.dumps(value)))
 
 
 def _trial_record(trial: Any) -> dict[str, Any]:

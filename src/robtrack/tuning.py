@@ -440,7 +440,13 @@ def tune(
     import optuna
 
     from robtrack.io import owned_folder
-    from robtrack.study_storage import check_binding, open_study, retire_unfinished, working_copy
+    from robtrack.study_storage import (
+        StoredStudy,
+        check_binding,
+        open_study,
+        retire_unfinished,
+        working_copy,
+    )
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
@@ -465,6 +471,7 @@ def tune(
         retire_unfinished(stored_study)
         # the rounds work on a copy in memory, written back to study.db after each round
         study = working_copy(stored_study, sampler)
+        store = StoredStudy(stored_study)
         _enqueue_start(study, start)
         trials = settings.trials
         if settings.hand_family or settings.family_first:
@@ -492,7 +499,7 @@ def tune(
             # the study as this round left it, taken here: the writer reads the snapshot while
             # the next round's trials are asked and told
             snapshot = _Snapshot.of(study)
-            return lambda: _write_outputs(snapshot, context, out, stored_study, seeds,
+            return lambda: _write_outputs(snapshot, context, out, store, seeds,
                                           scenario_path, overrides, key, spec,
                                           provenance.code_hash(), write_json, write_text,
                                           dump_yaml)  # fmt: skip
@@ -920,16 +927,17 @@ def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, store
                    seeds: list[int], scenario_path: str | Path, overrides: Sequence[str],
                    key: dict[str, Any], spec: Any, code_hash: str, write_json: Any,
                    write_text: Any, dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
-    """Store the snapshot's new trials in ``stored`` (study.db), then write the outputs that
-    vouch for them and read them: trials.csv, front.csv, tuned.yaml, study.json."""
+    """Store the snapshot's new trials in ``stored`` (study.db, a
+    :class:`robtrack.study_storage.StoredStudy`), then write the outputs that vouch for them
+    and read them: trials.csv, front.csv, tuned.yaml, study.json."""
     import optuna
 
     from robtrack import __version__
     from robtrack.rows import write_csv
     from robtrack.search_space import limited_by_range, parameters
-    from robtrack.study_storage import binding, persist
+    from robtrack.study_storage import binding
 
-    persist(snapshot.trials, stored)
+    stored.persist(snapshot.trials)
     settings, n = context.settings, context.n
     tunables = parameters(context.space, n)
     complete = snapshot.complete
