@@ -67,3 +67,29 @@ def test_decimation_keeps_every_bins_extremes():
     t, v = plots._decimated(time, values)
     assert t.size <= plots.MAX_POINTS and np.all(np.diff(t) > 0)
     assert v.max() == values.max() and v.min() == values.min()
+
+
+def test_the_sensing_heat_map_and_the_remedies_figure_draw_every_case(tmp_path):
+    """Measured, partly diverged and all-diverged cells; remedies settled, settled late, lost and
+    one with no finished run: both figures are drawn, and a study with nothing finished says so
+    instead of an empty axis."""
+    from robtrack.plots import plot_remedies, plot_sensing_heatmap
+
+    def cell(eps, counts, period, error, ok=1, diverged=0):
+        return {"eps": eps, "counts": counts, "period": period, "ok": [{}] * ok,
+                "diverged": [{}] * diverged, "error": error}  # fmt: skip
+
+    cells = [
+        cell(0.001, None, None, [0.01, 0.02]),
+        cell(0.005, None, None, [0.1, 0.3], 2, 1),
+        cell(0.001, 4096, 0.001, None, 0, 3),
+        cell(0.005, 4096, 0.001, [0.5, 0.2]),
+    ]
+    heat = plot_sensing_heatmap(cells, tmp_path / "heat.png")
+    assert heat.stat().st_size > 1000
+    points = [{"name": "delta0", "outcome": "every", "error": 0.01, "share": 0.02},
+              {"name": "sigma", "outcome": "last", "error": 0.05, "share": 0.3},
+              {"name": "none", "outcome": "not", "error": 0.2, "share": 0.6},
+              {"name": "lost", "outcome": "not", "error": None, "share": None}]  # fmt: skip
+    both = plot_remedies({"ideal": points, "sensed": points[3:]}, tmp_path / "remedies.png")
+    assert both.stat().st_size > 1000

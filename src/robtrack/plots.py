@@ -476,6 +476,102 @@ def plot_comparison(traces: dict[str, Trace], out: Path, fmt: str = "png") -> li
     return paths
 
 
+def plot_sensing_heatmap(cells: list[dict], path: Path, fmt: str = "png") -> Path:
+    """The sensing grid as a heat map: one panel per control period, ε across and the encoder
+    down, each cell coloured by its median max |e| over the last window (largest joint, log
+    colour scale) with the value written in it; a cell whose runs all diverged is grey and
+    says so, one with some diverged runs counts them (``cells`` from
+    :func:`robtrack.report.sensing_cells`)."""
+    plt = _pyplot()
+    from matplotlib.colors import LogNorm
+
+    periods = list(dict.fromkeys(c["period"] for c in cells))
+    eps = sorted({c["eps"] for c in cells})
+    counts = list(dict.fromkeys(c["counts"] for c in cells))
+    errors = [max(c["error"]) for c in cells if c["error"] is not None
+              and np.isfinite(c["error"]).all() and max(c["error"]) > 0]  # fmt: skip
+    norm = LogNorm(min(errors), max(errors)) if errors and min(errors) < max(errors) else None
+    fig, axes = plt.subplots(1, len(periods), figsize=(2 * COLUMN_WIDTH, 0.6 + 0.45 * len(counts)),
+                             sharey=True, squeeze=False)  # fmt: skip
+    image = None
+    for ax, period in zip(axes[0], periods, strict=True):
+        grid = np.full((len(counts), len(eps)), np.nan)
+        for c in (c for c in cells if c["period"] == period):
+            i, j = counts.index(c["counts"]), eps.index(c["eps"])
+            worst = None if c["error"] is None else max(c["error"])
+            if worst is not None and np.isfinite(worst) and worst > 0:
+                grid[i, j] = worst
+            text = "all\ndiverged" if not c["ok"] else f"{worst:.2g}"
+            if c["ok"] and c["diverged"]:
+                text += f"\n{len(c['diverged'])} div."
+            dark = norm is not None and np.isfinite(grid[i, j]) and norm(grid[i, j]) > 0.5
+            ax.text(j, i, text, ha="center", va="center", fontsize=6,
+                    color="white" if dark else "black")  # fmt: skip
+        ax.set_facecolor("0.85")  # a cell with nothing measured shows the axes' grey
+        image = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis_r", norm=norm, aspect="auto")
+        ax.set_xticks(range(len(eps)), [f"{e:g}" for e in eps], fontsize=7)
+        ax.set_yticks(
+            range(len(counts)),
+            ["exact q" if k is None else f"{k} counts" for k in counts],
+            fontsize=7,
+        )
+        ax.set_xlabel("ε [s]")
+        ax.set_title("continuous control" if period is None else
+                     f"sampled, T = {period * 1e3:g} ms", fontsize=8)  # fmt: skip
+    if image is not None and norm is not None:
+        from matplotlib.ticker import NullFormatter
+
+        bar = fig.colorbar(image, ax=list(axes[0]), label="max |e| final [rad]", shrink=0.9)
+        bar.ax.yaxis.set_minor_formatter(NullFormatter())  # the decades alone: readable
+        bar.ax.tick_params(labelsize=7)
+    return _save(fig, path, fmt)
+
+
+def plot_remedies(studies: dict[str, list[dict]], path: Path, fmt: str = "png") -> Path:
+    """Each remedy's error against its chattering, one panel per study (label → points): x the
+    median share of the torque's power above the chatter frequency, y the median max |e| over
+    the last window (largest joint each); filled where every run settled at every checked
+    horizon, open where it settled only at the last, × where a run diverged or did not settle
+    (placed at its median error where any run finished). Each point is named."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(studies), figsize=(2 * COLUMN_WIDTH, 2.8), sharey=True,
+                             squeeze=False)  # fmt: skip
+    shapes = {"every": {"marker": "o"}, "last": {"marker": "o", "facecolors": "none"},
+              "not": {"marker": "x"}}  # fmt: skip
+    labels = {"every": "settled at every horizon", "last": "settled at the last only",
+              "not": "diverged or not settled"}  # fmt: skip
+    for ax, (title, points) in zip(axes[0], studies.items(), strict=True):
+        shown = [p for p in points if p["error"] is not None and p["share"] is not None
+                 and p["error"] > 0 and p["share"] > 0]  # fmt: skip
+        for outcome, style in shapes.items():
+            chosen = [p for p in shown if p["outcome"] == outcome]
+            if chosen:
+                ax.scatter([p["share"] for p in chosen], [p["error"] for p in chosen], s=18,
+                           color="C0" if outcome != "not" else "C3", label=labels[outcome],
+                           **style)  # fmt: skip
+        for p in shown:
+            ax.annotate(p["name"], (p["share"], p["error"]), fontsize=5, xytext=(2, 2),
+                        textcoords="offset points")  # fmt: skip
+        lost = [p["name"] for p in points if p not in shown]
+        if shown:
+            from matplotlib.ticker import NullFormatter
+
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):  # the decades alone: minor labels overlapped
+                axis.set_minor_formatter(NullFormatter())
+            ax.legend(fontsize=6)
+        else:
+            ax.text(0.5, 0.5, "nothing finished", transform=ax.transAxes, ha="center")
+        ax.set_xlabel("τ power above the chatter frequency")
+        ax.set_title(title + (f"\n(no run finished: {', '.join(lost)})" if lost else ""),
+                     fontsize=7)  # fmt: skip
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("max |e| final [rad]")
+    fig.tight_layout()
+    return _save(fig, path, fmt)
+
+
 def plot_sensing(cells: list[dict], path: Path, fmt: str = "png") -> Path:
     """The observer's velocity-estimate error against ε, one line per encoder resolution, one
     panel per control period (``cells`` from :func:`robtrack.report.sensing_cells`: medians

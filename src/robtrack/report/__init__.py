@@ -111,7 +111,7 @@ def _build_report(out: Path, quick: bool, overrides: Sequence[str], workers: int
     _divergence_section(out, m, lines)
     _map_section(m, lines)
     _p_scale_section(m, lines)
-    _remedies_section(m, lines)
+    _remedies_section(out, m, lines)
     lines += ["## 6. The paper's claims", "",
               "Each verdict names the horizon and the seeds it rests on.", "",
               "| claim | verdict | evidence |", "|---|---|---|"]  # fmt: skip

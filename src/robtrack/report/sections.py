@@ -368,7 +368,7 @@ def _p_scale_section(m: dict[str, Any], lines: list[str]) -> None:
     lines.append("")
 
 
-def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
+def _remedies_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
     """Each robustness modification (and a retuning) alone, at the shipped ε, to the
     divergence horizon, ideal and sensed: does the loop still diverge, and does what survives
     settle at every checked horizon? Then which remedy, if any, keeps it settled."""
@@ -385,6 +385,7 @@ def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
               "settling. The error, torque and estimate columns are medians over the runs that "
               "reached the horizon.", ""]  # fmt: skip
     settled_by_study = {}
+    figures: dict[str, list[dict[str, Any]]] = {}
     for study, label in (("remedies", "ideal sensing, continuous control"),
                          ("remedies_sensed", "12-bit encoder, 1 kHz sampled control")):  # fmt: skip
         runs = _runs(m, study)
@@ -397,6 +398,7 @@ def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
                   "chatter frequency | estimate at the end |",
                   "|---|---|---|" + "---|" * len(horizons) + "---|---|---|---|"]  # fmt: skip
         settled: dict[str, list[str]] = {"every": [], "last": [], "not": []}
+        points = []
         for name in dict.fromkeys(r["variant"] for r in runs):
             group = _runs(m, study, name)
             ok, diverged = _split(group)
@@ -414,12 +416,19 @@ def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
             longest = f"{max(horizons):g}"
             if group and all(list(v.values()) == ["settled"] * len(horizons)
                              for v in verdicts_at):  # fmt: skip
-                settled["every"].append(name)
+                outcome = "every"
             elif group and all(v.get(longest) == "settled" for v in verdicts_at):
-                settled["last"].append(name)
+                outcome = "last"
             else:
-                settled["not"].append(name)
+                outcome = "not"
+            settled[outcome].append(name)
+            error, share = (_median_joints(ok, key) if ok else None for key in
+                            ("max_abs_error_final", "torque_high_frequency_share"))  # fmt: skip
+            points.append({"name": name, "outcome": outcome,
+                           "error": None if error is None else max(error),
+                           "share": None if share is None else max(share)})  # fmt: skip
         settled_by_study[label] = (settled, horizon, seeds)
+        figures[label] = points
         lines.append("")
     for label, (settled, horizon, seeds) in settled_by_study.items():
         parts = [f"settled in all {seeds} runs at every checked horizon: "
@@ -429,7 +438,13 @@ def _remedies_section(m: dict[str, Any], lines: list[str]) -> None:
                  f"diverged or not settled at {horizon:g} s in some run: "
                  f"{', '.join(settled['not']) or 'none'}"]  # fmt: skip
         lines.append(f"- {label}: " + "; ".join(parts) + ".")
-    lines.append("")
+    from robtrack.plots import plot_remedies
+
+    figure = plot_remedies(figures, out / "figures" / "remedies_error_chattering.png")
+    lines += ["", "Each remedy's error against its chattering (medians, largest joint; filled: "
+              "settled at every checked horizon, open: at the last only, ×: diverged or not "
+              "settled):", "", f"![remedies: error against chattering](figures/{figure.name})",
+              ""]  # fmt: skip
 
 
 def _divergence_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
@@ -1133,7 +1148,7 @@ def _replicates_long_table(m: dict[str, Any], lines: list[str]) -> None:
 
 
 def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
-    from robtrack.plots import plot_sensing
+    from robtrack.plots import plot_sensing, plot_sensing_heatmap
 
     cells = sensing_cells(m)
     t_final = m["t_final"]["sensing"][0]
@@ -1157,5 +1172,7 @@ def _sensing_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
         lines.append(f"| {c['eps']:g} | {encoder} | {control} | {len(c['ok'])} | "
                      f"{len(c['diverged'])}{when} | {' | '.join(cells_text)} | "
                      f"{'yes' if c['tracks'] else 'no'} |")  # fmt: skip
+    heat = plot_sensing_heatmap(cells, out / "figures" / "sensing_tracking_error.png")
     figure = plot_sensing(cells, out / "figures" / "sensing_velocity_error.png")
-    lines += ["", f"![velocity-estimate error](figures/{figure.name})", ""]
+    lines += ["", f"![tracking error over the sensing grid](figures/{heat.name})", "",
+              f"![velocity-estimate error](figures/{figure.name})", ""]  # fmt: skip
