@@ -429,15 +429,15 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     # even written from such a storage directly, the outputs hold the law's keys only
     import optuna
 
-    from robtrack.study_storage import StoredStudy
-    from robtrack.tuning import _Snapshot, _write_outputs
+    from robtrack.study_storage import Snapshot, StoredStudy
+    from robtrack.tuning import _write_outputs
 
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     from robtrack.io import write_json, write_text
     from robtrack.yaml_files import dump_yaml
 
     context = _context(settings, first)
-    _write_outputs(_Snapshot.of(study), context, out, StoredStudy(study), [0], "case1.yaml", [],
+    _write_outputs(Snapshot.of(study), context, out, StoredStudy(study), [0], "case1.yaml", [],
                    first["settings"], CONTROLLERS["adrc"], "x", write_json, write_text,
                    dump_yaml)  # fmt: skip
     text = (out / "tuned.yaml").read_text()
@@ -450,7 +450,7 @@ def test_a_tampered_study_cannot_put_a_foreign_key_into_tuned_yaml(tmp_path):
     connection.close()
     study = optuna.load_study(study_name="robtrack", storage=f"sqlite:///{db}")
     with pytest.raises(UntrustedStudyError, match="declared range"):
-        _write_outputs(_Snapshot.of(study), context, out, StoredStudy(study), [0],
+        _write_outputs(Snapshot.of(study), context, out, StoredStudy(study), [0],
                        "case1.yaml", [], first["settings"], CONTROLLERS["adrc"], "x",
                        write_json, write_text, dump_yaml)  # fmt: skip
 

@@ -31,7 +31,8 @@ import hashlib
 import json
 import os
 import stat
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -187,6 +188,56 @@ class StoredStudy:
             _add_finished(self.study, new)
             self.held += len(new)
         return len(new)
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A study's trials as a round left them (Optuna's finished trials do not change)."""
+
+    #: every trial, by number (the finished ones a prefix but for queued ones)
+    trials: list[Any]
+    #: the completed trials, by number
+    complete: list[Any]
+    #: the Pareto front (a two-objective study; else empty)
+    best_trials: list[Any]
+    sampler: str
+
+    @classmethod
+    def of(cls, study: Any) -> Snapshot:
+        front = list(study.best_trials) if len(study.directions) > 1 else []
+        trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
+        import optuna
+
+        complete = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+        return cls(trials, complete, front, type(study.sampler).__name__)
+
+
+class RoundWriter:
+    """Writes a study's rounds to disk on one thread while the next round runs (the storage's
+    transaction, then the outputs that vouch for it), so the workers do not wait on them. One
+    write at a time, in round order; leaving the ``with`` waits for the last, and a failed write
+    raises on the next submit or there."""
+
+    def __init__(self) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._pool = ThreadPoolExecutor(1, thread_name_prefix="robtrack-study-writer")
+        self.last: Any = None
+
+    def submit(self, write: Callable[[], dict[str, Any]]) -> None:
+        if self.last is not None:
+            self.last.result()
+        self.last = self._pool.submit(write)
+
+    def __enter__(self) -> RoundWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        # an interrupted study still completes the write under way: study.db and study.json
+        # stay a pair a resume trusts
+        self._pool.shutdown(wait=True)
+        if exc[0] is None and self.last is not None:
+            self.last.result()
 
 
 def _add_finished(stored: Any, trials: Sequence[Any]) -> None:

@@ -441,6 +441,8 @@ def tune(
 
     from robtrack.io import owned_folder
     from robtrack.study_storage import (
+        RoundWriter,
+        Snapshot,
         StoredStudy,
         check_binding,
         open_study,
@@ -498,13 +500,13 @@ def tune(
         def record() -> Callable[[], dict[str, Any]]:
             # the study as this round left it, taken here: the writer reads the snapshot while
             # the next round's trials are asked and told
-            snapshot = _Snapshot.of(study)
+            snapshot = Snapshot.of(study)
             return lambda: _write_outputs(snapshot, context, out, store, seeds,
                                           scenario_path, overrides, key, spec,
                                           provenance.code_hash(), write_json, write_text,
                                           dump_yaml)  # fmt: skip
 
-        with _Writer() as writer:
+        with RoundWriter() as writer:
 
             def after_round() -> bool:
                 writer.submit(record())
@@ -876,54 +878,7 @@ def _execute(rounds: Callable[[], Iterator[list[Any]]], run_round: Callable[...,
         run_rounds(opened)
 
 
-@dataclass(frozen=True)
-class _Snapshot:
-    """A study's trials as a round left them (Optuna's finished trials do not change)."""
-
-    #: every trial, by number (the finished ones a prefix but for queued ones)
-    trials: list[Any]
-    #: the completed trials, by number
-    complete: list[Any]
-    #: the Pareto front (a two-objective study; else empty)
-    best_trials: list[Any]
-    sampler: str
-
-    @classmethod
-    def of(cls, study: Any) -> _Snapshot:
-        front = list(study.best_trials) if len(study.directions) > 1 else []
-        trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
-        return cls(trials, _complete(study), front, type(study.sampler).__name__)
-
-
-class _Writer:
-    """Writes a study's rounds to disk on one thread while the next round runs: the storage's
-    SQL (about 50 statements a trial) would otherwise keep the workers waiting. One write at a
-    time, in round order; leaving the ``with`` waits for the last, and a failed write raises
-    on the next submit or there."""
-
-    def __init__(self) -> None:
-        from concurrent.futures import ThreadPoolExecutor
-
-        self._pool = ThreadPoolExecutor(1, thread_name_prefix="robtrack-study-writer")
-        self.last: Any = None
-
-    def submit(self, write: Callable[[], dict[str, Any]]) -> None:
-        if self.last is not None:
-            self.last.result()
-        self.last = self._pool.submit(write)
-
-    def __enter__(self) -> _Writer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        # an interrupted study still completes the write under way: study.db and study.json
-        # stay a pair a resume trusts
-        self._pool.shutdown(wait=True)
-        if exc[0] is None and self.last is not None:
-            self.last.result()
-
-
-def _write_outputs(snapshot: _Snapshot, context: _StudyContext, out: Path, stored: Any,
+def _write_outputs(snapshot: Any, context: _StudyContext, out: Path, stored: Any,
                    seeds: list[int], scenario_path: str | Path, overrides: Sequence[str],
                    key: dict[str, Any], spec: Any, code_hash: str, write_json: Any,
                    write_text: Any, dump_yaml: Any) -> dict[str, Any]:  # fmt: skip
