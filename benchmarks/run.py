@@ -451,7 +451,8 @@ def main() -> None:
         "sweeps": step("sweeps on 1 and 2 workers", sweep_scaling),
         "monte_carlo": step("1,000-seed Monte Carlo on 2 workers (about 3 min)", monte_carlo),
         "tuning": step(
-            "a tuning study against its kernel-bound time (about 1 min)", tuning_kernel_share
+            "a tuning study against its kernel-bound time, alone and 4 on one pool (about 1 min)",
+            tuning_kernel_share,
         ),
         "dask": step("10,000 runs on Dask and on the local pool (about 3 min)", dask_vs_local),
         "shards_100k": step(
@@ -568,6 +569,10 @@ def main() -> None:
     print(f"Tuning study (Theorem 1, {tu['trials']} trials × 3 seeds, 10 → 20 s, 2 workers): "
           f"{tu['wall_s']:.1f} s against its kernel-bound {tu['kernel_bound_s']:.1f} s: "
           f"{tu['fraction_of_kernel_bound']:.2f} of kernel-bound")  # fmt: skip
+    sp = tu["shared_pool"]
+    print(f"  {sp['studies']} such studies on one pool, {sp['at_once']} at a time (as the report "
+          f"tunes): {sp['wall_s']:.1f} s, {sp['fraction_of_kernel_bound']:.2f} of "
+          "kernel-bound")  # fmt: skip
     ph = mc["phased"]
     print(f"  again, phase by phase: {ph['wall_s']:.1f} s ({ph['fraction_of_kernel_bound']:.2f} "
           f"of kernel-bound): to the first batch {ph['before_batches_s']:.2f} s, batches "

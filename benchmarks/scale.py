@@ -283,6 +283,7 @@ def tuning_kernel_share(workers: int = 2) -> dict:
         start = time.perf_counter()
         study = tune(CASE1, settings, Path(tmp) / "study", progress=False)
         wall = time.perf_counter() - start
+        shared = _studies_at_once(settings, Path(tmp), workers)
     bound = study["kernel_seconds"] / workers
     return {
         "trials": study["trials_complete"],
@@ -291,7 +292,36 @@ def tuning_kernel_share(workers: int = 2) -> dict:
         "kernel_bound_s": bound,
         "fraction_of_kernel_bound": bound / wall,
         "simulated_seconds": study["fidelity"]["simulated_seconds"],
+        "shared_pool": shared,
     }
+
+
+def _studies_at_once(settings, folder: Path, workers: int, studies: int = 4) -> dict:
+    """The same study with ``studies`` sampler seeds, tuned as the report tunes them: on one
+    pool of ``workers``, :data:`robtrack.comparison.STUDIES_AT_ONCE` at a time."""
+    from concurrent.futures import ThreadPoolExecutor
+    from dataclasses import replace
+
+    from robtrack.batch import worker_pool
+    from robtrack.comparison import STUDIES_AT_ONCE
+    from robtrack.tuning import tune
+
+    variants = [replace(settings, sampler_seed=seed) for seed in range(studies)]
+    with worker_pool("local", None, workers) as pool:
+        tune(CASE1, variants[0], folder / "warm-pool", progress=False, stop_after=1, pool=pool)
+        start = time.perf_counter()
+
+        def one(variant):
+            return tune(CASE1, variant, folder / f"s{variant.sampler_seed}", progress=False,
+                        pool=pool)  # fmt: skip
+
+        with ThreadPoolExecutor(STUDIES_AT_ONCE) as threads:
+            found = list(threads.map(one, variants))
+        wall = time.perf_counter() - start
+    kernel = sum(s["kernel_seconds"] for s in found)
+    return {"studies": studies, "at_once": STUDIES_AT_ONCE, "wall_s": wall,
+            "kernel_seconds": kernel,
+            "fraction_of_kernel_bound": kernel / workers / wall}  # fmt: skip
 
 
 def per_run_overhead(runs: int = 30) -> dict:
