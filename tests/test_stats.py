@@ -118,3 +118,23 @@ def test_performance_profile():
 
     assert performance_profile([0.1, 0.2, None, 0.4], [0.0, 0.15, 0.2, 1.0]) == [
         0.0, 0.25, 0.5, 0.75]  # fmt: skip
+
+
+def test_a_tuning_run_that_found_no_feasible_gains_loses_on_every_seed():
+    """robtrack.comparison.restart_comparisons: a law whose tuning run found nothing feasible
+    (no variant in that restart's held-out runs) counts that run as lost on every seed, so a
+    law is not ranked by its lucky tuning runs alone."""
+    from robtrack.comparison import restart_comparisons
+
+    def runs(variant, error, seeds=range(12)):
+        return [{"variant": variant, "seed": s, "summary": {
+            "diverged": False, "rms_error_final": [error, error], "peak_torque": [1.0, 1.0],
+            "torque_variation_rate": [1.0, 1.0]}} for s in seeds]  # fmt: skip
+
+    # theorem1 is better than adrc in the one tuning run that found gains, absent in four
+    by_restart = {0: runs("theorem1@150", 0.01) + runs("adrc@150", 0.02)}
+    by_restart |= {k: runs("adrc@150", 0.02) for k in range(1, 5)}
+    found = {c.label: c for c in restart_comparisons(by_restart)}
+    lucky = found["theorem1@150 vs adrc, joint 1"]
+    assert lucky.probability == pytest.approx(0.2)  # 1 of 5 tuning runs wins, 4 lose
+    assert lucky.verdict != "smaller"

@@ -444,7 +444,8 @@ def restart_comparisons(by_restart: Mapping[int, Sequence[dict[str, Any]]]) -> l
     RMS e over every restart (tuning run: sampler seed → its held-out runs) × the held-out seeds
     all of them ran; a diverged run is a loss (:func:`robtrack.stats.compare_restarts`), and so
     is every run of a tuning run whose gains break a budget on the held-out runs
-    (:func:`infeasible_variants`): a procedure that picks infeasible gains loses there."""
+    (:func:`infeasible_variants`): a procedure that picks infeasible gains loses there, and one
+    that found no feasible gains (no variant in that restart) loses on every seed."""
     from robtrack.stats import compare_restarts
 
     # variant → restart → seed → the joint's metrics (None: diverged or infeasible)
@@ -456,6 +457,12 @@ def restart_comparisons(by_restart: Mapping[int, Sequence[dict[str, Any]]]) -> l
             lost = summary["diverged"] or run["variant"] in infeasible
             metric = None if lost else list(summary["rms_error_final"])
             by.setdefault(run["variant"], {}).setdefault(restart, {})[run["seed"]] = metric
+    # a tuning run that found no feasible gains for a variant has no runs of it: it lost on
+    # every seed the others ran (dropping it would rank the law by its lucky tuning runs alone)
+    held_out = sorted({run["seed"] for runs in by_restart.values() for run in runs})
+    for restarts in by.values():
+        for restart in by_restart:
+            restarts.setdefault(restart, dict.fromkeys(held_out))
     found = []
     for budget, paper, other, a, b in _law_pairs(by):
         seeds = sorted(set.intersection(*(set(v) for v in [*a.values(), *b.values()])))
