@@ -582,10 +582,9 @@ def report(
     """Reproduce the paper's figures and check its claims; writes REPORT.md with figures.
 
     The full report runs case 1 and case 2 over 300 s on 10 seeds each, tunes every law five
-    times under each tested condition and runs the tuned laws on held-out seeds: about 2 h on
-    2 cores, projected from its studies timed one by one (docs/performance.md; the last full
-    report, with the earlier 10 s tuning, took 44 min); its runs are reused by content hash on
-    the next call.
+    times under each tested condition and runs the tuned laws on held-out seeds: 1 h 18 min on
+    2 cores as last measured (docs/results.md), of which the tuning about 55 min; its runs are
+    reused by content hash on the next call.
     """
 
     def body() -> int:
