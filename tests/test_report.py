@@ -394,6 +394,31 @@ def test_a_tuned_verdict_that_changes_with_the_sampler_seed_is_undecided(second,
     assert ("depends on the tuning run" in evidence) == (expected == "undecided")
 
 
+def test_not_shown_needs_a_law_better_over_the_tuning_runs():
+    """Theorem 1 is larger than ADRC with one tuning run and than H∞ with the other: every
+    tuning run finds some law better, but over the tuning runs none is decidedly so, and the
+    verdict is undecided, not "not shown"."""
+    from robtrack.report.verdicts import _tuned_verdicts
+
+    m = {"horizons": {"tune_sampler_seeds": [0, 1], "tune_budgets": [300.0]},
+         "t_final": {"tuned_case1": [20.0]}, "tuning_replicates": {"1": {}},
+         "tuned_variants": {"theorem1@300": {}, "adrc@300": {}, "hinf@300": {}},
+         "studies": {"tuned_case1": _tuned_runs({"theorem1@300": 0.05, "adrc@300": 0.01,
+                                                 "hinf@300": 0.5}),
+                     "tuned_case1_sampler_seed1": _tuned_runs({"theorem1@300": 0.05,
+                                                               "adrc@300": 0.5,
+                                                               "hinf@300": 0.01})}}  # fmt: skip
+    (_, status, evidence), _ = _tuned_verdicts(m)
+    assert "tuned again with sampler seed 1: not shown (larger than hinf@300" in evidence
+    assert status == "undecided" and "no law is larger than it over the tuning runs" in evidence
+    # both tuning runs of ADRC better: larger over the tuning runs too, so not shown
+    m["studies"]["tuned_case1_sampler_seed1"] = _tuned_runs({"theorem1@300": 0.05,
+                                                             "adrc@300": 0.005,
+                                                             "hinf@300": 0.5})  # fmt: skip
+    (_, status, evidence), _ = _tuned_verdicts(m)
+    assert status == "not shown" and "larger in 2" in evidence
+
+
 def test_the_quick_reports_prose_has_no_nan_none_or_bad_plurals(quick_report):
     import re
 

@@ -354,6 +354,11 @@ def _tuned_verdicts_of(m: dict[str, Any], study: str, title: str) -> list[tuple[
                          f"{counts['undecided: depends on the tuning run']} of {len(over)}")  # fmt: skip
             if counts["undecided: depends on the tuning run"] and status == "shown":
                 status = "undecided"
+            if status == "not shown" and not counts["larger"]:
+                # each tuning run found it larger than some law, but over the tuning runs no
+                # law is decidedly better: the "not shown" is the tuning's, not the law's
+                status = "undecided"
+                evidence += "; no law is larger than it over the tuning runs, so undecided"
         rows.append((claim, status, evidence))
     return rows
 
