@@ -204,10 +204,10 @@ class Snapshot:
 
     @classmethod
     def of(cls, study: Any) -> Snapshot:
-        front = list(study.best_trials) if len(study.directions) > 1 else []
-        trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
         import optuna
 
+        front = list(study.best_trials) if len(study.directions) > 1 else []
+        trials = sorted(study.get_trials(deepcopy=False), key=lambda t: t.number)
         complete = [t for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
         return cls(trials, complete, front, type(study.sampler).__name__)
 
@@ -244,8 +244,8 @@ def _add_finished(stored: Any, trials: Sequence[Any]) -> None:
     """Add finished ``trials`` to ``stored``'s SQLite storage in one transaction, as rows of
     Optuna's own models, numbered as they are. Optuna's ``add_trial`` writes the same rows but
     looks each parameter and attribute up first (a parameter's lookup scans the study's earlier
-    ones), about 50 statements a trial and 0.1 s of CPU, which the workers of a 2-core machine
-    miss; these trials come from the working copy, where Optuna already checked them."""
+    ones), about 50 statements and 36–47 ms of CPU a trial, which the workers of a 2-core
+    machine miss; these trials come from the working copy, where Optuna already checked them."""
     from optuna.distributions import distribution_to_json
     from optuna.storages._rdb import models
     from optuna.storages._rdb.storage import _create_scoped_session

@@ -365,6 +365,11 @@ def _feasible(trial: Any) -> bool:
     return all(c <= 0.0 for c in trial.user_attrs.get("constraints", [1.0]))
 
 
+def _best_feasible(trials: Sequence[Any]) -> Any:
+    """The feasible trial of smallest objective among completed ``trials`` (None: none is)."""
+    return min((t for t in trials if _feasible(t)), key=lambda t: t.values[0], default=None)
+
+
 def _study_key(settings: TuneSettings, scenario_hash: str,
                ranges: Mapping[str, tuple[float, float]]) -> dict[str, Any]:  # fmt: skip
     # what a resumed study must share with the stored one (the worker count may change); the
@@ -556,8 +561,7 @@ def next_ranges(complete: Sequence[Any], space: Mapping[str, Any], n: int,
     from robtrack.search_space import widened_ranges
 
     last = asked_ranges(complete[-1]) if complete else None
-    feasible = [t for t in complete if _feasible(t)]
-    best = min(feasible, key=lambda t: t.values[0], default=None)
+    best = _best_feasible(complete)
     return widened_ranges(space, n, base, last, None if best is None else best.params, widen)
 
 
@@ -648,9 +652,7 @@ def _sampler(settings: TuneSettings, seed: int, study: Any = None) -> Any:
     if settings.sampler == "cmaes":
         import warnings
 
-        best = None if study is None else min(
-            (t for t in _complete(study) if _feasible(t)), key=lambda t: t.values[0],
-            default=None)  # fmt: skip
+        best = None if study is None else _best_feasible(_complete(study))
         with warnings.catch_warnings():  # x0 and sigma0: deprecated in Optuna 5, kept until 6
             warnings.simplefilter("ignore", FutureWarning)
             return optuna.samplers.CmaEsSampler(
@@ -914,7 +916,7 @@ def _write_outputs(snapshot: Any, context: _StudyContext, out: Path, stored: Any
                      **{f"param_{k}": v for k, v in sorted(trial.params.items())}})  # fmt: skip
     write_csv(out / "trials.csv", rows)
     feasible = [t for t in complete if _feasible(t)]
-    best = min(feasible, key=lambda t: t.values[0], default=None)
+    best = _best_feasible(feasible)
     front: list[Any] = []
     if settings.objective in FRONT_EFFORT:
         effort = FRONT_EFFORT[settings.objective]
