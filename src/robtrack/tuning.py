@@ -164,8 +164,10 @@ class TuneSettings:
         if self.reduction_factor < 2:
             raise InputError("--reduction-factor: needs a whole number of at least 2")
         if self.sampler not in SAMPLERS:
+            from robtrack.chain import safe_label
+
             raise InputError(f"--sampler: expected one of {', '.join(SAMPLERS)}, "
-                             f"got {self.sampler!r}")  # fmt: skip
+                             f"got {safe_label(str(self.sampler))!r}")  # fmt: skip
         if self.sampler == "cmaes" and self.objective in FRONT_EFFORT:
             raise InputError("--sampler: cmaes minimises one objective; a front needs tpe")
         if not 0 <= self.widen <= MAX_WIDENINGS:
