@@ -502,6 +502,14 @@ def tune(
             "at most this many times per end (0: the declared ranges).",
         ),
     ] = 0,
+    polish: Annotated[
+        int,
+        typer.Option(
+            "--polish",
+            help="After the sampler's trials, at most this many trials of compass search about "
+            "the best feasible one, until its step is below 1/256 of each range (0: none).",
+        ),
+    ] = 0,
     executor: Annotated[str, typer.Option("--executor", help="local | dask")] = "local",
     scheduler: Annotated[
         str | None, typer.Option("--scheduler", help="Dask scheduler address.")
@@ -530,7 +538,7 @@ def tune(
                                 reduction_factor=reduction_factor,
                                 no_drifting=no_drifting, hand_family=hand_family,
                                 sampler=sampler, family_first=family_first,
-                                widen=widen)  # fmt: skip
+                                widen=widen, polish=polish)  # fmt: skip
         settings.check()  # before anything heavy
         from robtrack.ownership import claim_output
 

@@ -49,10 +49,11 @@ import statistics
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from robtrack import polish
 from robtrack.errors import InputError
 
 #: training seeds are TRAINING_SEED_BASE + k: far above every seed a result is reported on
@@ -121,6 +122,10 @@ class TuneSettings:
     #: it (within 5 % of the range on its scale): the declared ranges do not decide where the
     #: search stops; 0: they do, and the outputs say which parameters were limited by them
     widen: int = 0
+    #: after the sampler's ``trials``, at most this many trials of compass search about the best
+    #: feasible one (:mod:`robtrack.polish`), until its step is below
+    #: :data:`robtrack.polish.MIN_STEP` of each range: the phase that converges (0: none)
+    polish: int = 0
 
     @property
     def budget(self) -> int:
@@ -174,6 +179,12 @@ class TuneSettings:
             raise InputError(f"--widen: needs a whole number from 0 to {MAX_WIDENINGS}")
         if self.widen and self.sampler == "cmaes":
             raise InputError("--widen: CMA-ES keeps one search space; widening needs tpe")
+        if not 0 <= self.polish <= MAX_POLISH_TRIALS:
+            raise InputError(f"--polish: needs a whole number of trials from 0 to "
+                             f"{MAX_POLISH_TRIALS}")  # fmt: skip
+        if self.polish and (self.objective in FRONT_EFFORT or self.hand_family):
+            raise InputError("--polish: refines one objective's best trial; not with a front "
+                             "objective or --hand-family")  # fmt: skip
         if (self.hand_family or self.family_first) and not CONTROLLERS[self.law].hand_family:
             raise InputError(f"--hand-family: {self.law} declares no hand family (its registry "
                              "entry's hand_family)")  # fmt: skip
@@ -183,6 +194,8 @@ class TuneSettings:
 SAMPLERS = ("tpe", "cmaes")
 #: the most times a study may push out each end of a range (4⁴ = 256× on a log scale)
 MAX_WIDENINGS = 4
+#: the most compass-search trials a study may take after its sampler's
+MAX_POLISH_TRIALS = 100_000
 #: the most training horizons a multi-fidelity study may have
 MAX_HORIZONS = 8
 #: the hand family's factors s: √2 steps from 1/8 to 8
@@ -468,7 +481,10 @@ def tune(
         db = out / "study.db"
         sampler = _sampler(settings, settings.sampler_seed)
         stored_study = open_study(db, directions, sampler)
-        check_binding(db, out / "study.json", stored_study, key, slack=settings.round_size)
+        # a kill between a round's tells and its study.json leaves at most a round's trials
+        # unvouched for: a round of the sampler, or of compass search (two polls a parameter)
+        slack = max(settings.round_size, 2 * len(ranges) if settings.polish else 0)
+        check_binding(db, out / "study.json", stored_study, key, slack=slack)
         stored = stored_study.user_attrs.get("settings")
         if stored is None:
             stored_study.set_user_attr("settings", key)
@@ -519,11 +535,43 @@ def tune(
                 writer.submit(record())
                 return _should_stop(study, context)
 
+            def persist_round() -> bool:  # a polish round: its step, not the rule, stops it
+                writer.submit(record())
+                return False
+
             rungs = [rung_overrides(h, scenario.output.final_window, scenario.output.transient)
                      for h in settings.horizons] or [[]]  # fmt: skip
             _run_trials(study, remaining, settings, base, applied, seeds, n, where, progress,
                         done, time.perf_counter(), executor, scheduler, pool, after_round,
                         context, rungs)  # fmt: skip
+            told = len(_complete(study)) - done
+            allowance = None if stop_after is None else stop_after - told
+            while settings.polish and (allowance is None or allowance > 0):
+                complete = _complete(study)
+                if len(complete) < trials and not _should_stop(study, context):
+                    break  # the sampler's phase was cut short (stop_after): it comes first
+                spent = polish.state(complete, _best_feasible(complete)).trials
+                poll = _polish_round(complete, context)
+                if poll is None or spent >= settings.polish:
+                    break
+                points = poll.points[: settings.polish - spent]
+                if allowance is not None:  # a round runs whole or not at all in this call
+                    if len(points) > allowance:
+                        break
+                    allowance -= len(points)
+                for point in points:
+                    study.enqueue_trial(
+                        point,
+                        user_attrs={
+                            polish.STEP_ATTRIBUTE: poll.step,
+                            polish.ROUND_ATTRIBUTE: poll.index,
+                        },
+                    )
+                # one round of every poll, run together; the convergence rule is the step's
+                _run_trials(study, len(points), replace(settings, round_size=len(points)), base,
+                            applied, seeds, n, where, progress, len(complete),
+                            time.perf_counter(), executor, scheduler, pool, persist_round,
+                            context, rungs)  # fmt: skip
             if writer.last is None:  # a study with nothing to run writes its outputs now
                 writer.submit(record())
         summary = writer.last.result()
@@ -549,6 +597,24 @@ class _StudyContext:
     @property
     def patience(self) -> int:
         return self.settings.patience_per_parameter * self.dimensions
+
+
+def _polish_round(complete: Sequence[Any], context: _StudyContext) -> Any:
+    """The compass search's next round after ``complete`` (None: converged or no start), its
+    steps measured on the study's ranges, its polls within the ranges the next trial is asked
+    with."""
+    from robtrack.search_space import parameters
+
+    settings = context.settings
+    allowed = (next_ranges(complete, context.space, context.n, context.ranges, settings.widen)
+               if settings.widen else context.ranges)  # fmt: skip
+    return polish.next_round(
+        complete,
+        _best_feasible(complete),
+        parameters(context.space, context.n),
+        context.ranges,
+        allowed,
+    )
 
 
 def asked_ranges(trial: Any) -> dict[str, tuple[float, float]]:
@@ -1026,6 +1092,14 @@ def _write_outputs(snapshot: Any, context: _StudyContext, out: Path, stored: Any
             "stopping": settings.tolerance is not None,
             "converged": converged(curve, context.patience, tolerance),
         },
+        "polish": None
+        if not settings.polish
+        else polish.summary(
+            complete,
+            best,
+            settings.polish,
+            best is not None and _polish_round(complete, context) is None,
+        ),
         "convergence_curve": curve,
         "fidelity": _fidelity(complete, context),
         # Σ of the trials' kernel time [s]: the study's kernel-bound time is this / workers
