@@ -152,3 +152,25 @@ def test_each_rounds_directions_are_orthonormal_and_the_same_on_every_call():
         assert np.allclose(basis @ basis.T, np.eye(5), atol=1e-12)
         assert basis.tolist() == polish.directions(5, index)
     assert polish.directions(5, 1) != polish.directions(5, 2)
+
+
+def test_a_tuning_plans_polish_reaches_every_study_per_parameter_and_4x_in_its_yardstick(
+    tmp_path, monkeypatch
+):
+    import robtrack.comparison as comparison
+    from robtrack.comparison import Condition, TuningPlan, tune_every_law, yardstick_plans
+
+    plan = TuningPlan(5, 1, (Condition("ideal", (1.0,)),), (300.0,), polish_per_parameter=3)
+    asked = {}
+
+    def record(arguments, pool):
+        asked[arguments[1].law] = arguments[1]
+        return {}
+
+    monkeypatch.setattr(comparison, "_tune_or_retune", record)
+    tune_every_law(CONFIGS, tmp_path, plan, [], workers=1, progress=False)
+    for law, settings in asked.items():
+        assert settings.polish == 3 * comparison._parameters(CONFIGS / "case1.yaml", law)
+    tune_every_law(CONFIGS, tmp_path, plan, [], workers=1, progress=False, hand_family=True)
+    assert all(settings.polish == 0 for settings in asked.values())  # a family is not polished
+    assert yardstick_plans(plan)["4x"].polish_per_parameter == 12

@@ -857,3 +857,20 @@ def test_trials_stored_once_per_round_read_back_as_optunas_own_add_trials_stores
         optuna.load_study(study_name="robtrack", storage=f"sqlite:///{tmp_path / 'ours.db'}"), None
     )
     assert len(copy.trials) == 5
+
+
+def test_a_trial_solved_its_p_once_and_its_runs_give_what_runs_solving_their_own_give(tmp_path):
+    """A law that needs P has it solved once per trial, in the tuning process, and its runs
+    told it: the trial's error is bit for bit that of robtrack run on tuned.yaml, which solves
+    P itself, on the same training seed."""
+    from robtrack.experiment import simulate_summarized
+    from robtrack.scenario import load_scenario, overrides_from_file
+
+    settings = TuneSettings(law="theorem1", trials=3, seeds=1, sampler_seed=2)
+    study = tune(CONFIGS / "case1.yaml", settings, tmp_path / "t1", QUICK, progress=False)
+    texts = overrides_from_file(tmp_path / "t1" / "tuned.yaml")
+    assert 'controller.P="solve"' in texts
+    seed = study["training_seeds"][0]
+    scenario = load_scenario(CONFIGS / "case1.yaml", [*QUICK, *texts, f"switching.seed={seed}"])
+    _, summary = simulate_summarized(scenario)
+    assert max(summary["rms_error_final"]) == study["best"]["metrics"]["error"]

@@ -104,6 +104,9 @@ class TuningPlan:
     sampler: str = "tpe"
     #: each study runs the law's hand family first, then samples from its best
     family_first: bool = False
+    #: after its sampler's trials, each study runs compass search about its best feasible trial
+    #: (:mod:`robtrack.polish`) for at most this many trials per parameter searched (0: none)
+    polish_per_parameter: int = 0
 
     def trials_for(self, parameters: int) -> int:
         """The trials of a law that searches ``parameters`` parameters."""
@@ -154,9 +157,10 @@ def tune_every_law(
         for seed in plan.sampler_seeds:
             for law in TUNED_LAWS:
                 for budget in plan.budgets:
+                    parameters = _parameters(configs / "case1.yaml", law)
                     settings = TuneSettings(
                         law=law,
-                        trials=plan.trials_for(_parameters(configs / "case1.yaml", law)),
+                        trials=plan.trials_for(parameters),
                         seeds=plan.seeds,
                         torque_budget=budget,
                         variation_budget=VARIATION_BUDGET,
@@ -168,6 +172,7 @@ def tune_every_law(
                         hand_family=hand_family,
                         sampler=plan.sampler,
                         family_first=plan.family_first and not hand_family,
+                        polish=0 if hand_family else plan.polish_per_parameter * parameters,
                     )
                     folder = study_folder(out, condition.name, law, budget, seed)
                     where = (condition.name, seed, label(law, budget))
@@ -403,7 +408,8 @@ def yardstick_plans(plan: TuningPlan) -> dict[str, TuningPlan]:
     seed = plan.sampler_seeds[:1]
     return {"family": replace(plan, conditions=first, sampler_seeds=seed),
             "4x": replace(plan, conditions=first, sampler_seeds=seed, trials=4 * plan.trials,
-                          trials_per_parameter=4 * plan.trials_per_parameter)}  # fmt: skip
+                          trials_per_parameter=4 * plan.trials_per_parameter,
+                          polish_per_parameter=4 * plan.polish_per_parameter)}  # fmt: skip
 
 
 def yardstick_comparisons(

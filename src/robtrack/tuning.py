@@ -789,10 +789,33 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
         trial.set_user_attr("overrides", values)
         return values
 
+    from robtrack.controllers import CONTROLLERS
+
+    needs_P = CONTROLLERS[settings.law].needs_P
+
+    def solved_P(trial: Any, values: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+        # a law's P depends on its gains, not on the seed or horizon: solved here once per
+        # trial, not in each worker that runs one of its runs (a solve costs 40 ms, about a
+        # 10 s run's kernel time); the same solver on the same inputs gives the same P. Gains
+        # the solve refuses are left to the runs, which fail with its message as before.
+        if not needs_P:
+            return ()
+        from robtrack.lmi.for_scenario import resolve_P
+        from robtrack.sweep import build_run_scenario
+
+        try:
+            scenario = build_run_scenario(base, (*applied, *values.items()), "P", where)
+            return (("controller.P", resolve_P(scenario).P.tolist()),)
+        except InputError:
+            return ()
+
+    solved: dict[int, tuple[tuple[str, Any], ...]] = {}  # trial number → its P's override
+
     def tasks_of(trial: Any, values: dict[str, Any], rung: int) -> list[RunTask]:
         suffix = f"__h{rung}" if last else ""
         return [RunTask(f"trial{trial.number:05d}__seed{seed}{suffix}", base,
-                        (*applied, *rungs[rung], *values.items(), ("switching.seed", seed)),
+                        (*applied, *rungs[rung], *values.items(), *solved[trial.number],
+                         ("switching.seed", seed)),
                         f"tune-{settings.law}/trial{trial.number}", where, "", None, False)
                 for seed in seeds]  # fmt: skip
 
@@ -865,6 +888,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     def run_round(trials: list[Any], run_all: Callable[[list[list[RunTask]]], list[Any]]) -> None:
         nonlocal told
         values = [suggestions(trial) for trial in trials]
+        solved.update({t.number: solved_P(t, v) for t, v in zip(trials, values, strict=True)})
         # the objective at each horizon of every trial told before (None: infeasible there)
         before = [t.user_attrs.get("rung_errors") or [] for t in _complete(study)] if last else []
         state = [{"reached": 0, "errors": [], "metrics": None, "drifting": 0, "kernel_s": 0.0}
