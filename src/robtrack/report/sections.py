@@ -810,8 +810,14 @@ def _tuned_section(out: Path, m: dict[str, Any], lines: list[str]) -> None:
               + f", × {h['tune_seeds']} training seeds per law and "
               "torque budget, the first trial the config's own gains"
               + (", then the points of the law's one-parameter hand family (the yardstick "
-                 "below), then the sampler from there "
-                 if any_study["settings"].get("family_first") else " ")
+                 "below), then the sampler from there"
+                 if any_study["settings"].get("family_first") else "")
+              + (f", then at most {h['tune_polish_per_parameter']} trials per parameter of "
+                 "compass search about the best feasible trial (`robtrack tune --polish`: each "
+                 "round polls ± a step along every direction of an orthonormal basis, the "
+                 "parameters on their scales, and halves the step after a round without "
+                 "improvement; converged once the step is below 1/256 of each range) "
+                 if h.get("tune_polish_per_parameter") else " ")
               + f"(peak \\|τ_j\\| ≤ {', '.join(f'{b:g}' for b in h['tune_budgets'])} N·m; torque "
               f"variation after the transient ≤ {VARIATION_BUDGET:g} N·m/s), minimising the "
               "median final-window RMS e of the largest joint; the training seeds are 10¹² + k, "
@@ -927,6 +933,12 @@ def _tuning_table(condition: str, tuning: dict[str, Any], lines: list[str]) -> N
             keys += " (the config's own)"
         convergence = study.get("convergence") or {}
         converged = "yes" if convergence.get("converged") else "no"
+        polished = study.get("polish")
+        if polished:  # the compass search's own rule: its step fell below 1/256
+            converged = (f"{'yes' if polished['converged'] else 'no'} (compass search: "
+                         f"{polished['rounds']} round{'s' * (polished['rounds'] != 1)}, "
+                         f"{polished['trials']} trials, next step "
+                         f"{polished['next_step']:.3g})")  # fmt: skip
         limited = ", ".join(f"{k} ({side})" for k, side in
                             sorted((study.get("limited_by_range") or {}).items())) or "no"  # fmt: skip
         lines.append(f"| {name} | {study['trials_feasible']} of {study['trials_complete']} | "
