@@ -319,6 +319,13 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
         assert study["hand_family"]["factors"][0] < 1.0 < study["hand_family"]["factors"][-1]
     for name, study in m["yardsticks"]["4x"].items():
         assert study["settings"]["trials"] == 4 * m["tuning"][name]["settings"]["trials"]
+        assert study["settings"]["polish"] == 4 * m["tuning"][name]["settings"]["polish"]
+    # each study ends with compass search, and its table says how far that went
+    per_parameter = m["horizons"]["tune_polish_per_parameter"]
+    for study in m["tuning"].values():
+        assert study["settings"]["polish"] == per_parameter * len(study["search_space"])
+        if study["polish"]["started"]:
+            assert f"compass search: {study['polish']['rounds']} round" in text
     assert "### Is the protocol's budget enough?" in text
     assert "### Does a tuned verdict survive another tuning run?" in text
     assert f"The same over {m['t_final']['tuned_long'][0]:g} s" in text
