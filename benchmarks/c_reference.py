@@ -1,7 +1,7 @@
 """Build and run the hand-written C case 1 loop (reference_loop.c) for the kernel-vs-C benchmark.
 
 Compiled here with the machine's gcc and the flags robtrack compiles its own generated C with
-(:data:`robtrack.c_build.CFLAGS`: ``-O3 -std=c99 -ffp-contract=off -fno-math-errno``, IEEE
+(:data:`robtrack.compiled.c_build.CFLAGS`: ``-O3 -std=c99 -ffp-contract=off -fno-math-errno``, IEEE
 arithmetic), so that the comparison is of the code, not of the flags; loaded through ctypes.
 :func:`build` returns None with the reason when gcc is missing or fails.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from robtrack.c_build import CFLAGS
+from robtrack.compiled.c_build import CFLAGS
 
 SOURCE = Path(__file__).resolve().parent / "reference_loop.c"
 FLAGS = list(CFLAGS)

@@ -1,5 +1,6 @@
 """Time per evaluation of a serial chain's dynamics: the generic compiled model against the
-chain's generated C (robtrack.chain_code), each called from a compiled loop as the kernel calls
+chain's generated C (robtrack.compiled.chain_code), each called from a compiled loop as the kernel
+calls
 them, q changing on every call (so each includes its kinematics or trigonometry)."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import time
 import numba as nb
 import numpy as np
 
-from robtrack import chain_code
+from robtrack.compiled import chain_code
 from robtrack.models import serial_chain as sc
 
 #: which function each loop times

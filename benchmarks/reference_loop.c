@@ -6,7 +6,7 @@
    the same work: a divergence check of the state, the error and the torque every step, and a
    record every `stride` steps of time, q, dq, e, the observer states, tau and the estimate.
    Built by benchmarks/c_reference.py with the flags of robtrack's own generated C
-   (robtrack.c_build.CFLAGS: IEEE arithmetic, no -ffast-math) and called through ctypes. */
+   (robtrack.compiled.c_build.CFLAGS: IEEE arithmetic, no -ffast-math) and called through ctypes. */
 
 #include <math.h>
 

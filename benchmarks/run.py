@@ -237,7 +237,7 @@ def end_to_end() -> dict:
         )
     help_time = cli_time("--help")
     # where a warm run's time goes, measured in-process
-    imports = cli_time_python("import robtrack.simulation, robtrack.kernel, robtrack.io")
+    imports = cli_time_python("import robtrack.simulation, robtrack.compiled.kernel, robtrack.io")
     sc = scenario()
     res = robtrack.simulate(sc)
     with tempfile.TemporaryDirectory() as out:
@@ -284,7 +284,7 @@ def serial_chains() -> dict:
     first compile of the n-joint kernel variants with an empty cache."""
     from chain_evaluations import per_evaluation_us
     from chain_loop import PinocchioLoop
-    from robtrack import chain_code
+    from robtrack.compiled import chain_code
 
     def both_codes(sc) -> dict:
         """The run with the chain's generated C and with the generic model, alternating."""

@@ -28,7 +28,7 @@ ROUNDS = 7
 
 def _numba_kernel(run):
     """``run()`` with the numba kernel (``ROBTRACK_KERNEL=numba``)."""
-    from robtrack import c_kernel
+    from robtrack.compiled import c_kernel
 
     before = os.environ.get(c_kernel.ENVIRONMENT)
     os.environ[c_kernel.ENVIRONMENT] = "numba"
@@ -92,7 +92,7 @@ def kernel_vs_lean(horizon: float = 100.0) -> dict:
     switching, so rates are compared, not traces. Skipped when the loop's file is absent."""
     import shutil
 
-    from robtrack.c_build import CFLAGS
+    from robtrack.compiled.c_build import CFLAGS
 
     gcc = shutil.which("gcc")
     if not LEAN_LOOP.is_file() or gcc is None:

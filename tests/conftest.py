@@ -161,7 +161,7 @@ def free_motion_energies(model_id, theta, q, dq, energy, h, steps, model_data=No
     """The energy (``energy(q, q̇)``) along a free motion M q̈ + C q̇ + G = 0 of a model from
     (q, q̇), integrated by RK4 in Python over the model's own M, C q̇ and G (a kernel variant of
     its own would cost seconds of compiling), and the final q̇."""
-    from robtrack import dynamics
+    from robtrack.compiled import dynamics
 
     def acceleration(q, dq):
         rhs = -dynamics.velocity_torque(model_id, q, dq, theta, model_data)

@@ -71,7 +71,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_no_import_cycle_even_counting_function_local_imports():
     edges = import_graph()
-    assert ("robtrack.simulation", "robtrack.kernel") in edges  # a function-local import
+    assert ("robtrack.simulation", "robtrack.compiled.kernel") in edges  # a function-local import
     assert cycles(edges) == []
 
 

@@ -18,7 +18,7 @@ from tests.conftest import (
 )
 from tests.test_cli import robtrack
 
-from robtrack import dynamics
+from robtrack.compiled import dynamics
 from robtrack.controllers import build_controller
 from robtrack.controllers.evaluate import evaluate_control_law
 from robtrack.lmi import PAPER_P

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from tests.test_sensing import case1
 
-from robtrack import c_build, c_kernel
+from robtrack.compiled import c_build, c_kernel
 from robtrack.controllers import CONTROLLERS
 from robtrack.errors import InputError
 from robtrack.models import MODELS
@@ -119,7 +119,7 @@ def test_a_variant_without_a_c_statement_runs_in_numba():
 
 
 def test_the_c_loop_states_the_numba_kernels_tableau_and_divergence_codes():
-    from robtrack.kernel import DIVERGENCE_REASONS, TABLEAU
+    from robtrack.compiled.kernel import DIVERGENCE_REASONS, TABLEAU
 
     assert TABLEAU == c_kernel.STATED_TABLEAU
     assert DIVERGENCE_REASONS == c_kernel.STATED_REASONS

@@ -1,4 +1,5 @@
-"""The numba-to-C translator (robtrack.c_translate): Python's semantics kept where C's differ,
+"""The numba-to-C translator (robtrack.compiled.c_translate): Python's semantics kept where C's
+differ,
 refusals named, and one statement per law in fact: in a scratch copy of the package, a reordered
 index tuple is a no-op in C as in numba, and an edit of the numba law changes the C run."""
 
@@ -19,13 +20,13 @@ import numpy as np
 import pytest
 from tests.conftest import ROOT
 
-from robtrack import c_build, c_translate
-from robtrack.c_translate import F64, I64, UntranslatableError
+from robtrack.compiled import c_build, c_translate
+from robtrack.compiled.c_translate import F64, I64, UntranslatableError
 
 STATEMENTS = """
 import math
 
-from robtrack._jit import jit
+from robtrack.compiled._jit import jit
 
 SCALE = 1.5
 (FIRST, SECOND) = range(2)
@@ -112,7 +113,7 @@ def test_the_translation_keeps_pythons_semantics_bit_for_bit(statements):
 ])  # fmt: skip
 def test_a_construct_outside_the_subset_is_refused_by_name_and_line(tmp_path, body, construct):
     path = tmp_path / "refused_statement.py"
-    path.write_text("from robtrack._jit import jit\n\n\n@jit\ndef law(a, i):\n    "
+    path.write_text("from robtrack.compiled._jit import jit\n\n\n@jit\ndef law(a, i):\n    "
                     + textwrap.dedent(body) + "\n")  # fmt: skip
     spec = importlib.util.spec_from_file_location("refused_statement", path)
     module = importlib.util.module_from_spec(spec)
@@ -125,7 +126,7 @@ def test_a_construct_outside_the_subset_is_refused_by_name_and_line(tmp_path, bo
 def test_every_registered_statement_translates():
     """The shipped laws, observers and models (and a plug-in's, were one registered) translate,
     so C runs them; only the serial chain's generic model (read at run time) is refused."""
-    from robtrack import _controller_dispatch, _model_dispatch, _observer_dispatch
+    from robtrack.compiled import _controller_dispatch, _model_dispatch, _observer_dispatch
     from robtrack.models import MODELS
 
     generic = {s.model_id for s in MODELS.values() if s.described}
@@ -140,7 +141,7 @@ def test_every_registered_statement_translates():
 
 
 def c_translate_model_tables():
-    from robtrack.c_kernel import MODEL_ROLES
+    from robtrack.compiled.c_kernel import MODEL_ROLES
 
     return MODEL_ROLES.values()
 
@@ -220,7 +221,7 @@ def test_every_engine_function_a_statement_may_call_is_stated_in_csrc_with_its_a
     from importlib import resources
 
     text = "\n".join(
-        resources.files("robtrack").joinpath("csrc", name).read_text(encoding="utf-8")
+        resources.files("robtrack.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
         for name in ("common.c", "model.c")
     )
     for function, stated in c_translate.engine_functions().values():

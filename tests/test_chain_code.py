@@ -1,4 +1,4 @@
-"""The serial chains' generated C (robtrack.chain_code) against the generic compiled model.
+"""The serial chains' generated C (robtrack.compiled.chain_code) against the generic compiled model.
 
 pinocchio checks both code paths in tests/test_serial_chain.py and tests/test_contracts.py;
 here: the tracer's folding, agreement of the two paths on chains with every joint kind and axis
@@ -17,8 +17,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from tests.test_serial_chain import CHAIN_ID, CHAINS, FLANGE_LOAD
 
-from robtrack import chain_code, dynamics
 from robtrack.chain import load_chain, resolve_description
+from robtrack.compiled import chain_code, dynamics
 from robtrack.errors import InputError
 from robtrack.models import MODELS
 

@@ -28,15 +28,15 @@ from tests.conftest import (
 )
 from tests.test_controllers import reference_law
 
-from robtrack import chain_code, dynamics
 from robtrack import controllers as ctl
+from robtrack.compiled import chain_code, dynamics
+from robtrack.compiled.state_layout import controller_state_size
 from robtrack.controllers import build_controller
 from robtrack.controllers.evaluate import evaluate_control_law
 from robtrack.errors import InputError
 from robtrack.lmi import PAPER_P
 from robtrack.models import MODELS, build_plant, parameter_table
 from robtrack.scenario import scenario_from_dict
-from robtrack.state_layout import controller_state_size
 
 POINT_LOADS = [{"masses": [2.0, 0.5, 1.5], "alpha": [0.3, 0.1, 0.2] * 3}]
 
@@ -161,10 +161,11 @@ def test_model_contract(name, data):
     g, u = dynamics.regressor_products(spec.model_id, q, dq, ddq, y, len(theta), md)
     np.testing.assert_allclose(g, W.T @ y, rtol=1e-10, atol=1e-10 * scale)
     np.testing.assert_allclose(u, W @ (W.T @ y), rtol=1e-10, atol=1e-10 * scale**2)
-    # the model's C statement (robtrack.c_kernel) agrees with its numba statement to the bit; a
+    # the model's C statement (robtrack.compiled.c_kernel) agrees with its numba statement to the
+    # bit; a
     # serial chain has one for its generated code only
     if chain is None or generated:
-        from robtrack.c_kernel import evaluate_model
+        from robtrack.compiled.c_kernel import evaluate_model
 
         model_id = spec.generated_id if chain is not None else spec.model_id
         torque = dynamics.velocity_torque(spec.model_id, q, dq, theta, md)
@@ -333,7 +334,7 @@ vec2 = st.lists(state, min_size=2, max_size=2).map(np.array)
 
 
 #: the two statements of every shipped law, observer and hand-written model: numba's and the
-#: generated C's (robtrack.c_kernel), each held to the same numpy reference
+#: generated C's (robtrack.compiled.c_kernel), each held to the same numpy reference
 BACKENDS = ("numba", "c")
 
 
@@ -367,8 +368,8 @@ def test_a_controller_declares_its_states_and_builds_them(kind):
     assert spec.estimate is None or spec.estimate in names
     assert callable(getattr(law, spec.law)) and callable(law.build_params)
     # the state names do not collide with the plant's or an observer's
+    from robtrack.compiled.state_layout import state_segments
     from robtrack.observers import OBSERVERS
-    from robtrack.state_layout import state_segments
 
     for observer in OBSERVERS:
         all_names = [segment.name for segment in state_segments(observer, kind)]

@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 RUN = """
 import numpy as np
 import robtrack
-from robtrack import dynamics
+from robtrack.compiled import dynamics
 from robtrack.models import MODELS
 from robtrack.scenario import scenario_from_dict
 
@@ -50,7 +50,7 @@ assert np.allclose(omega, 0.5 * np.cos(3.0 * result.trace.time))
 error = robtrack.summarize(result, 1.0)["max_abs_error_final"][0]
 assert not result.diverged and error < 0.1, (result.diverged, error)  # from 0.3 rad
 # the PID's own state is in the closed-loop state after the observer's: ∫e dt
-from robtrack.state_layout import state_slices
+from robtrack.compiled.state_layout import state_slices
 part = state_slices(1, 2, "hgo", "pid")
 assert part["e_integral"] == slice(4, 5) and result.system.x0.size == 5
 # the pendulum's and the PID's numba statements, translated to C, run and give numba's trace
@@ -67,8 +67,8 @@ print("ok", error)
 
 
 DISPATCH = """
-import robtrack._controller_dispatch as laws
-import robtrack._model_dispatch as models
+import robtrack.compiled._controller_dispatch as laws
+import robtrack.compiled._model_dispatch as models
 assert "pendulum.inertia(" in open(models.__file__).read()
 assert "pid.pid," in open(laws.__file__).read()
 print("ok")

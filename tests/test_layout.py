@@ -1,4 +1,4 @@
-"""The kernel's memory is declared once (robtrack.abi) and everything else follows it."""
+"""The kernel's memory is declared once (robtrack.compiled.abi) and everything else follows it."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import itertools
 import numpy as np
 import pytest
 
-from robtrack import abi, layout, state_layout
-from robtrack.layout import constants_view, scratch_offsets, scratch_view
-from robtrack.packing import pack
-from robtrack.state_layout import state_size
+from robtrack.compiled import abi, layout, state_layout
+from robtrack.compiled.layout import constants_view, scratch_offsets, scratch_view
+from robtrack.compiled.packing import pack
+from robtrack.compiled.state_layout import state_size
 
 
 def test_generated_modules_are_a_build_output_never_committed():
@@ -20,8 +20,8 @@ def test_generated_modules_are_a_build_output_never_committed():
     from pathlib import Path
 
     import robtrack
-    from robtrack._generated import GENERATED, renderer
     from robtrack.cache import cache_base
+    from robtrack.compiled._generated import GENERATED, renderer
 
     package = Path(robtrack.__file__).parent
     for name in GENERATED:
@@ -45,8 +45,8 @@ import dataclasses
 from robtrack.controllers import CONTROLLERS
 kind = max(spec.kind for spec in CONTROLLERS.values()) + 1
 CONTROLLERS["theorem1_copy"] = dataclasses.replace(CONTROLLERS["theorem1"], kind=kind)
-import robtrack._controller_dispatch as dispatch
-import robtrack._state as state
+import robtrack.compiled._controller_dispatch as dispatch
+import robtrack.compiled._state as state
 assert dispatch.COMPILED_IDS[kind] == "theorem1_copy", dispatch.COMPILED_IDS
 assert f"ctrl_kind == {kind}:  # theorem1_copy" in open(state.__file__).read()
 print("ok")
@@ -72,7 +72,7 @@ def test_compiled_offsets_follow_the_table(n, m):
 
 @pytest.mark.parametrize("n", [1, 2, 7])
 def test_the_compiled_state_offsets_follow_the_tables(n):
-    from robtrack._state import state_offsets
+    from robtrack.compiled._state import state_offsets
 
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import OBSERVERS
@@ -135,7 +135,7 @@ def test_a_scratch_view_names_every_segment_of_a_packed_run():
 
 
 def test_two_registry_entries_of_one_id_are_refused_when_generating():
-    from robtrack.codegen import CONTROLLER_FUNCTIONS, Branch, _registry_dispatch_source
+    from robtrack.compiled.codegen import CONTROLLER_FUNCTIONS, Branch, _registry_dispatch_source
 
     branches = [Branch(5, "adrc", "adrc", "adrc"), Branch(5, "pid", "pid", "pid")]
     with pytest.raises(ValueError, match="entries adrc, pid share the id 5"):
@@ -145,12 +145,12 @@ def test_two_registry_entries_of_one_id_are_refused_when_generating():
 
 SWAPPED = """
 import numpy as np
-from robtrack import layout
+from robtrack.compiled import layout
 from robtrack.controllers import build_controller
 from robtrack.lmi import PAPER_P
 from robtrack.models import build_plant
 from robtrack.observers import build_observer
-from robtrack.packing import pack
+from robtrack.compiled.packing import pack
 from robtrack.provenance import kernel_code_hash
 from robtrack.scenario import load_scenario
 from robtrack.signals import build_disturbance, build_trajectory
@@ -170,7 +170,8 @@ print(layout.KP, layout.KV, kernel_code_hash(), view["KP"].tolist(), view["KV"].
 
 def test_swapping_two_par_segments_is_a_no_op_with_its_own_cache_key(tmp_path):
     """The KP/KV swap of issue 26, on a scratch copy, with this package's kernel cache warm: the
-    indices, the packing and the kernel's cache key all follow robtrack.abi, so the swapped copy
+    indices, the packing and the kernel's cache key all follow robtrack.compiled.abi, so the
+    swapped copy
     compiles its own kernel (a new key) and gives the same error and torque to the last bit."""
     import os
     import shutil
@@ -183,7 +184,7 @@ def test_swapping_two_par_segments_is_a_no_op_with_its_own_cache_key(tmp_path):
 
     copy = tmp_path / "src" / "robtrack"
     shutil.copytree(_PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
-    abi_file = copy / "abi.py"
+    abi_file = copy / "compiled" / "abi.py"
     text = abi_file.read_text()
     kp = next(line for line in text.splitlines() if line.strip().startswith('ParSegment("KP"'))
     kv = next(line for line in text.splitlines() if line.strip().startswith('ParSegment("KV"'))

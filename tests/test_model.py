@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from tests.conftest import TABLE1, planar2_numpy
 
-from robtrack import dynamics
+from robtrack.compiled import dynamics
 from robtrack.models import parameter_table
 
 angles = st.floats(-10, 10, allow_nan=False)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from robtrack import _numba_compat as compat
+from robtrack.compiled import _numba_compat as compat
 from robtrack.provenance import code_hash, kernel_code_hash
 
 
@@ -26,7 +26,7 @@ def test_literal_overloads_expose_an_entry_point_and_a_disk_cache():
 
 
 def test_the_kernel_cache_index_is_readable():
-    from robtrack.kernel import integrate
+    from robtrack.compiled.kernel import integrate
 
     # the internals used to read the on-disk index are there (whatever it holds right now)
     signatures = list(compat._cached_signatures(integrate))
@@ -73,7 +73,7 @@ def test_any_byte_of_the_compiled_closure_changes_the_cache_key_and_nothing_else
     # a new module of constants that a compiled module imports joins the closure by itself
     (copy / "offsets_elsewhere.py").write_text("SLOT = 3\n")
     assert kernel_code_hash_of(copy) == base  # imported by nothing compiled yet
-    kernel = copy / "kernel.py"
+    kernel = copy / "compiled" / "kernel.py"
     kernel.write_text(kernel.read_text() + "\nfrom robtrack.offsets_elsewhere import SLOT\n")
     key = kernel_code_hash_of(copy)
     (copy / "offsets_elsewhere.py").write_text("SLOT = 4\n")

@@ -63,7 +63,7 @@ def test_adrc_is_the_bandwidth_parameterised_linear_loop():
 def test_slotine_li_never_increases_its_lyapunov_function():
     from tests.conftest import CONFIGS
 
-    from robtrack import dynamics
+    from robtrack.compiled import dynamics
     from robtrack.models import build_plant
     from robtrack.scenario import load_scenario
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from robtrack import chain_code
 from robtrack.chain import load_chain, resolve_description
+from robtrack.compiled import chain_code
 from robtrack.errors import InputError
 
 #: names a hostile robot file might carry: comment terminators, preprocessor lines, quotes,
@@ -129,7 +129,7 @@ def test_a_cache_folder_others_can_write_is_refused(cache):
     try:
         with pytest.raises(InputError, match=f"cache folder {cache}: writable by other users"):
             chain_code.library_dir()
-        from robtrack._jit import check_kernel_cache
+        from robtrack.compiled._jit import check_kernel_cache
 
         with pytest.raises(InputError, match="writable by other users"):
             check_kernel_cache()
@@ -167,7 +167,7 @@ def test_a_compiler_that_leaves_a_process_holding_its_output_cannot_hang_robtrac
     call returns when the driver exits, and nothing of the compile's group survives it."""
     import time
 
-    from robtrack.c_build import _run_bounded
+    from robtrack.compiled.c_build import _run_bounded
 
     pid_file = tmp_path / "child.pid"
     fake = tmp_path / "forkcc"
@@ -211,7 +211,7 @@ def test_killing_robtrack_mid_compile_leaves_no_compiler_and_no_build_folder(cac
                     f"echo $$ > {pid_file}\nexec sleep 300\n")  # fmt: skip
     fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
     script = textwrap.dedent("""
-        from robtrack.c_build import compile_source
+        from robtrack.compiled.c_build import compile_source
         compile_source("int robtrack_probe(void) { return 1; }")
     """)
     env = {**os.environ, "CC": str(fake), "ROBTRACK_CACHE_DIR": str(cache)}
@@ -231,7 +231,7 @@ def test_killing_robtrack_mid_compile_leaves_no_compiler_and_no_build_folder(cac
         time.sleep(0.05)
     else:
         pytest.fail("the compiler outlived robtrack")
-    from robtrack import c_build
+    from robtrack.compiled import c_build
 
     c_build._compiler.cache_clear()
     _, fd = c_build.compile_source("int robtrack_probe2(void) { return 2; }")
@@ -650,9 +650,9 @@ def test_a_group_writable_umask_does_not_make_robtrack_refuse_its_own_cache(tmp_
     code = """
 import os, stat, sys
 os.umask(0o002)
-from robtrack._jit import check_kernel_cache, cache_dir
-import robtrack._state
-from robtrack.chain_code import library_dir
+from robtrack.compiled._jit import check_kernel_cache, cache_dir
+import robtrack.compiled._state
+from robtrack.compiled.chain_code import library_dir
 check_kernel_cache()
 for folder in (cache_dir().parent, cache_dir(), library_dir(), cache_dir().parent / "generated"):
     mode = stat.S_IMODE(folder.stat().st_mode)

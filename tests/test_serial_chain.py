@@ -19,7 +19,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from tests.conftest import TABLE1, free_motion_energies
 
-from robtrack import chain_code, dynamics
 from robtrack.chain import (
     Payload,
     chain_from_dh,
@@ -31,6 +30,7 @@ from robtrack.chain import (
     rot_z,
     to_pinocchio,
 )
+from robtrack.compiled import chain_code, dynamics
 from robtrack.errors import InputError
 from robtrack.models import MODELS, parameter_table
 from robtrack.models.serial_chain import PARAMETERS_PER_JOINT

@@ -23,12 +23,12 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from robtrack import _generated
+from robtrack.compiled import _generated
 
 __version__ = "0.1.0"
 
 # the compiled dispatch and offset modules are rendered from the registries at first import
-# (robtrack._generated): a build output in the cache folder, never a committed file
+# (robtrack.compiled._generated): a build output in the cache folder, never a committed file
 _generated.install()
 
 _EXPORTS = {

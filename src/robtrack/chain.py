@@ -261,7 +261,7 @@ class Chain:
         """The compiled model's ``aux`` at the start of a run: the q its kinematics were
         computed at (NaN: none), each joint's constants, gravity, room to work (zeros), then the
         addresses of the chain's generated functions in this process (``code``, from
-        :func:`robtrack.chain_code.addresses`; None: zeros, the generic model runs)."""
+        :func:`robtrack.compiled.chain_code.addresses`; None: zeros, the generic model runs)."""
         data = np.zeros(aux_size(self.n))
         data[: self.n] = np.nan
         start = code_start(self.n)

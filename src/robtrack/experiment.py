@@ -84,7 +84,7 @@ def simulate_summarized(
     return result, {**run_summary(result, scenario), **(extra or {})}
 
 
-#: the provenance keys that say what integrated a run (robtrack.c_kernel.provenance)
+#: the provenance keys that say what integrated a run (robtrack.compiled.c_kernel.provenance)
 KERNEL_KEYS = ("kernel", "kernel_backend", "kernel_artefact")
 
 
@@ -116,8 +116,8 @@ def run_scenario(
     out = Path(out_dir) if out_dir is not None else default_out_dir(scenario)
     with replaced_folder(out, lock=lock, tidy=lock) as staging:
         if announce:
-            from robtrack import c_kernel
-            from robtrack.kernel import is_compiled_on_disk
+            from robtrack.compiled import c_kernel
+            from robtrack.compiled.kernel import is_compiled_on_disk
             from robtrack.simulation import kernel_variant
 
             variant = kernel_variant(system)

@@ -8,7 +8,8 @@ A package declares, in its ``pyproject.toml``::
 
 and once it is installed, ``controller.type: pi_velocity`` is a law like the shipped ones: it is
 validated, compiled into the kernel's dispatch (rendered from the registries at first import,
-:mod:`robtrack._generated`), swept, tuned and contract-tested. The groups and what each entry
+:mod:`robtrack.compiled._generated`), swept, tuned and contract-tested. The groups and what each
+entry
 names:
 
 ============================  ====================================================

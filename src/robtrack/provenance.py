@@ -23,7 +23,7 @@ _PACKAGE = Path(__file__).resolve().parent
 @functools.cache
 def code_hash() -> str:
     """16 hex digits of SHA-256 over robtrack's module paths and sources, its C included (the
-    generated kernel's statements, :mod:`robtrack.c_kernel`)."""
+    generated kernel's statements, :mod:`robtrack.compiled.c_kernel`)."""
     digest = hashlib.sha256()
     for path in sorted([*_PACKAGE.rglob("*.py"), *_PACKAGE.rglob("*.c")]):
         digest.update(path.relative_to(_PACKAGE).as_posix().encode())
@@ -64,15 +64,15 @@ def _module_level_imports(tree: ast.Module, name: str, is_package: bool) -> set[
 def _edges(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
     """The robtrack modules ``name`` imports at import time, with the parent packages an import
     runs and its own."""
-    from robtrack._generated import RENDERED_FROM
+    from robtrack.compiled._generated import RENDERED_FROM
 
     names = set(_imports_of(path.read_bytes(), name, path.name == "__init__.py"))
     edges: set[str] = set()
     for imported in list(names):
         # a generated module has no file here: its text follows from its renderer and the
-        # registries it reads (robtrack._generated), which stand in for it
+        # registries it reads (robtrack.compiled._generated), which stand in for it
         if imported in RENDERED_FROM:
-            names |= {"robtrack._generated", *RENDERED_FROM[imported]}
+            names |= {"robtrack.compiled._generated", *RENDERED_FROM[imported]}
     for imported in names:
         parts = imported.split(".")
         for k in range(1, len(parts) + 1):  # importing a.b.c runs a and a.b first
@@ -97,13 +97,14 @@ def _compiles(path: Path) -> bool:
     if b"numba" not in source and b"_jit" not in source:
         return False  # such an import names one of the two: no need to parse the module
     names = _imports_of(source, "", False)
-    return any(n == "numba" or n.startswith("numba.") or n.startswith("robtrack._jit")
+    return any(n == "numba" or n.startswith("numba.") or n.startswith("robtrack.compiled._jit")
                for n in names)  # fmt: skip
 
 
 def _compiled_modules(package: Path = _PACKAGE) -> list[Path]:
     """The modules the compiled kernel depends on, derived mechanically: every module that
-    compiles code (imports numba or :mod:`robtrack._jit`), and the transitive closure of what
+    compiles code (imports numba or :mod:`robtrack.compiled._jit`), and the transitive closure of
+    what
     each imports at import time (constants numba freezes into machine code, the decorators,
     the registries and the layouts the dispatch is generated from), parent packages included.
     Only the modules of the closure are parsed (a worker or a CLI call computes the key at
@@ -219,7 +220,7 @@ def run_provenance(
     """What produced a run: the overrides applied to its scenario file, the command line, the
     version and code hashes, the git commit (from a checkout), the time and the host's facts;
     which code integrated it (``kernel``, ``kernel_backend``, ``kernel_artefact``:
-    :func:`robtrack.c_kernel.provenance`) and, for a serial chain, which code computed its
+    :func:`robtrack.compiled.c_kernel.provenance`) and, for a serial chain, which code computed its
     dynamics (``model_code``)."""
     from datetime import UTC, datetime
 

@@ -27,8 +27,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit, jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit, jit
 
 #: the kernel's sensing modes
 IDEAL, SENSED, SAMPLED = 0, 1, 2

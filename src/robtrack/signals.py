@@ -13,7 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from robtrack._jit import jit
+from robtrack.compiled._jit import jit
 from robtrack.signal_kinds import (  # noqa: F401  (the kinds are part of this module's API)
     DISTURBANCE_COLUMNS,
     DISTURBANCE_KINDS,

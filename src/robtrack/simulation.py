@@ -18,10 +18,11 @@ import numpy as np
 from robtrack import __version__
 from robtrack import controllers as ctl
 from robtrack import observers as obsmod
+from robtrack.compiled.packing import pack
+from robtrack.compiled.state_layout import state_size, state_slices
 from robtrack.errors import InputError
 from robtrack.lmi import PResult, resolve_P, run_notes
 from robtrack.models import Plant, build_plant
-from robtrack.packing import pack
 from robtrack.provenance import run_provenance
 from robtrack.scenario import Scenario
 from robtrack.sensing import IDEAL, SensingArrays, build_sensing
@@ -33,7 +34,6 @@ from robtrack.signals import (
     build_switching,
     build_trajectory,
 )
-from robtrack.state_layout import state_size, state_slices
 from robtrack.trace import Trace
 
 
@@ -132,7 +132,7 @@ def kernel_model_id(plant: Plant) -> int:
     that code, robtrack.models.ModelSpec.generated_id), every other plant its own id."""
     if plant.chain is None:
         return plant.model_id
-    from robtrack.chain_code import addresses
+    from robtrack.compiled.chain_code import addresses
     from robtrack.models import MODELS
 
     spec = next(s for s in MODELS.values() if s.model_id == plant.model_id)
@@ -151,8 +151,9 @@ def kernel_variant(system: System) -> tuple[int, int, int, int, int, int]:
 
 
 def divergence_bounds(scenario: Scenario) -> np.ndarray:
-    """The kernel's divergence bounds, in the order of :data:`robtrack.kernel.BOUND_NAMES`."""
-    from robtrack.kernel import BOUND_NAMES
+    """The kernel's divergence bounds, in the order of
+    :data:`robtrack.compiled.kernel.BOUND_NAMES`."""
+    from robtrack.compiled.kernel import BOUND_NAMES
 
     sim = scenario.simulation
     return np.array([getattr(sim, f"{name}_bound") for name in BOUND_NAMES], dtype=float)
@@ -207,10 +208,11 @@ def controller_states(
 
 
 def _model_code(plant: Plant) -> str | None:
-    """What computes a serial chain's dynamics (robtrack.chain_code.describe); None otherwise."""
+    """What computes a serial chain's dynamics (robtrack.compiled.chain_code.describe); None
+    otherwise."""
     if plant.chain is None:
         return None
-    from robtrack.chain_code import describe
+    from robtrack.compiled.chain_code import describe
 
     return describe(plant.chain)
 
@@ -231,8 +233,8 @@ def simulate(
     holds the resolved scenario's YAML text unless ``scenario_yaml=False`` (a sharded sweep's
     runs, which write no scenario.yaml: the dump costs as much as a 1 s run's kernel).
     """
-    from robtrack import c_kernel
-    from robtrack.kernel import DIVERGENCE_REASONS, entry_point
+    from robtrack.compiled import c_kernel
+    from robtrack.compiled.kernel import DIVERGENCE_REASONS, entry_point
 
     system = build_system(scenario) if system is None else system
     sim = scenario.simulation
@@ -246,7 +248,7 @@ def simulate(
     sw = system.switching
     variant = kernel_variant(system)
     if variant[2] != system.plant.model_id:  # generated code: its addresses must be in w
-        from robtrack.layout import scratch_offsets_of
+        from robtrack.compiled.layout import scratch_offsets_of
         from robtrack.models.serial_chain import code_start
 
         if not w[scratch_offsets_of(n, m).MODEL_AUX + code_start(n)] > 0.0:  # pragma: no cover
@@ -255,7 +257,7 @@ def simulate(
         system.x0, sim.dt, sim.n_steps, sim.stride, sw.initial_load, sw.switch_steps,
         sw.switch_loads, lay, par, w, divergence_bounds(scenario),
     )  # fmt: skip
-    from robtrack._state import state_offsets_of
+    from robtrack.compiled._state import state_offsets_of
 
     if state_offsets_of(*variant[:2], *variant[3:5]).DIM != system.x0.size:
         # the compiled layout must be the registry's, or the kernel writes outside its arrays

@@ -95,7 +95,8 @@ class Trace:
     #: provenance and warnings every output repeats (P solved or given, P violating its LMI)
     notes: list[str] = field(default_factory=list)
     diverged: bool = False
-    #: what ended a diverged run ('' if it did not diverge), see robtrack.kernel.DIVERGENCE_REASONS
+    #: what ended a diverged run ('' if it did not diverge), see
+    #: robtrack.compiled.kernel.DIVERGENCE_REASONS
     divergence_reason: str = ""
     #: when it diverged [s] (NaN if it did not)
     divergence_time: float = float("nan")

@@ -3,18 +3,20 @@
 Every controller is a module of this package with
 
 - compiled laws ``law(lay, par, w, t, n, m, model, load_index, x, dx)`` that read the scratch
-  ``w`` (e, ŝ, q, q_d, q̇_d, q̈_d, see :data:`robtrack.abi.SCRATCH`) and their constants in
-  ``par`` (see :mod:`robtrack.layout`), write the torque τ [N·m] into the scratch's ``TAU`` and
+  ``w`` (e, ŝ, q, q_d, q̇_d, q̈_d, see :data:`robtrack.compiled.abi.SCRATCH`) and their constants in
+  ``par`` (see :mod:`robtrack.compiled.layout`), write the torque τ [N·m] into the scratch's
+  ``TAU`` and
   the time derivative of the law's own states (at ``w[x …]``) into ``w[dx …]``;
 - ``build_params(controller, n)``: the law's constants from the scenario's ``controller``
   section, as one float array (the law reads it at ``par[lay[CTRL_PARAMS] …]``);
 - ``initial_state(controller, n, m, q0, dq0, plant)``: its states at t = 0 (a law that needs
   q_d(0) takes it as the keyword ``qd0``; ``plant``: the
-  :class:`robtrack.closed_loop.Plant`, with every load's parameters).
+  :class:`robtrack.compiled.closed_loop.Plant`, with every load's parameters).
 
 and one entry in :data:`CONTROLLERS` saying which law it is, its states, flags and settings.
-The compiled dispatch over the entries, ``robtrack._controller_dispatch``, is rendered from them
-at first import (:mod:`robtrack._generated`); ``tests/test_contracts.py``
+The compiled dispatch over the entries, ``robtrack.compiled._controller_dispatch``, is rendered
+from them
+at first import (:mod:`robtrack.compiled._generated`); ``tests/test_contracts.py``
 asks for an independent numpy statement of every registered law.
 
 This module itself compiles nothing, so that validating a scenario does not load numba.
@@ -37,7 +39,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from robtrack.abi import Segment
+from robtrack.compiled.abi import Segment
 from robtrack.plugins import AUTO_ID, register
 from robtrack.tunable import Tunable
 
@@ -81,7 +83,7 @@ class ControllerSpec:
         One line for listings and outputs.
     states : tuple of Segment
         The law's own states, in the closed-loop state after the observer's (size expressions in
-        n, m and p = m + 3n as in :mod:`robtrack.abi`).
+        n, m and p = m + 3n as in :mod:`robtrack.compiled.abi`).
     estimate : str or None
         The state judged by ``simulation.estimate_bound`` and recorded as the trace's
         ``estimate`` (None: the law has no adaptive estimate; the trace's is zeros).

@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit, jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit, jit
 
 
 def torque_limit(controller: Any) -> float:

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit
+from robtrack.compiled.dynamics import full_regressor
 from robtrack.controllers.common import saturate, torque_limit
-from robtrack.dynamics import full_regressor
 from robtrack.signals import desired_into
 
 #: h [s] of Ẏ_d ≈ (Y_d(t + h) − Y_d(t − h)) / 2h: truncation ~h² and rounding ~ε/h balance near

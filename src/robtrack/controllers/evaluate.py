@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numba import literally
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._controller_dispatch import control_law
-from robtrack._jit import jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._controller_dispatch import control_law
+from robtrack.compiled._jit import jit
 from robtrack.controllers import CONTROLLERS, ControllerArrays
 
 __all__ = ["control_law", "evaluate_control_law"]
@@ -42,15 +42,16 @@ def evaluate_control_law(
 ) -> tuple[np.ndarray, np.ndarray]:
     """τ [N·m] and the time derivative of the law's states at one instant, by the compiled law.
 
-    ``plant`` (a :class:`robtrack.closed_loop.Plant`) supplies the model for the regressor and
+    ``plant`` (a :class:`robtrack.compiled.closed_loop.Plant`) supplies the model for the regressor
+    and
     the nominal model; ``state`` holds the law's states (a number fills all of them, e.g. the
     estimate φ̂); ``load`` (1-based) is the active load, for ``nominal_load: switched``;
-    ``backend``: the numba law or its generated-C twin (``"c"``, :mod:`robtrack.c_kernel`).
+    ``backend``: the numba law or its generated-C twin (``"c"``, :mod:`robtrack.compiled.c_kernel`).
     """
+    from robtrack.compiled.packing import pack
+    from robtrack.compiled.state_layout import controller_state_size
     from robtrack.observers import HIGH_GAIN, ObserverArrays
-    from robtrack.packing import pack
     from robtrack.signals import ROW_SIZE, DisturbanceArrays, TrajectoryArrays
-    from robtrack.state_layout import controller_state_size
 
     n = len(q)
     m = plant.n_theta
@@ -73,7 +74,7 @@ def evaluate_control_law(
     x, dx = o.END, o.END + size
     w[x:dx] = state
     if backend == "c":
-        from robtrack import c_kernel
+        from robtrack.compiled import c_kernel
         from robtrack.sensing import IDEAL
 
         variant = (n, m, plant.model_id, HIGH_GAIN, ctrl.kind, IDEAL)

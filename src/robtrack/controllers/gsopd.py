@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit
+from robtrack.compiled.dynamics import coriolis, gravity, inertia
 from robtrack.controllers.common import nominal_law_params, saturate
 from robtrack.controllers.nominal import load_nominal_theta
-from robtrack.dynamics import coriolis, gravity, inertia
 
 K0, K1, ALPHA, NOMINAL_ROW, TORQUE_LIMIT = range(5)
 

@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit, jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit, jit
+from robtrack.compiled.dynamics import coriolis, gravity, inertia
 from robtrack.controllers.common import nominal_law_params, saturate, tracking_signals
-from robtrack.dynamics import coriolis, gravity, inertia
 
 # Indices into the params array (build_params).
 BETA, RATE, NOMINAL_ROW, TORQUE_LIMIT = range(4)

@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit
+from robtrack.compiled.dynamics import regressor_projection
 from robtrack.controllers.common import nominal_input_torque, torque_limit, tracking_signals
-from robtrack.dynamics import regressor_projection
 
 # Indices into the params array (build_params).
 (GAMMA, DELTA, UPSILON, LINEAR_GAIN, DELTA0, LEAKAGE, ESTIMATE_MAX, TORQUE_LIMIT,

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit
+from robtrack.compiled.dynamics import friction_regressor, full_regressor
 from robtrack.controllers.common import saturate, torque_limit
-from robtrack.dynamics import friction_regressor, full_regressor
 
 LAMBDA, KD, GAMMA, TORQUE_LIMIT = range(4)
 

@@ -10,7 +10,8 @@ integer offsets (n joints, matrices row-major):
 - ``regressor(w, q, dq, ddq, out, n, row_stride, aux)``: the m columns of Y(q, q̇, q̈), with
   Y θ = M q̈ + C q̇ + G, into rows of length ``row_stride`` starting at ``out``;
 
-and ``AUX_SIZE``, the scratch at ``aux`` (at most :data:`robtrack.dynamics.MODEL_AUX_SIZE`) the
+and ``AUX_SIZE``, the scratch at ``aux`` (at most
+:data:`robtrack.compiled.dynamics.MODEL_AUX_SIZE`) the
 functions may keep between calls, e.g. trigonometric terms of q (initially NaN). A model may
 also define ``coriolis_subtract(w, q, dq, theta, cor, rhs, n, aux)`` (w[rhs …] −= C q̇) when
 C q̇ is cheaper than C; the generated dispatch falls back to ``coriolis`` and a product.
@@ -20,8 +21,9 @@ from a description (URDF or DH table, :mod:`robtrack.chain`) and sit in its ``au
 are payloads.
 
 To add a robot: write its module and register it in :data:`MODELS` (one entry, with an id of
-its own); the compiled dispatch, ``robtrack._model_dispatch``, is rendered from the registry at
-first import (:mod:`robtrack._generated`). The contract tests in
+its own); the compiled dispatch, ``robtrack.compiled._model_dispatch``, is rendered from the
+registry at
+first import (:mod:`robtrack.compiled._generated`). The contract tests in
 ``tests/test_contracts.py`` then ask for an independent numpy reference of the model. The
 simulator and the controllers never name a model.
 """
@@ -52,7 +54,8 @@ class ModelSpec:
     name : str
         The scenario's ``robot.model``.
     model_id : int
-        The integer the compiled dispatch in :mod:`robtrack.dynamics` switches on: assigned by
+        The integer the compiled dispatch in :mod:`robtrack.compiled.dynamics` switches on:
+        assigned by
         the registry (:func:`robtrack.plugins.assign_ids`); an entry leaves it at
         :data:`AUTO_MODEL_ID`.
     load_fields : tuple of str
@@ -193,10 +196,10 @@ class Plant(NamedTuple):
     theta: np.ndarray  # (N, m)
     alpha: np.ndarray  # (N, 3n)
     #: the model's scratch at the start of a run (a chain's kinematics); None: nothing cached
-    #: (the model's room, robtrack.dynamics.MODEL_AUX_SIZE, starts as NaN)
+    #: (the model's room, robtrack.compiled.dynamics.MODEL_AUX_SIZE, starts as NaN)
     model_data: np.ndarray | None = None
     #: a serial chain's description (robtrack.chain.Chain), whose generated code a run packed
-    #: in this process calls (robtrack.chain_code); None for the hand-written models
+    #: in this process calls (robtrack.compiled.chain_code); None for the hand-written models
     chain: Any = None
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from robtrack._jit import inline_jit, jit
+from robtrack.compiled._jit import inline_jit, jit
 
 
 @jit

@@ -13,7 +13,7 @@ _WORK = 18  # per joint: velocity (6), acceleration (6), force (6)
 _V, _A, _F = 0, 6, 12
 _VECTORS = 4  # n-vectors: a rate, the torques, a second rate, a third rate
 _TRIG = 3  # per joint, for generated code: the q its trigonometry is of, sin q and cos q
-#: the generated functions' addresses in aux (robtrack.chain_code.FUNCTIONS; 0: none)
+#: the generated functions' addresses in aux (robtrack.compiled.chain_code.FUNCTIONS; 0: none)
 CODE_INERTIA, CODE_GRAVITY, CODE_BIAS_SUBTRACT, CODE_PROJECTION, CODE_CORIOLIS, CODE_REGRESSOR = (
     range(6)
 )

@@ -11,7 +11,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from robtrack._jit import jit
+from robtrack.compiled._jit import jit
 from robtrack.models import MODELS
 
 #: the fields of one load (robtrack.models.MODELS declares them, so that validation imports

@@ -20,7 +20,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from robtrack._jit import jit
+from robtrack.compiled._jit import jit
 from robtrack.models import MODELS
 from robtrack.models._shared import (
     cos_sin_cached,

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import math
 
-from robtrack._ccall import call3, call4, call6
-from robtrack._jit import jit
+from robtrack.compiled._ccall import call3, call4, call6
+from robtrack.compiled._jit import jit
 from robtrack.models._shared import sign
 
 # the layout of aux, shared with robtrack.chain (re-exported: this model's API)
@@ -97,7 +97,8 @@ def _code(w, n, aux, function):
     return address if address > 0.0 else 0.0
 
 
-# The chain's generated C (robtrack.chain_code), one function each: the kernel's variant for the
+# The chain's generated C (robtrack.compiled.chain_code), one function each: the kernel's variant
+# for the
 # model's generated id calls these directly (robtrack.models.ModelSpec.generated_id), so it holds
 # no generic Newton–Euler code; the functions below them call them when aux holds an address.
 

@@ -14,8 +14,9 @@ An observer is a module of this package with two compiled functions,
 ``build_params(observer, n)`` (its constants from the scenario's ``observer`` section, read at
 ``par[prm …]``), ``sampled_params(observer, n, period)`` (the constants ``sample`` reads),
 ``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
-The compiled dispatch, ``robtrack._observer_dispatch``, is rendered from the registry at first
-import (:mod:`robtrack._generated`).
+The compiled dispatch, ``robtrack.compiled._observer_dispatch``, is rendered from the registry at
+first
+import (:mod:`robtrack.compiled._generated`).
 
 This module compiles nothing, so that validating a scenario does not load numba.
 """
@@ -29,7 +30,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from robtrack.abi import Segment
+from robtrack.compiled.abi import Segment
 from robtrack.plugins import AUTO_ID, register
 from robtrack.tunable import Tunable
 

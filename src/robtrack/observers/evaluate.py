@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._observer_dispatch import observer_rhs, velocity_estimate
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._observer_dispatch import observer_rhs, velocity_estimate
 from robtrack.observers import ObserverArrays
 
 
@@ -23,7 +23,7 @@ def evaluate_observer(
     ``state`` is the observer's states (for the shipped ones [ê1, ê2]); e [rad] and ė [rad/s]
     the true error and its rate (only the true-velocity reference reads ė), q̈ and q̈_d [rad/s²]
     what the reference's second state follows (zero when not given); ``backend``: the numba
-    observer or its generated-C twin (``"c"``, :mod:`robtrack.c_kernel`).
+    observer or its generated-C twin (``"c"``, :mod:`robtrack.compiled.c_kernel`).
     """
     n = len(e)
     m = 1  # the scratch's rigid-body part is not used by an observer
@@ -37,7 +37,7 @@ def evaluate_observer(
     w[x:dx] = state
     par = np.concatenate([np.asarray(obs.params, dtype=float), [0.0]])
     if backend == "c":
-        from robtrack import c_kernel
+        from robtrack.compiled import c_kernel
         from robtrack.controllers import CONTROLLERS
         from robtrack.models import MODELS
         from robtrack.sensing import IDEAL

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import jit
 
 KAPPA1, KAPPA2, EPS, SATURATION = range(4)
 

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import jit
 
 
 def build_params(observer: Any, n: int) -> np.ndarray:

@@ -154,7 +154,7 @@ class Scenario(Strict):
         # state's size with m ≤ 11n
         # rigid-body parameters (a serial chain's 10 per link and its armature)
         from robtrack.chain import PARAMETERS_PER_JOINT
-        from robtrack.state_layout import state_size
+        from robtrack.compiled.state_layout import state_size
 
         m = PARAMETERS_PER_JOINT * n
         state = state_size(n, m, self.observer.type, self.controller.type)

@@ -6,7 +6,7 @@ This module compiles nothing (validating a scenario must not load numba): the la
 
 from __future__ import annotations
 
-from robtrack.abi import Segment
+from robtrack.compiled.abi import Segment
 from robtrack.controllers import ControllerSpec, Setting, Tunable
 
 #: PI on the observer's velocity: τ = sat(M0 (q̈_d − kp e − kv ŝ − ki ∫e dt)), a state of its own

@@ -6,8 +6,8 @@ from typing import Any
 
 import numpy as np
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import inline_jit
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import inline_jit
 from robtrack.controllers.common import nominal_input_torque, tracking_signals
 
 KI, TORQUE_LIMIT = range(2)

@@ -1,13 +1,15 @@
 """The kernel as generated C: one translation unit per variant, compiled in 1–3 s.
 
-numba compiles :func:`robtrack.kernel.integrate` once per variant (n, m, model, observer, law,
+numba compiles :func:`robtrack.compiled.kernel.integrate` once per variant (n, m, model, observer,
+law,
 sensing mode) in 10–30 s. This module writes the same closed loop as C instead: the variant's
 sizes, kinds and every scratch, state and layout offset as ``#define`` lines (numbers from
-:mod:`robtrack.abi`'s tables, nothing else), then
+:mod:`robtrack.compiled.abi`'s tables, nothing else), then
 
 - ``csrc/common.c``: what every variant shares (friction, LDLᵀ solve, signals, sensing noise);
 - the model's, the observer's and the law's numba functions translated to C by
-  :mod:`robtrack.c_translate` (the very functions the generated dispatch hands the numba kernel
+  :mod:`robtrack.compiled.c_translate` (the very functions the generated dispatch hands the numba
+  kernel
   for this variant: one statement, two backends), each role a ``#define`` to its C function;
 - ``csrc/model.c`` (the model interface over the model's functions) and ``csrc/kernel.c`` (the
   right-hand side, the sampled law and the RK4 loop with its events and recording policy).
@@ -15,8 +17,9 @@ sizes, kinds and every scratch, state and layout offset as ``#define`` lines (nu
 Every C function states its numba twin operation for operation, so the traces agree with the
 numba kernel's to the last bit wherever the C library's sin, cos, exp and log are the ones numba
 calls (tests/test_c_kernel.py checks every registered entry). gcc compiles the unit with
-:data:`robtrack.c_build.CFLAGS` into ``$ROBTRACK_CACHE_DIR/kernels``, cached by the source's
-hash; the library is loaded only after its digest checks (:mod:`robtrack.c_build`).
+:data:`robtrack.compiled.c_build.CFLAGS` into ``$ROBTRACK_CACHE_DIR/kernels``, cached by the
+source's
+hash; the library is loaded only after its digest checks (:mod:`robtrack.compiled.c_build`).
 
 A variant runs in C when its statements translate and a compiler is found; otherwise, or with
 ``ROBTRACK_KERNEL=numba``, the numba kernel runs (a serial chain's generic model, read at run
@@ -45,7 +48,7 @@ ENVIRONMENT = "ROBTRACK_KERNEL"
 #: the cache folder of the compiled variants
 FOLDER = "kernels"
 
-#: what csrc/kernel.c states of robtrack.kernel: classical RK4's tableau and the divergence
+#: what csrc/kernel.c states of robtrack.compiled.kernel: classical RK4's tableau and the divergence
 #: codes (tests/test_c_kernel.py holds the two to each other)
 STATED_TABLEAU = ((0.0, 0.5, 0.5, 1.0), (0.0, 0.5, 0.5, 1.0), (1 / 6, 1 / 3, 1 / 3, 1 / 6))
 STATED_REASONS = {1: "non_finite", 2: "mass_not_pd", 3: "position", 4: "error", 5: "torque",
@@ -61,7 +64,7 @@ def enabled() -> bool:
 
 
 def _csrc(name: str) -> str:
-    return resources.files("robtrack").joinpath("csrc", name).read_text(encoding="utf-8")
+    return resources.files("robtrack.compiled").joinpath("csrc", name).read_text(encoding="utf-8")
 
 
 def _defines(prefix: str, values: dict[str, Any]) -> list[str]:
@@ -110,11 +113,13 @@ LAW_ROLES = {"CONTROL_LAW": "CONTROL_LAW"}
 
 
 def statements(variant: tuple[int, ...]) -> tuple[list[str], dict[str, str]]:
-    """The variant's model, observer and law translated to C (:mod:`robtrack.c_translate`) from
+    """The variant's model, observer and law translated to C (:mod:`robtrack.compiled.c_translate`)
+    from
     the very numba functions its numba kernel calls (the generated dispatch's tables): the three
-    texts and each role's C function. Raises :class:`robtrack.c_translate.UntranslatableError`."""
-    from robtrack import _controller_dispatch, _model_dispatch, _observer_dispatch
-    from robtrack.c_translate import UntranslatableError, translate
+    texts and each role's C function. Raises
+    :class:`robtrack.compiled.c_translate.UntranslatableError`."""
+    from robtrack.compiled import _controller_dispatch, _model_dispatch, _observer_dispatch
+    from robtrack.compiled.c_translate import UntranslatableError, translate
 
     found = _parts(variant)
     if found is None:
@@ -131,10 +136,10 @@ def statements(variant: tuple[int, ...]) -> tuple[list[str], dict[str, str]]:
 def variant_source(variant: tuple[int, ...]) -> str | None:
     """The C translation unit of one kernel variant (n, m, model id, observer kind, law kind,
     sensing mode), or None when a part of it does not translate (:func:`why_numba` says why)."""
-    from robtrack._scratch import scratch_offsets_of
-    from robtrack._state import state_offsets_of
-    from robtrack.abi import layout_indices
-    from robtrack.c_translate import PRELUDE, UntranslatableError
+    from robtrack.compiled._scratch import scratch_offsets_of
+    from robtrack.compiled._state import state_offsets_of
+    from robtrack.compiled.abi import layout_indices
+    from robtrack.compiled.c_translate import PRELUDE, UntranslatableError
     from robtrack.sensing import BIAS, IDEAL, INPUTS_ONLY, NOISE_STD, RESOLUTION, SAMPLED, SENSED
     from robtrack.signal_kinds import ROW_SIZE, SQUARE_TERM
 
@@ -147,7 +152,7 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
     model = _parts(variant)[0]  # type: ignore[index]
     n, m, _, obs_kind, ctrl_kind, mode = variant
     lines = [
-        "/* robtrack kernel variant: generated by robtrack.c_kernel and robtrack.c_translate */",
+        "/* robtrack kernel variant: generated by robtrack.compiled.c_kernel and c_translate */",
         *_defines("", {"N": n, "M_THETA": m, "P_REG": m + 3 * n, "MODE": mode}),
         *_defines(
             "MODE_",
@@ -206,7 +211,7 @@ def load(variant: tuple[int, ...]) -> CompiledKernel | None:
     """The variant's compiled C in this process (generated and compiled on first use), or None
     when it has no C statement, generated C is off, or it cannot be built here (then robtrack
     warns once per reason and the numba kernel runs)."""
-    from robtrack.c_build import _load_verified, compile_source
+    from robtrack.compiled.c_build import _load_verified, compile_source
 
     variant = tuple(int(v) for v in variant)
     if not enabled():
@@ -246,7 +251,8 @@ def _pointer(array: np.ndarray, kind: Any) -> Any:
 
 def runner(compiled: CompiledKernel,
            watch: Callable[[np.ndarray], None] | None = None) -> Callable[..., tuple]:  # fmt: skip
-    """A callable with :func:`robtrack.kernel.integrate`'s signature and results, over the C.
+    """A callable with :func:`robtrack.compiled.kernel.integrate`'s signature and results, over the
+    C.
     ``watch`` (:class:`robtrack.run_progress.RunWatch`) is handed the time buffer, NaN-filled,
     before the kernel starts writing it in order."""
 
@@ -339,12 +345,13 @@ def call_observer(variant: tuple[int, ...], par: np.ndarray, prm: int, w: np.nda
 def evaluate_model(model_id: int, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
                    theta: np.ndarray, y: np.ndarray | None = None,
                    model_data: np.ndarray | None = None) -> dict[str, np.ndarray]:  # fmt: skip
-    """A model's C statement at one point (new arrays; the C twin of :mod:`robtrack.dynamics`'
+    """A model's C statement at one point (new arrays; the C twin of
+    :mod:`robtrack.compiled.dynamics`'
     conveniences): M(q), C(q, q̇), G(q), W(q, q̇, q̈) = [Y, f], C q̇ (``velocity_torque``) and
     the adaptive laws' products g = Wᵀ y, u = W g (y = 0 when not given). ``model_data``: a
     serial chain's (:meth:`robtrack.chain.Chain.model_data`, with its code's addresses) for the
     chain's generated id."""
-    from robtrack._scratch import scratch_offsets_of
+    from robtrack.compiled._scratch import scratch_offsets_of
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import HIGH_GAIN
     from robtrack.sensing import IDEAL

@@ -1,6 +1,7 @@
 """The compiled interface, declared once: what the kernel's three arrays hold.
 
-The kernel sees three arrays (:mod:`robtrack.layout` says why): ``lay`` (int64: sizes, kinds and
+The kernel sees three arrays (:mod:`robtrack.compiled.layout` says why): ``lay`` (int64: sizes,
+kinds and
 offsets), ``par`` (float64: the run's constants) and ``w`` (float64: the scratch of one
 evaluation, then the RK stage state and its derivative). This module declares each of them:
 
@@ -13,21 +14,23 @@ evaluation, then the RK stage state and its derivative). This module declares ea
 - the kinds: every registry (models, observers, controllers) numbers its entries itself, in
   registration order (:func:`robtrack.plugins.assign_ids`), so no one picks a number;
 - a model's auxiliary room: the maximum ``AUX_SIZE`` over the registered models
-  (:data:`robtrack.dynamics.MODEL_AUX_SIZE`).
+  (:data:`robtrack.compiled.dynamics.MODEL_AUX_SIZE`).
 
 Each segment has a name, a size (an expression in n, the number of joints, m, the number of
 rigid-body parameters, and p = m + 3n, the regressor's columns), a role and what it holds, with
 units. Everything else is derived from these tables:
 
-- the layout indices (``robtrack.layout.KP`` …) and :func:`robtrack.packing.pack`;
+- the layout indices (``robtrack.compiled.layout.KP`` …) and :func:`robtrack.compiled.packing.pack`;
 - the state's size and slices (:func:`state_size`, :func:`state_slices`), used to build x(0) and
   to unpack the recorded states into a trace;
-- the compiled state offsets (``robtrack._state``) and the scratch offsets
-  (``robtrack._scratch``), rendered from these tables at first import (:mod:`robtrack._generated`,
-  :mod:`robtrack.codegen`), so they can never be stale. n, m and the kinds stay compile-time
+- the compiled state offsets (``robtrack.compiled._state``) and the scratch offsets
+  (``robtrack.compiled._scratch``), rendered from these tables at first import
+  (:mod:`robtrack.compiled._generated`,
+  :mod:`robtrack.compiled.codegen`), so they can never be stale. n, m and the kinds stay
+  compile-time
   constants, so every offset folds to a number in the hot loop;
-- readable debug views of packed arrays (:func:`robtrack.layout.scratch_view`,
-  :func:`robtrack.layout.constants_view`).
+- readable debug views of packed arrays (:func:`robtrack.compiled.layout.scratch_view`,
+  :func:`robtrack.compiled.layout.constants_view`).
 
 The scratch ``w`` is the :data:`SCRATCH` segments, then the RK stage state ``X`` and its time
 derivative ``DX`` (one state's length each). Roles: ``input`` (the stage state's q, q̇ copied
@@ -61,7 +64,7 @@ class ParSegment(NamedTuple):
     #: terms per joint) and dist (disturbance terms); "*": the kind's own (its ``build_params``)
     size: str
     #: the packed run's field it is copied from: "<part>.<attribute>", part one of plant,
-    #: trajectory, disturbance, observer, controller, sensing (robtrack.packing.pack)
+    #: trajectory, disturbance, observer, controller, sensing (robtrack.compiled.packing.pack)
     source: str
     holds: str
 
@@ -106,7 +109,7 @@ def layout_indices() -> dict[str, int]:
 @functools.lru_cache(maxsize=256)
 def _expression(text: str) -> CodeType:
     # each size expression is compiled once: pack() checks every segment of every run
-    return compile(text, "<robtrack.abi size>", "eval")
+    return compile(text, "<robtrack.compiled.abi size>", "eval")
 
 
 def par_size(expression: str, **sizes: int) -> int:

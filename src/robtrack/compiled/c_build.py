@@ -1,8 +1,8 @@
 """Compiling generated C into a shared library, caching it, and loading it only once verified.
 
 robtrack generates C in two places, both pure functions of numbers and fixed templates: a serial
-chain's dynamics (:mod:`robtrack.chain_code`) and the closed loop of one kernel variant
-(:mod:`robtrack.c_kernel`). Both are compiled here, once, by ``$CC`` (default gcc) with
+chain's dynamics (:mod:`robtrack.compiled.chain_code`) and the closed loop of one kernel variant
+(:mod:`robtrack.compiled.c_kernel`). Both are compiled here, once, by ``$CC`` (default gcc) with
 :data:`CFLAGS`, into a folder of robtrack's cache that no other user can write
 (:func:`robtrack.cache.trusted_folder`), named by the hash of the source, the compiler's version
 and the flags. A sidecar ``<hash>.json`` records the library's SHA-256 and its source's; a file

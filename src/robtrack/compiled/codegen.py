@@ -3,14 +3,15 @@
 numba caches a compiled function by its source file, and folds branches and offsets only when
 they are written out; a registry in Python cannot be looped over inside compiled code. So the
 compiled pieces that follow a table are generated from it, at first import, into the cache
-folder (:mod:`robtrack._generated`): a build output, never committed, so never stale.
+folder (:mod:`robtrack.compiled._generated`): a build output, never committed, so never stale.
 
-- ``robtrack._scratch`` from :data:`robtrack.abi.SCRATCH` (the scratch offsets);
-- ``robtrack._state`` from the state tables (the closed-loop state's offsets per observer and
+- ``robtrack.compiled._scratch`` from :data:`robtrack.compiled.abi.SCRATCH` (the scratch offsets);
+- ``robtrack.compiled._state`` from the state tables (the closed-loop state's offsets per observer
+and
   controller kind);
-- ``robtrack._model_dispatch`` from :data:`robtrack.models.MODELS`;
-- ``robtrack._observer_dispatch`` from :data:`robtrack.observers.OBSERVERS`;
-- ``robtrack._controller_dispatch`` from :data:`robtrack.controllers.CONTROLLERS`.
+- ``robtrack.compiled._model_dispatch`` from :data:`robtrack.models.MODELS`;
+- ``robtrack.compiled._observer_dispatch`` from :data:`robtrack.observers.OBSERVERS`;
+- ``robtrack.compiled._controller_dispatch`` from :data:`robtrack.controllers.CONTROLLERS`.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 if TYPE_CHECKING:
-    from robtrack.abi import Segment
+    from robtrack.compiled.abi import Segment
 
 _PACKAGE = Path(__file__).resolve().parent
 #: what a generated dispatch raises for an id it was not generated for ({}: model, observer, …)
@@ -165,13 +166,13 @@ def _short(module: str) -> str:
 
 
 def model_dispatch_source() -> str:
-    """The text of :mod:`robtrack._model_dispatch`.
+    """The text of :mod:`robtrack.compiled._model_dispatch`.
 
     Like the law dispatch, each model function is a numba ``overload`` on the model id: where
     the id is a compile-time constant (the kernel) a variant compiles its own model's code
     only (an ``if``/``elif`` over every model compiled the serial chain's Newton–Euler code into
     every variant: case 1's first compile took 46 s instead of 19); where it is not (the Python
-    conveniences of :mod:`robtrack.dynamics`) the ``if``/``elif`` version runs.
+    conveniences of :mod:`robtrack.compiled.dynamics`) the ``if``/``elif`` version runs.
     """
     from robtrack.models import MODELS
 
@@ -192,13 +193,14 @@ def model_dispatch_source() -> str:
     modules = sorted(alias[name] for name in shipped)
     header = module_header(
         ["The compiled dispatch over robtrack.models.MODELS.", "",
-         "GENERATED from the registry at first import (robtrack._generated): a build output",
-         "in the cache folder, never edited. Each function takes the model id first; in",
-         "compiled code with the id a compile-time constant it compiles to that model's",
+         "GENERATED from the registry at first import (robtrack.compiled._generated): a",
+         "build output in the cache folder, never edited. Each function takes the model id",
+         "first; in compiled code with the id a compile-time constant it compiles to that model's",
          "function only, elsewhere to a branch per registered id. An id that is not",
          "registered stops with an error instead of running another entry's code."],
         ["from numba import types", "from numba.extending import overload", "",
-         "from robtrack._jit import inline_jit, jit", "from robtrack.codegen import UNKNOWN_ID",
+         "from robtrack.compiled._jit import inline_jit, jit",
+         "from robtrack.compiled.codegen import UNKNOWN_ID",
          f"from robtrack.models import {', '.join(modules)}",
          "from robtrack.models._shared import (\n    friction_regressor,\n"
          "    project_through,\n    subtract_product,\n)",
@@ -251,13 +253,13 @@ def _registry_dispatch_source(
     imports += [f"import {name} as {alias[name]}" for name in plugins]
     header = module_header(
         [f"The compiled dispatch over {registry}.", "",
-         "GENERATED from the registry at first import (robtrack._generated): a build output",
-         f"in the cache folder, never edited. Each function takes the {what}'s {kind_name}",
-         f"first and compiles to that entry's function only (the {kind_name} is a",
-         f"compile-time constant in the kernel); an unregistered {kind_name} stops with an",
-         "error."],
+         "GENERATED from the registry at first import (robtrack.compiled._generated): a",
+         "build output in the cache folder, never edited. Each function takes the",
+         f"{what}'s {kind_name} first and compiles to that entry's function only (the",
+         f"{kind_name} is a compile-time constant in the kernel); an unregistered {kind_name}",
+         "stops with an error."],
         ["from numba import types", "from numba.extending import overload", "",
-         "from robtrack.codegen import UNKNOWN_ID", *imports],
+         "from robtrack.compiled.codegen import UNKNOWN_ID", *imports],
     )  # fmt: skip
     labels = {b.kind: b.label for b in entries}
     lines = [*header[:-1], "#: the registered ids and names this dispatch was generated for",
@@ -274,7 +276,7 @@ def _registry_dispatch_source(
 
 
 def observer_dispatch_source() -> str:
-    """The text of :mod:`robtrack._observer_dispatch`."""
+    """The text of :mod:`robtrack.compiled._observer_dispatch`."""
     from robtrack.observers import OBSERVERS
 
     entries = [Branch(s.kind, name, s.module, "")
@@ -284,7 +286,7 @@ def observer_dispatch_source() -> str:
 
 
 def controller_dispatch_source() -> str:
-    """The text of :mod:`robtrack._controller_dispatch`.
+    """The text of :mod:`robtrack.compiled._controller_dispatch`.
 
     The law is chosen when the kernel is compiled, not at run time: an ``if``/``elif`` dispatch
     typed every registered law into every variant (twice the compile time). The chosen law is
@@ -300,26 +302,27 @@ def controller_dispatch_source() -> str:
 
 
 def scratch_source() -> str:
-    """The text of :mod:`robtrack._scratch`, generated from :data:`robtrack.abi.SCRATCH`."""
-    from robtrack.abi import SCRATCH
+    """The text of :mod:`robtrack.compiled._scratch`, generated from
+    :data:`robtrack.compiled.abi.SCRATCH`."""
+    from robtrack.compiled.abi import SCRATCH
 
     names = [s.name for s in SCRATCH]
     header = module_header(
         [
-            "Scratch offsets of the compiled kernel: GENERATED from robtrack.abi.SCRATCH",
-            "at first import (robtrack._generated): a build output, never edited.",
+            "Scratch offsets of the compiled kernel: GENERATED from robtrack.compiled.abi.SCRATCH",
+            "at first import (robtrack.compiled._generated): a build output, never edited.",
         ],
         [
             "from typing import NamedTuple",
             "",
-            "from robtrack._jit import jit",
-            "from robtrack.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE",
+            "from robtrack.compiled._jit import jit",
+            "from robtrack.compiled.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE",
         ],
     )
     lines = [
         *header,
         "class ScratchOffsets(NamedTuple):",
-        '    """Offsets of the segments of robtrack.abi.SCRATCH in the packed array."""',
+        '    """Offsets of the segments of robtrack.compiled.abi.SCRATCH in the packed array."""',
         "",
         *[f"    {name}: int" for name in names],
         "    END: int",
@@ -354,7 +357,7 @@ def _sum(segments: tuple[Segment, ...]) -> str:
     return " + ".join(parts) or "0"
 
 
-#: the docstrings of robtrack._state's two functions
+#: the docstrings of robtrack.compiled._state's two functions
 PLAIN_STATE_DOC = [
     '    """The state offsets for n joints, m rigid-body parameters and the two kinds, in plain',
     "    Python (the C kernel's generation and the run's checks call it, with no numba to load).",
@@ -367,18 +370,19 @@ COMPILED_STATE_DOC = [
 
 
 def state_source() -> str:
-    """The text of :mod:`robtrack._state`, generated from the state tables and the registries."""
+    """The text of :mod:`robtrack.compiled._state`, generated from the state tables and the
+    registries."""
     header = module_header(
         [
-            "Closed-loop state offsets: GENERATED from robtrack.abi.PLANT_STATE and the",
+            "Closed-loop state offsets: GENERATED from robtrack.compiled.abi.PLANT_STATE and the",
             "states of robtrack.observers.OBSERVERS and robtrack.controllers.CONTROLLERS at",
-            "first import (robtrack._generated): a build output, never edited.",
+            "first import (robtrack.compiled._generated): a build output, never edited.",
         ],
         [
             "from typing import NamedTuple",
             "",
-            "from robtrack._jit import jit",
-            "from robtrack._scratch import scratch_offsets, scratch_offsets_of",
+            "from robtrack.compiled._jit import jit",
+            "from robtrack.compiled._scratch import scratch_offsets, scratch_offsets_of",
         ],
     )
     lines = [
@@ -405,9 +409,10 @@ def state_source() -> str:
 
 
 def _state_offsets_function(name: str, scratch: str, docstring: list[str]) -> list[str]:
-    """The lines of the function ``name`` of :mod:`robtrack._state`, which takes the scratch's
+    """The lines of the function ``name`` of :mod:`robtrack.compiled._state`, which takes the
+    scratch's
     end from the function ``scratch``."""
-    from robtrack.abi import PLANT_STATE
+    from robtrack.compiled.abi import PLANT_STATE
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import OBSERVERS
 

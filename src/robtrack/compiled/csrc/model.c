@@ -1,7 +1,7 @@
 /* The model interface over the variant's model: the MODEL_* roles are the model's functions
- * as robtrack.c_translate renders them from the generated dispatch's tables (a model's own
+ * as robtrack.compiled.c_translate renders them from the generated dispatch's tables (a model's own
  * coriolis_subtract and regressor_projection, or the dispatch's fallbacks over its inertia,
- * coriolis and regressor), and robtrack.dynamics.full_regressor. */
+ * coriolis and regressor), and robtrack.compiled.dynamics.full_regressor. */
 
 /* w[rhs] −= C(q, q̇) q̇ (C may be left at w[cor]) */
 RT_INLINE void rt_coriolis_subtract(double *restrict w, i64 q, i64 dq, i64 theta, i64 cor,

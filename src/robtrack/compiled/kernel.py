@@ -25,11 +25,11 @@ import numpy as np
 from numba import literally, types
 from numba.extending import overload
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._jit import check_kernel_cache, jit
-from robtrack._numba_compat import cached_on_disk, literal_entry_point
-from robtrack._state import state_offsets
-from robtrack.closed_loop import closed_loop_rhs, control_sample
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._jit import check_kernel_cache, jit
+from robtrack.compiled._numba_compat import cached_on_disk, literal_entry_point
+from robtrack.compiled._state import state_offsets
+from robtrack.compiled.closed_loop import closed_loop_rhs, control_sample
 from robtrack.sensing import SAMPLED, SENSED, measurement_offset_into
 
 #: the explicit Runge–Kutta tableau of the stage loop: nodes c, the sub-diagonal of A (stage s's
@@ -122,7 +122,7 @@ def integrate(
 ):
     """Run the closed loop from x0 for ``n_steps`` RK steps of ``dt`` [s].
 
-    ``lay``, ``par``, ``w`` are the packed run (:func:`robtrack.packing.pack`); σ starts at
+    ``lay``, ``par``, ``w`` are the packed run (:func:`robtrack.compiled.packing.pack`); σ starts at
     ``initial_load`` and becomes ``switch_loads[i]`` at step ``switch_steps[i]``. ``bounds`` are
     the divergence bounds on |q_j| [rad], |e_j| [rad], |τ_j| [N·m] and |estimate| (in the order
     of :data:`BOUND_NAMES`). The number of joints ``n``, of rigid-body parameters ``m``, the
@@ -131,7 +131,7 @@ def integrate(
     unused branches vanish. So is ``io_mode`` (:mod:`robtrack.sensing`): IDEAL and SENSED
     integrate the whole closed loop (SENSED with this step's measurement noise drawn before its
     stages); SAMPLED integrates the plant alone, and every ``lay[SAMPLE_STEPS]`` steps runs the
-    sampled law (:func:`robtrack.closed_loop.control_sample`) first.
+    sampled law (:func:`robtrack.compiled.closed_loop.control_sample`) first.
 
     Returns
     -------
@@ -265,7 +265,8 @@ def entry_point(args: tuple, variant: tuple[int, int, int, int, int, int]):
 
     numba resolves ``literally`` arguments anew on every call through the dispatcher, which
     costs about 50 ms; the compiled overload's own entry point does not
-    (:mod:`robtrack._numba_compat`). ``args`` are the kernel's arguments before the variant,
+    (:mod:`robtrack.compiled._numba_compat`). ``args`` are the kernel's arguments before the
+    variant,
     used once to compile (or load) the overload.
     """
     if variant not in _ENTRY_POINTS:

@@ -4,7 +4,8 @@ the cache folder, never committed.
 numba compiles and caches functions by their source file, and folds a branch or an offset only
 when it is written out, so the compiled pieces that follow a table (the scratch and state
 offsets, the model, observer and controller dispatches) are generated source
-(:mod:`robtrack.codegen`). Importing ``robtrack._state`` (or any of :data:`GENERATED`) renders
+(:mod:`robtrack.compiled.codegen`). Importing ``robtrack.compiled._state`` (or any of
+:data:`GENERATED`) renders
 that module's text from the registries as they are in this process, writes it to
 ``$ROBTRACK_CACHE_DIR/generated/<name>-<SHA-256 of the text>.py`` unless a file of exactly that
 text is there, and imports it from there. A forgotten regeneration is therefore impossible:
@@ -28,23 +29,25 @@ from pathlib import Path
 
 #: the generated modules and the module:function that renders each one's text
 GENERATED: dict[str, str] = {
-    "robtrack._scratch": "robtrack.codegen:scratch_source",
-    "robtrack._state": "robtrack.codegen:state_source",
-    "robtrack._model_dispatch": "robtrack.codegen:model_dispatch_source",
-    "robtrack._observer_dispatch": "robtrack.codegen:observer_dispatch_source",
-    "robtrack._controller_dispatch": "robtrack.codegen:controller_dispatch_source",
+    "robtrack.compiled._scratch": "robtrack.compiled.codegen:scratch_source",
+    "robtrack.compiled._state": "robtrack.compiled.codegen:state_source",
+    "robtrack.compiled._model_dispatch": "robtrack.compiled.codegen:model_dispatch_source",
+    "robtrack.compiled._observer_dispatch": "robtrack.compiled.codegen:observer_dispatch_source",
+    "robtrack.compiled._controller_dispatch": (
+        "robtrack.compiled.codegen:controller_dispatch_source"
+    ),
 }
 
 
 #: the modules each generated text is rendered from (its renderer's and the registries it reads):
 #: what the kernel's cache key must cover in its place (robtrack.provenance)
 RENDERED_FROM: dict[str, tuple[str, ...]] = {
-    "robtrack._scratch": ("robtrack.abi", "robtrack.codegen"),
-    "robtrack._state": ("robtrack.abi", "robtrack.codegen", "robtrack.controllers",
-                        "robtrack.observers"),
-    "robtrack._model_dispatch": ("robtrack.codegen", "robtrack.models"),
-    "robtrack._observer_dispatch": ("robtrack.codegen", "robtrack.observers"),
-    "robtrack._controller_dispatch": ("robtrack.codegen", "robtrack.controllers"),
+    "robtrack.compiled._scratch": ("robtrack.compiled.abi", "robtrack.compiled.codegen"),
+    "robtrack.compiled._state": ("robtrack.compiled.abi", "robtrack.compiled.codegen",
+                                 "robtrack.controllers", "robtrack.observers"),
+    "robtrack.compiled._model_dispatch": ("robtrack.compiled.codegen", "robtrack.models"),
+    "robtrack.compiled._observer_dispatch": ("robtrack.compiled.codegen", "robtrack.observers"),
+    "robtrack.compiled._controller_dispatch": ("robtrack.compiled.codegen", "robtrack.controllers"),
 }  # fmt: skip
 
 

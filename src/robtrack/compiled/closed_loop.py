@@ -1,18 +1,18 @@
 """Right-hand side of the whole closed loop: plant + observer + controller.
 
 The closed-loop state is x = [q (n), q̇ (n), the observer's states, the controller's states]
-(:mod:`robtrack.abi`; each observer and controller declares its own). The plant is the
+(:mod:`robtrack.compiled.abi`; each observer and controller declares its own). The plant is the
 switched model (4), M_σ(q) q̈ + C_σ(q, q̇) q̇ + G_σ(q) + F_σ(q̇) = τ + ω(t).
 """
 
 from __future__ import annotations
 
-from robtrack import layout as L  # noqa: N812
-from robtrack._controller_dispatch import control_law
-from robtrack._jit import borrowing_jit
-from robtrack._observer_dispatch import observer_rhs, observer_sample, velocity_estimate
-from robtrack._state import state_offsets
-from robtrack.dynamics import (
+from robtrack.compiled import layout as L  # noqa: N812
+from robtrack.compiled._controller_dispatch import control_law
+from robtrack.compiled._jit import borrowing_jit
+from robtrack.compiled._observer_dispatch import observer_rhs, observer_sample, velocity_estimate
+from robtrack.compiled._state import state_offsets
+from robtrack.compiled.dynamics import (
     coriolis_subtract,
     friction,
     gravity,
@@ -35,9 +35,10 @@ from robtrack.signals import desired_into, disturbance_into
 def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind, io_mode):
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
-    ``lay``, ``par`` and ``w`` are the packed run (see :mod:`robtrack.layout`); the state x is
+    ``lay``, ``par`` and ``w`` are the packed run (see :mod:`robtrack.compiled.layout`); the state
+    x is
     read from the scratch's stage state and dx/dt written after it
-    (:func:`robtrack._state.state_offsets`). Also leaves the applied torque τ [N·m] and the
+    (:func:`robtrack.compiled._state.state_offsets`). Also leaves the applied torque τ [N·m] and the
     disturbance ω [N·m] at (t, x) in the scratch's TAU and OMEGA.
 
     ``io_mode`` (:mod:`robtrack.sensing`, a compile-time constant): IDEAL, the law sees q;

@@ -1,8 +1,8 @@
-/* robtrack.closed_loop and robtrack.kernel in C: the closed loop's right-hand side, the sampled
+/* robtrack.compiled.closed_loop and robtrack.compiled.kernel in C: the closed loop's right-hand side, the sampled
  * law and the fixed-step RK4 loop with its events and recording policy, for the one variant the
  * #defines before these files name (MODE, the model's, observer's and law's functions). */
 
-/* robtrack.closed_loop.closed_loop_rhs: dx/dt at (t, the stage state); 0 if M is not PD */
+/* robtrack.compiled.closed_loop.closed_loop_rhs: dx/dt at (t, the stage state); 0 if M is not PD */
 static int rt_closed_loop_rhs(double t, i64 load_index, const i64 *restrict lay,
                               const double *restrict par, double *restrict w, int mode) {
     const i64 x = S_X, dx = S_DX;
@@ -56,7 +56,7 @@ static int rt_closed_loop_rhs(double t, i64 load_index, const i64 *restrict lay,
 }
 
 #if MODE == MODE_SAMPLED
-/* robtrack.closed_loop.control_sample: the sampled law at t = sample · period */
+/* robtrack.compiled.closed_loop.control_sample: the sampled law at t = sample · period */
 static void rt_control_sample(double t, i64 load_index, const i64 *restrict lay,
                               const double *restrict par, double *restrict w, double *restrict x,
                               double period, i64 sample) {
@@ -81,9 +81,9 @@ static void rt_control_sample(double t, i64 load_index, const i64 *restrict lay,
 }
 #endif
 
-/* robtrack.kernel.integrate: n_steps RK4 steps of dt from x (overwritten: the last state);
+/* robtrack.compiled.kernel.integrate: n_steps RK4 steps of dt from x (overwritten: the last state);
  * records into the caller's arrays of n_steps / stride + 2 rows; returns the rows recorded and
- * writes the steps done and the divergence code (robtrack.kernel.DIVERGENCE_REASONS) */
+ * writes the steps done and the divergence code (robtrack.compiled.kernel.DIVERGENCE_REASONS) */
 i64 rt_integrate(double *restrict x, double *restrict increment, double dt, i64 n_steps,
                  i64 stride, i64 initial_load, const i64 *restrict switch_steps,
                  const i64 *restrict switch_loads, i64 n_switches, const i64 *restrict lay,
@@ -190,7 +190,7 @@ void rt_desired_velocity_table(const i64 *restrict lay, const double *restrict p
     }
 }
 
-/* One evaluation of each part, for the contract tests (robtrack.c_kernel.evaluate_*), on a
+/* One evaluation of each part, for the contract tests (robtrack.compiled.c_kernel.evaluate_*), on a
  * scratch the caller packed. */
 
 void rt_probe_law(const i64 *restrict lay, const double *restrict par, double *restrict w,

@@ -2,8 +2,8 @@
  *
  * A statement, operation for operation, of the compiled numba functions named in each comment
  * (same order of floating-point operations, so traces agree to the last bit where the libm
- * calls do). Every function works on the flat scratch w at offsets, as robtrack.layout says;
- * the offsets, sizes and kinds are the #defines robtrack.c_kernel writes before this file.
+ * calls do). Every function works on the flat scratch w at offsets, as robtrack.compiled.layout says;
+ * the offsets, sizes and kinds are the #defines robtrack.compiled.c_kernel writes before this file.
  * Nothing here is generated from user input: the translation unit is these files and numbers.
  */
 
@@ -65,7 +65,7 @@ RT_INLINE void rt_subtract_product(double *restrict w, i64 matrix, i64 vector, i
     }
 }
 
-/* robtrack.dynamics.friction: F(q̇) of eq. (2) */
+/* robtrack.compiled.dynamics.friction: F(q̇) of eq. (2) */
 RT_INLINE void rt_friction(double *restrict w, i64 dq, i64 alpha, i64 out) {
     for (int j = 0; j < N; j++) {
         double a = fabs(w[dq + j]);
@@ -101,7 +101,7 @@ RT_INLINE void rt_project_through(double *restrict w, i64 W, i64 y, i64 g, i64 u
     }
 }
 
-/* robtrack.dynamics.solve_spd: A x = b by LDLᵀ in place; 0 if A is not positive definite */
+/* robtrack.compiled.dynamics.solve_spd: A x = b by LDLᵀ in place; 0 if A is not positive definite */
 RT_INLINE int rt_solve_spd(double *restrict w, i64 a, i64 b, i64 out) {
     for (int j = 0; j < N; j++) {
         double d = w[a + j * N + j];

@@ -6,9 +6,10 @@ The friction model is the paper's eq. (2) for every joint j,
 
 in regressor form F = f(q̇) α (eq. 3). The full regressor is W = [Y, f] with W φ = M q̈ + C q̇ + G + F
 and φ = [θ; α] (eq. 6). Compiled functions work on the flat scratch array ``w`` at integer
-offsets (see :mod:`robtrack.layout`); the functions at the end wrap them for Python callers.
+offsets (see :mod:`robtrack.compiled.layout`); the functions at the end wrap them for Python
+callers.
 ``inertia``, ``coriolis`` and ``gravity`` (model id first) are the generated dispatch of
-:mod:`robtrack._model_dispatch`, re-exported here.
+:mod:`robtrack.compiled._model_dispatch`, re-exported here.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import math
 
 import numpy as np
 
-from robtrack._jit import jit
-from robtrack._model_dispatch import (
+from robtrack.compiled._jit import jit
+from robtrack.compiled._model_dispatch import (
     COMPILED_IDS,
     coriolis,
     coriolis_subtract,
@@ -30,7 +31,8 @@ from robtrack._model_dispatch import (
 from robtrack.models import serial_chain
 from robtrack.models._shared import friction_regressor, sign
 
-#: the registered model ids the compiled dispatch knows (robtrack._model_dispatch, generated
+#: the registered model ids the compiled dispatch knows (robtrack.compiled._model_dispatch,
+#: generated
 #: from robtrack.models.MODELS): an id that is not here stops with an error instead of falling
 #: through to another model's physics
 COMPILED_MODELS = COMPILED_IDS

@@ -1,5 +1,5 @@
 """Packing one run into the kernel's three arrays (``lay``, ``par``, ``w``), as
-:mod:`robtrack.abi` declares them."""
+:mod:`robtrack.compiled.abi` declares them."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from robtrack.abi import LAYOUT_SIZE, PAR_SEGMENTS, par_size
-from robtrack.layout import INDEX, scratch_offsets_of
+from robtrack.compiled.abi import LAYOUT_SIZE, PAR_SEGMENTS, par_size
+from robtrack.compiled.layout import INDEX, scratch_offsets_of
 
 __all__ = ["pack"]
 
@@ -59,8 +59,8 @@ def pack(
         part, attribute = segment.source.split(".")
         value = np.asarray(getattr(parts[part], attribute), dtype=float)
         if segment.size != "*" and value.size != par_size(segment.size, **sizes):
-            raise ValueError(f"{segment.source}: {value.size} values, robtrack.abi declares "
-                             f"{segment.name} of {segment.size}")  # fmt: skip
+            raise ValueError(f"{segment.source}: {value.size} values, robtrack.compiled.abi "
+                             f"declares {segment.name} of {segment.size}")  # fmt: skip
         lay[INDEX[segment.name]] = packer.add(value)
     # one trailing element, so that an empty last segment still has a valid offset
     packer.add([0.0])
@@ -75,11 +75,11 @@ def pack(
     work[scratch.LOAD_ROW] = -1.0
     model_data = plant.model_data
     if model_data is None:  # nothing cached yet
-        from robtrack.dynamics import MODEL_AUX_SIZE
+        from robtrack.compiled.dynamics import MODEL_AUX_SIZE
 
         model_data = np.full(MODEL_AUX_SIZE, np.nan)
     if plant.chain is not None:  # the generated code's addresses are this process's
-        from robtrack.chain_code import addresses
+        from robtrack.compiled.chain_code import addresses
 
         model_data = plant.chain.model_data(addresses(plant.chain))
     room = scratch.END - scratch.MODEL_AUX

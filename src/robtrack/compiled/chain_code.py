@@ -7,7 +7,7 @@ This module writes the same algorithms out for one chain, with its constants fol
 multiplied by an exact 0 vanishes, a 1 disappears, a repeated subexpression is computed once),
 as C functions of the joints' trigonometry, the rates and θ; gcc compiles them into a shared
 library cached under ``$ROBTRACK_CACHE_DIR/chains`` by the source's hash, and the compiled model
-calls them by address (:mod:`robtrack._ccall`) when the scratch holds one. The PUMA 560's
+calls them by address (:mod:`robtrack.compiled._ccall`) when the scratch holds one. The PUMA 560's
 closed loop runs about twice as fast this way (docs/performance.md).
 
 The generated functions (``rt_<name>``; q enters only through ``trig`` = [sin q_j, cos q_j] per
@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from robtrack.c_build import (  # noqa: F401  (the compile step is part of this module's API)
+from robtrack.compiled.c_build import (  # noqa: F401  (the compile step is part of this module's API)
     CFLAGS,
     DEFAULT_TIMEOUT_S,
     TIMEOUT_ENVIRONMENT,
@@ -616,7 +616,7 @@ def generate_source(chain: Any) -> str:
 
     # numbers and fixed templates only: no name or other text of the robot's file reaches the
     # source (a name could close the comment and add code that runs when the library loads)
-    header = f"/* robtrack.chain_code: a serial chain of {n} joints */\n"
+    header = f"/* robtrack.compiled.chain_code: a serial chain of {n} joints */\n"
     return header + "\n".join([
         _function("inertia", ("trig", "theta", "*M"), inertia),
         _function("gravity", ("trig", "theta", "*G"), gravity_),

@@ -2,7 +2,8 @@
 
 A law, an observer or a model is written once, as the numba-subset Python of its module
 (``robtrack.controllers.paper.theorem1`` …). :func:`translate` reads that function's syntax tree
-and writes the same computation in C99 for :mod:`robtrack.c_kernel`'s translation unit: the same
+and writes the same computation in C99 for :mod:`robtrack.compiled.c_kernel`'s translation unit:
+the same
 operations on the same operands in the same order (every binary operation parenthesised as
 Python grouped it; ``-ffp-contract=off`` keeps gcc from fusing them), so the C kernel's traces
 equal numba's to the last bit wherever the C library's sin, cos, exp and log are the ones numba
@@ -93,9 +94,10 @@ class EngineFunction:
 
 def engine_functions() -> dict[int, tuple[Any, EngineFunction]]:
     """The engine's numba functions a statement may call, by ``id``: the model interface of
-    :mod:`robtrack.dynamics`, the reference of :mod:`robtrack.signals` and the small shared
+    :mod:`robtrack.compiled.dynamics`, the reference of :mod:`robtrack.signals` and the small shared
     pieces of :mod:`robtrack.models._shared`, each stated in ``csrc/`` as the C name given."""
-    from robtrack import dynamics, signals
+    from robtrack import signals
+    from robtrack.compiled import dynamics
     from robtrack.models import _shared
 
     table: dict[int, tuple[Any, EngineFunction]] = {}
@@ -377,7 +379,7 @@ class _FunctionTranslator:
         """(C text, its type: a C type, a tuple of them, or None for void)."""
         import builtins
 
-        from robtrack import _ccall
+        from robtrack.compiled import _ccall
 
         value = self.callee(node)
         where = _where(self.function, node)
@@ -413,7 +415,7 @@ class _FunctionTranslator:
         raise UntranslatableError(f"{where}: a call of {type(value).__name__}")
 
     def address_call(self, node: ast.Call, args: list[tuple[str, str]], arity: int) -> str:
-        """robtrack._ccall.callN(address, w, a, …): f(&w[a], …) for the C function at the
+        """robtrack.compiled._ccall.callN(address, w, a, …): f(&w[a], …) for the C function at the
         address (a double, as the scratch holds it)."""
         array_node = node.args[1] if len(node.args) > 1 else None
         if (
@@ -554,7 +556,7 @@ class _FunctionTranslator:
         yield from self.assign_one(target, value, pad)
 
     def is_offsets_call(self, value: ast.expr) -> bool:
-        from robtrack import layout
+        from robtrack.compiled import layout
 
         if not isinstance(value, ast.Call):
             return False
@@ -570,7 +572,7 @@ class _FunctionTranslator:
         return True
 
     def offsets_namespace(self) -> _Namespace:
-        from robtrack._scratch import ScratchOffsets
+        from robtrack.compiled._scratch import ScratchOffsets
 
         return _Namespace("O_", frozenset(ScratchOffsets._fields))
 

@@ -10,9 +10,9 @@ pinocchio's Model and Data):
   observer and controller settings, gains, P blocks), each in a named segment;
 - ``lay`` (int64): sizes and kinds at the indices below, then the constants' offsets in ``par``;
 - ``w`` (float64): the scratch, every vector and matrix one evaluation writes (declared in
-  :data:`robtrack.abi.SCRATCH`; their offsets, :class:`ScratchOffsets`, depend on n and m
+  :data:`robtrack.compiled.abi.SCRATCH`; their offsets, :class:`ScratchOffsets`, depend on n and m
   only and so are compile-time constants in the kernel), then the RK stage state and its
-  derivative (offsets in :func:`robtrack._state.state_offsets`).
+  derivative (offsets in :func:`robtrack.compiled._state.state_offsets`).
 
 Time signals (q_d and its derivatives, ω, the boundary layer b(t)) are cached in ``w`` with the
 time they were evaluated at: RK4's second and third stages share a time, and its fourth stage is
@@ -26,8 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from robtrack._scratch import ScratchOffsets, scratch_offsets, scratch_offsets_of
-from robtrack.abi import (
+from robtrack.compiled._scratch import ScratchOffsets, scratch_offsets, scratch_offsets_of
+from robtrack.compiled.abi import (
     LAYOUT_HEADER,
     LAYOUT_SIZE,
     PAR_SEGMENTS,
@@ -36,10 +36,10 @@ from robtrack.abi import (
     segment_size,
 )
 
-#: name → index in ``lay`` of every size, kind and constants' segment (robtrack.abi)
+#: name → index in ``lay`` of every size, kind and constants' segment (robtrack.compiled.abi)
 INDEX: dict[str, int] = layout_indices()
 # ... and each as a module constant (``lay[L.KP]`` is kp's offset in par), which numba folds
-# into the compiled code; robtrack.abi is their one declaration
+# into the compiled code; robtrack.compiled.abi is their one declaration
 globals().update(INDEX)
 
 __all__ = [
@@ -57,7 +57,7 @@ __all__ = [
 
 def scratch_slices(n: int, m: int) -> dict[str, slice]:
     """Each scratch segment's slice of the packed array, by name (for debug views and tests)."""
-    from robtrack.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE
+    from robtrack.compiled.dynamics import MODEL_AUX_PER_JOINT, MODEL_AUX_SIZE
 
     room = {"MODEL_AUX_SIZE": MODEL_AUX_SIZE, "MODEL_AUX_PER_JOINT": MODEL_AUX_PER_JOINT}
     slices, offset = {}, 0
@@ -71,7 +71,7 @@ def scratch_slices(n: int, m: int) -> dict[str, slice]:
 def scratch_view(
     w: np.ndarray, n: int, m: int, lay: np.ndarray | None = None
 ) -> dict[str, np.ndarray]:
-    """The scratch as named views (robtrack.abi.SCRATCH), for debugging and tests:
+    """The scratch as named views (robtrack.compiled.abi.SCRATCH), for debugging and tests:
     ``scratch_view(w, 2, 3)["TAU"]`` is τ; ``X`` and ``DX`` are the stage state and its
     derivative, ``ACTUATOR`` the actuator's delayed commands and last output (with ``lay``, the
     packed run's layout, which says where they start; without it, ``w`` ends with X and DX)."""

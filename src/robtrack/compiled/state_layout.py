@@ -1,12 +1,13 @@
 """The closed-loop state x = [q, q̇, the observer's states, the controller's states] of an
-observer and a law: its segments, size and slices (from :data:`robtrack.abi.PLANT_STATE` and the
+observer and a law: its segments, size and slices (from :data:`robtrack.compiled.abi.PLANT_STATE`
+and the
 states the observer's and the controller's registry entries declare)."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from robtrack.abi import PLANT_STATE, Segment, segment_size
+from robtrack.compiled.abi import PLANT_STATE, Segment, segment_size
 from robtrack.controllers import CONTROLLERS
 from robtrack.observers import OBSERVERS
 
