@@ -273,16 +273,20 @@ def tuning_kernel_share(workers: int = 2) -> dict:
     """A tuning study as the report runs one (Theorem 1 on case 1 at 150 N·m, 3 training seeds,
     ideal horizons 10 → 20 s, 24 trials) on ``workers`` workers: its wall time against its
     kernel-bound time (the trials' kernel time, robtrack's own measure, over the workers)."""
+    from robtrack.batch import worker_pool
     from robtrack.tuning import TuneSettings, tune
 
     settings = TuneSettings(law="theorem1", trials=24, seeds=3, torque_budget=150.0,
                             variation_budget=500.0, workers=workers,
                             horizons=(10.0, 20.0))  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
-        tune(CASE1, settings, Path(tmp) / "warm", progress=False, stop_after=1)  # compiled
-        start = time.perf_counter()
-        study = tune(CASE1, settings, Path(tmp) / "study", progress=False)
-        wall = time.perf_counter() - start
+        # on a pool opened and warmed first, as the report's studies run: the time is the
+        # study's own, not the workers' start-up (about a second each, spawned)
+        with worker_pool("local", None, workers) as pool:
+            tune(CASE1, settings, Path(tmp) / "warm", progress=False, stop_after=1, pool=pool)
+            start = time.perf_counter()
+            study = tune(CASE1, settings, Path(tmp) / "study", progress=False, pool=pool)
+            wall = time.perf_counter() - start
         shared = _studies_at_once(settings, Path(tmp), workers)
     bound = study["kernel_seconds"] / workers
     return {
