@@ -568,10 +568,11 @@ def tune(
                         },
                     )
                 # one round of every poll, run together; the convergence rule is the step's
+                phase = f" (compass search, round {poll.index + 1}, step {poll.step:.3g})"
                 _run_trials(study, len(points), replace(settings, round_size=len(points)), base,
                             applied, seeds, n, where, progress, len(complete),
                             time.perf_counter(), executor, scheduler, pool, persist_round,
-                            context, rungs)  # fmt: skip
+                            context, rungs, phase)  # fmt: skip
             if writer.last is None:  # a study with nothing to run writes its outputs now
                 writer.submit(record())
         summary = writer.last.result()
@@ -755,7 +756,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
                 scheduler: str | None, pool: Any = None,
                 after_round: Callable[[], bool] | None = None,
                 context: _StudyContext | None = None,
-                rungs: Sequence[Sequence[tuple[str, Any]]] = ((),)) -> None:  # fmt: skip
+                rungs: Sequence[Sequence[tuple[str, Any]]] = ((),),
+                phase: str = "") -> None:  # fmt: skip
     """Ask, run and tell at most ``count`` trials, ``settings.workers`` at a time, over the
     search space of ``context``; ``after_round`` is called once each round's trials are all
     told, and no further round starts once it returns True (the study converged).
@@ -763,7 +765,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     ``rungs``: each training horizon's overrides, shortest first (one empty entry: a single
     horizon). A round's trials run a horizon together; which go on is decided in trial order
     from the trials told before and this round's earlier ones (:func:`promoted`), so the
-    study stays independent of the workers' count and timing."""
+    study stays independent of the workers' count and timing. ``phase``: what the progress
+    line adds after the law's name (a compass-search round)."""
     from robtrack import provenance
     from robtrack.batch import RunTask, _refuse_other_code
     from robtrack.search_space import search_space, suggested_values
@@ -847,7 +850,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     if terminal:  # rich's live bar, up before the first round's compiles and runs
         from robtrack.batch import Progress
 
-        bar = Progress(count, label=f"robtrack tune {settings.law}", verb="trials told",
+        bar = Progress(count, label=f"robtrack tune {settings.law}{phase}", verb="trials told",
                        first="starting (compiles, workers)")  # fmt: skip
 
     def report() -> None:
@@ -864,7 +867,7 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             bar.update([{"status": "ok"}])
             return
         sys.stderr.write(
-            f"robtrack tune {settings.law}: trial {done_before + told}/"
+            f"robtrack tune {settings.law}{phase}: trial {done_before + told}/"
             f"{done_before + count}, {shown}, left {eta}\n"
         )
         sys.stderr.flush()
