@@ -324,7 +324,7 @@ def test_the_tuned_comparison_follows_its_studies(quick_report):
     per_parameter = m["horizons"]["tune_polish_per_parameter"]
     for study in m["tuning"].values():
         assert study["settings"]["polish"] == per_parameter * len(study["search_space"])
-        if study["polish"]["started"]:
+        if study["polish"] and study["polish"]["started"]:
             assert f"compass search: {study['polish']['rounds']} round" in text
     assert "### Is the protocol's budget enough?" in text
     assert "### Does a tuned verdict survive another tuning run?" in text

@@ -90,7 +90,9 @@ class Horizons:
     tune_budgets: tuple[float, ...]  # … at each of these peak-torque budgets [N·m] …
     tune_sampler_seeds: tuple[int, ...]  # … once per sampler seed (the first: the tuned laws)
     tune_trials_per_parameter: int  # at least this many trials per parameter a law searches …
-    tune_polish_per_parameter: int  # … then at most this many of compass search per parameter
+    # … then at most this many of compass search per parameter: 0, as the full report of
+    # session 19 measured two rounds in place of half the sampler's trials worse (results.md)
+    tune_polish_per_parameter: int
     tuned_seeds: int  # held-out seeds per tuned law, short horizon, case 1 and case 2
     tuned_long_seeds: int  # held-out seeds per tuned law, long horizon
     tuned_full: bool  # the tuned laws also on case 2 and tuned and run under realistic sensing
@@ -104,10 +106,10 @@ class Horizons:
 
 FULL = Horizons(short=20.0, long=300.0, seeds=20, long_seeds=10, eps_seeds=5, compare_seeds=20,
                 baseline_seeds=50, sensing_seeds=3, divergence=3000.0,
-                divergence_seeds=5, tune_trials=20, tune_seeds=3, tune_horizons=(10.0, 20.0),
+                divergence_seeds=5, tune_trials=30, tune_seeds=3, tune_horizons=(10.0, 20.0),
                 tune_long_horizons=(10.0, 30.0, 100.0, 300.0),
                 tune_budgets=(150.0, 300.0), tune_sampler_seeds=(0, 1, 2, 3, 4),
-                tune_trials_per_parameter=3, tune_polish_per_parameter=4,
+                tune_trials_per_parameter=6, tune_polish_per_parameter=0,
                 tuned_seeds=20, tuned_long_seeds=12, tuned_full=True,
                 chain_seeds=5, chain_robots=("puma560", "panda"),
                 checked=(300.0, 1000.0, 3000.0), threshold_horizon=20.0,
@@ -117,7 +119,7 @@ QUICK = Horizons(short=2.0, long=6.0, seeds=3, long_seeds=2, eps_seeds=2, compar
                  divergence_seeds=1, tune_trials=2, tune_seeds=1, tune_horizons=(1.0, 2.0),
                  tune_long_horizons=(2.0, 6.0),
                  tune_budgets=(300.0,), tune_sampler_seeds=(0, 1),
-                 tune_trials_per_parameter=0, tune_polish_per_parameter=1,
+                 tune_trials_per_parameter=0, tune_polish_per_parameter=0,
                  tuned_seeds=2, tuned_long_seeds=1, tuned_full=False,
                  chain_seeds=1, chain_robots=("puma560",),
                  checked=(2.0, 4.0, 6.0), threshold_horizon=2.0,
