@@ -174,3 +174,20 @@ def test_a_tuning_plans_polish_reaches_every_study_per_parameter_and_4x_in_its_y
     tune_every_law(CONFIGS, tmp_path, plan, [], workers=1, progress=False, hand_family=True)
     assert all(settings.polish == 0 for settings in asked.values())  # a family is not polished
     assert yardstick_plans(plan)["4x"].polish_per_parameter == 12
+
+
+def test_the_reports_tuning_table_says_how_far_a_studys_compass_search_went():
+    from robtrack.report.sections import _tuning_table
+
+    polished = {"rounds": 1, "trials": 4, "next_step": 0.03125, "converged": False}
+    study = {"best": {"values": [0.01], "overrides": {"controller.kp": [1.0, 2.0]}},
+             "trials_feasible": 9, "trials_complete": 12, "convergence": {"converged": False},
+             "limited_by_range": {}, "polish": polished}  # fmt: skip
+    lines: list[str] = []
+    _tuning_table("ideal", {"pd@150": study}, lines)
+    assert "| pd@150 | 9 of 12 | 0.01 | no (compass search: 1 round, 4 trials, next step " \
+           "0.0312) |" in "\n".join(lines)  # fmt: skip
+    study["polish"] = None  # a study without compass search: the rule's verdict alone
+    lines = []
+    _tuning_table("ideal", {"pd@150": study}, lines)
+    assert "| pd@150 | 9 of 12 | 0.01 | no | no |" in "\n".join(lines)
