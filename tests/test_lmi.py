@@ -268,3 +268,32 @@ def test_a_repeated_solve_gives_the_same_p_without_solving_again(monkeypatch):
         for_scenario.solve_for_scenario(load_scenario(CONFIGS / "case1.yaml", given))
     assert len(for_scenario._SOLVED) == for_scenario.SOLVED_MEMO_SIZE
     assert len(calls) == 1 + for_scenario.SOLVED_MEMO_SIZE + 2
+
+
+def test_solves_in_threads_keep_cvxpys_accuracy_warning_to_themselves():
+    """The report tunes two studies at a time in threads, each solving its trials' P; the
+    solver's 'Solution may be inaccurate' (its status says so) must not leak past the solve
+    into the command's own warnings, however the threads interleave."""
+    import threading
+    import warnings
+
+    from robtrack.lmi.for_scenario import scenario_matrices
+    from robtrack.lmi.solvers import solve_13
+    from robtrack.scenario import load_scenario
+
+    m = scenario_matrices(load_scenario(CONFIGS / "case1.yaml"))
+    statuses = []
+
+    def solve_many() -> None:
+        for _ in range(15):
+            statuses.append(solve_13(m["A"], m["B"], m["Q"], m["c"], "max_margin").status)
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        threads = [threading.Thread(target=solve_many) for _ in range(4)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+    assert any("inaccurate" in status for status in statuses)  # the case this is about
+    assert not [w for w in caught if "may be inaccurate" in str(w.message)]

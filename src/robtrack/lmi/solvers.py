@@ -6,6 +6,7 @@ cvxpy is imported only when solving. Every solution is re-measured with numpy
 
 from __future__ import annotations
 
+import threading
 from time import perf_counter
 from typing import Any, Literal
 
@@ -38,6 +39,12 @@ def _cvxpy() -> Any:
     return cp
 
 
+#: one solve at a time in a process: ``warnings.catch_warnings`` swaps process-wide state, so
+#: two solves in threads (the report tunes two studies at once, each solving its trials' P)
+#: would restore each other's and let the warning they keep out reach the command's own
+_SOLVING = threading.Lock()
+
+
 def _solve(problem: Any) -> str:
     import warnings
 
@@ -46,7 +53,7 @@ def _solve(problem: Any) -> str:
     # (``optimal_inaccurate``, in the PResult), every P is re-checked with numpy (its margin)
     # before it is used, re-solved stricter when it misses it and refused when it still does, so
     # a warning on a normal run or in validate would only alarm (issue 43)
-    with warnings.catch_warnings(record=True) as caught:
+    with _SOLVING, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
             problem.solve(solver=cp.CLARABEL)
