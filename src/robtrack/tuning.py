@@ -551,8 +551,10 @@ def tune(
                 if len(complete) < trials and not _should_stop(study, context):
                     break  # the sampler's phase was cut short (stop_after): it comes first
                 spent = polish.state(complete, _best_feasible(complete)).trials
+                if spent >= settings.polish:
+                    break  # its budget spent: the next round is not worked out
                 poll = _polish_round(complete, context)
-                if poll is None or spent >= settings.polish:
+                if poll is None:
                     break
                 points = poll.points[: settings.polish - spent]
                 if allowance is not None:  # a round runs whole or not at all in this call
