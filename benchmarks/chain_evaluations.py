@@ -1,7 +1,6 @@
 """Time per evaluation of a serial chain's dynamics: the generic compiled model against the
 chain's generated C (robtrack.compiled.chain_code), each called from a compiled loop as the kernel
-calls
-them, q changing on every call (so each includes its kinematics or trigonometry)."""
+calls them, q changing on every call (so each includes its kinematics or trigonometry)."""
 
 from __future__ import annotations
 

@@ -162,8 +162,7 @@ def test_model_contract(name, data):
     np.testing.assert_allclose(g, W.T @ y, rtol=1e-10, atol=1e-10 * scale)
     np.testing.assert_allclose(u, W @ (W.T @ y), rtol=1e-10, atol=1e-10 * scale**2)
     # the model's C statement (robtrack.compiled.c_kernel) agrees with its numba statement to the
-    # bit; a
-    # serial chain has one for its generated code only
+    # bit; a serial chain has one for its generated code only
     if chain is None or generated:
         from robtrack.compiled.c_kernel import evaluate_model
 

@@ -9,8 +9,7 @@ A package declares, in its ``pyproject.toml``::
 and once it is installed, ``controller.type: pi_velocity`` is a law like the shipped ones: it is
 validated, compiled into the kernel's dispatch (rendered from the registries at first import,
 :mod:`robtrack.compiled._generated`), swept, tuned and contract-tested. The groups and what each
-entry
-names:
+entry names:
 
 ============================  ====================================================
 ``robtrack.models``           a :class:`robtrack.models.ModelSpec`

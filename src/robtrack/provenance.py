@@ -104,8 +104,7 @@ def _compiles(path: Path) -> bool:
 def _compiled_modules(package: Path = _PACKAGE) -> list[Path]:
     """The modules the compiled kernel depends on, derived mechanically: every module that
     compiles code (imports numba or :mod:`robtrack.compiled._jit`), and the transitive closure of
-    what
-    each imports at import time (constants numba freezes into machine code, the decorators,
+    what each imports at import time (constants numba freezes into machine code, the decorators,
     the registries and the layouts the dispatch is generated from), parent packages included.
     Only the modules of the closure are parsed (a worker or a CLI call computes the key at
     start: parsing the report, the plots and the CLI as well cost half a second)."""

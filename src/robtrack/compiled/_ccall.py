@@ -1,8 +1,7 @@
 """Calling a C function by its address from compiled code, with pointers into the scratch.
 
 The generated code of a serial chain (:mod:`robtrack.compiled.chain_code`) is loaded at run time,
-so its
-address cannot be a constant of the cached compiled kernel: the scratch carries it (a double
+so its address cannot be a constant of the cached compiled kernel: the scratch carries it (a double
 holds any user-space address exactly, below 2⁵³) and these intrinsics turn it back into a
 function pointer and pass the addresses of ``w[offset]`` for each offset. ``void`` functions of
 doubles only. Nothing here checks the address: the serial chain writes it, from the library it

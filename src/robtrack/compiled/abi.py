@@ -1,8 +1,7 @@
 """The compiled interface, declared once: what the kernel's three arrays hold.
 
 The kernel sees three arrays (:mod:`robtrack.compiled.layout` says why): ``lay`` (int64: sizes,
-kinds and
-offsets), ``par`` (float64: the run's constants) and ``w`` (float64: the scratch of one
+kinds and offsets), ``par`` (float64: the run's constants) and ``w`` (float64: the scratch of one
 evaluation, then the RK stage state and its derivative). This module declares each of them:
 
 - :data:`LAYOUT_HEADER`: the sizes and kinds at the start of ``lay``;
@@ -27,8 +26,7 @@ units. Everything else is derived from these tables:
   (``robtrack.compiled._scratch``), rendered from these tables at first import
   (:mod:`robtrack.compiled._generated`,
   :mod:`robtrack.compiled.codegen`), so they can never be stale. n, m and the kinds stay
-  compile-time
-  constants, so every offset folds to a number in the hot loop;
+  compile-time constants, so every offset folds to a number in the hot loop;
 - readable debug views of packed arrays (:func:`robtrack.compiled.layout.scratch_view`,
   :func:`robtrack.compiled.layout.constants_view`).
 

@@ -1,16 +1,14 @@
 """The kernel as generated C: one translation unit per variant, compiled in 1–3 s.
 
 numba compiles :func:`robtrack.compiled.kernel.integrate` once per variant (n, m, model, observer,
-law,
-sensing mode) in 10–30 s. This module writes the same closed loop as C instead: the variant's
+law, sensing mode) in 10–30 s. This module writes the same closed loop as C instead: the variant's
 sizes, kinds and every scratch, state and layout offset as ``#define`` lines (numbers from
 :mod:`robtrack.compiled.abi`'s tables, nothing else), then
 
 - ``csrc/common.c``: what every variant shares (friction, LDLᵀ solve, signals, sensing noise);
 - the model's, the observer's and the law's numba functions translated to C by
   :mod:`robtrack.compiled.c_translate` (the very functions the generated dispatch hands the numba
-  kernel
-  for this variant: one statement, two backends), each role a ``#define`` to its C function;
+  kernel for this variant: one statement, two backends), each role a ``#define`` to its C function;
 - ``csrc/model.c`` (the model interface over the model's functions) and ``csrc/kernel.c`` (the
   right-hand side, the sampled law and the RK4 loop with its events and recording policy).
 
@@ -252,8 +250,7 @@ def _pointer(array: np.ndarray, kind: Any) -> Any:
 def runner(compiled: CompiledKernel,
            watch: Callable[[np.ndarray], None] | None = None) -> Callable[..., tuple]:  # fmt: skip
     """A callable with :func:`robtrack.compiled.kernel.integrate`'s signature and results, over the
-    C.
-    ``watch`` (:class:`robtrack.run_progress.RunWatch`) is handed the time buffer, NaN-filled,
+    C. ``watch`` (:class:`robtrack.run_progress.RunWatch`) is handed the time buffer, NaN-filled,
     before the kernel starts writing it in order."""
 
     def integrate(x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, lay, par,

@@ -3,8 +3,7 @@
 A law, an observer or a model is written once, as the numba-subset Python of its module
 (``robtrack.controllers.paper.theorem1`` …). :func:`translate` reads that function's syntax tree
 and writes the same computation in C99 for :mod:`robtrack.compiled.c_kernel`'s translation unit:
-the same
-operations on the same operands in the same order (every binary operation parenthesised as
+the same operations on the same operands in the same order (every binary operation parenthesised as
 Python grouped it; ``-ffp-contract=off`` keeps gcc from fusing them), so the C kernel's traces
 equal numba's to the last bit wherever the C library's sin, cos, exp and log are the ones numba
 calls (tests/test_c_kernel.py checks every registered entry).

@@ -36,8 +36,7 @@ def closed_loop_rhs(t, load_index, lay, par, w, n, m, model, obs_kind, ctrl_kind
     """dx/dt of the closed loop at time t [s] with load row ``load_index`` active.
 
     ``lay``, ``par`` and ``w`` are the packed run (see :mod:`robtrack.compiled.layout`); the state
-    x is
-    read from the scratch's stage state and dx/dt written after it
+    x is read from the scratch's stage state and dx/dt written after it
     (:func:`robtrack.compiled._state.state_offsets`). Also leaves the applied torque τ [N·m] and the
     disturbance ω [N·m] at (t, x) in the scratch's TAU and OMEGA.
 

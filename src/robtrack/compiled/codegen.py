@@ -410,8 +410,7 @@ def state_source() -> str:
 
 def _state_offsets_function(name: str, scratch: str, docstring: list[str]) -> list[str]:
     """The lines of the function ``name`` of :mod:`robtrack.compiled._state`, which takes the
-    scratch's
-    end from the function ``scratch``."""
+    scratch's end from the function ``scratch``."""
     from robtrack.compiled.abi import PLANT_STATE
     from robtrack.controllers import CONTROLLERS
     from robtrack.observers import OBSERVERS

@@ -7,8 +7,7 @@ The friction model is the paper's eq. (2) for every joint j,
 in regressor form F = f(q̇) α (eq. 3). The full regressor is W = [Y, f] with W φ = M q̈ + C q̇ + G + F
 and φ = [θ; α] (eq. 6). Compiled functions work on the flat scratch array ``w`` at integer
 offsets (see :mod:`robtrack.compiled.layout`); the functions at the end wrap them for Python
-callers.
-``inertia``, ``coriolis`` and ``gravity`` (model id first) are the generated dispatch of
+callers. ``inertia``, ``coriolis`` and ``gravity`` (model id first) are the generated dispatch of
 :mod:`robtrack.compiled._model_dispatch`, re-exported here.
 """
 

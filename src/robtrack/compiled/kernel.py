@@ -266,8 +266,7 @@ def entry_point(args: tuple, variant: tuple[int, int, int, int, int, int]):
     numba resolves ``literally`` arguments anew on every call through the dispatcher, which
     costs about 50 ms; the compiled overload's own entry point does not
     (:mod:`robtrack.compiled._numba_compat`). ``args`` are the kernel's arguments before the
-    variant,
-    used once to compile (or load) the overload.
+    variant, used once to compile (or load) the overload.
     """
     if variant not in _ENTRY_POINTS:
         check_kernel_cache()  # numba is about to load pickles and machine code from it

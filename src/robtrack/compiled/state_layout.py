@@ -1,7 +1,6 @@
 """The closed-loop state x = [q, q̇, the observer's states, the controller's states] of an
 observer and a law: its segments, size and slices (from :data:`robtrack.compiled.abi.PLANT_STATE`
-and the
-states the observer's and the controller's registry entries declare)."""
+and the states the observer's and the controller's registry entries declare)."""
 
 from __future__ import annotations
 

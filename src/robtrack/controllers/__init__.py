@@ -5,8 +5,7 @@ Every controller is a module of this package with
 - compiled laws ``law(lay, par, w, t, n, m, model, load_index, x, dx)`` that read the scratch
   ``w`` (e, ŝ, q, q_d, q̇_d, q̈_d, see :data:`robtrack.compiled.abi.SCRATCH`) and their constants in
   ``par`` (see :mod:`robtrack.compiled.layout`), write the torque τ [N·m] into the scratch's
-  ``TAU`` and
-  the time derivative of the law's own states (at ``w[x …]``) into ``w[dx …]``;
+  ``TAU`` and the time derivative of the law's own states (at ``w[x …]``) into ``w[dx …]``;
 - ``build_params(controller, n)``: the law's constants from the scenario's ``controller``
   section, as one float array (the law reads it at ``par[lay[CTRL_PARAMS] …]``);
 - ``initial_state(controller, n, m, q0, dq0, plant)``: its states at t = 0 (a law that needs

@@ -43,8 +43,7 @@ def evaluate_control_law(
     """τ [N·m] and the time derivative of the law's states at one instant, by the compiled law.
 
     ``plant`` (a :class:`robtrack.compiled.closed_loop.Plant`) supplies the model for the regressor
-    and
-    the nominal model; ``state`` holds the law's states (a number fills all of them, e.g. the
+    and the nominal model; ``state`` holds the law's states (a number fills all of them, e.g. the
     estimate φ̂); ``load`` (1-based) is the active load, for ``nominal_load: switched``;
     ``backend``: the numba law or its generated-C twin (``"c"``, :mod:`robtrack.compiled.c_kernel`).
     """

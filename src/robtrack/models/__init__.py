@@ -22,8 +22,7 @@ are payloads.
 
 To add a robot: write its module and register it in :data:`MODELS` (one entry, with an id of
 its own); the compiled dispatch, ``robtrack.compiled._model_dispatch``, is rendered from the
-registry at
-first import (:mod:`robtrack.compiled._generated`). The contract tests in
+registry at first import (:mod:`robtrack.compiled._generated`). The contract tests in
 ``tests/test_contracts.py`` then ask for an independent numpy reference of the model. The
 simulator and the controllers never name a model.
 """
@@ -55,8 +54,7 @@ class ModelSpec:
         The scenario's ``robot.model``.
     model_id : int
         The integer the compiled dispatch in :mod:`robtrack.compiled.dynamics` switches on:
-        assigned by
-        the registry (:func:`robtrack.plugins.assign_ids`); an entry leaves it at
+        assigned by the registry (:func:`robtrack.plugins.assign_ids`); an entry leaves it at
         :data:`AUTO_MODEL_ID`.
     load_fields : tuple of str
         The per-load fields a scenario gives (besides the friction ``alpha``).

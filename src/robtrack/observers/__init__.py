@@ -15,8 +15,7 @@ An observer is a module of this package with two compiled functions,
 ``par[prm …]``), ``sampled_params(observer, n, period)`` (the constants ``sample`` reads),
 ``initial_state(observer, n, e0, de0)``; and one entry in :data:`OBSERVERS`.
 The compiled dispatch, ``robtrack.compiled._observer_dispatch``, is rendered from the registry at
-first
-import (:mod:`robtrack.compiled._generated`).
+first import (:mod:`robtrack.compiled._generated`).
 
 This module compiles nothing, so that validating a scenario does not load numba.
 """
