@@ -106,8 +106,12 @@ def growth_rate(mids: np.ndarray, envelope: np.ndarray, floor: float) -> tuple[f
         return math.nan, math.nan
     if envelope.max() < floor:
         return 0.0, 0.0
-    logs = np.log(np.maximum(envelope, floor))
-    slope = float(np.polyfit(mids - mids[-1], logs, 1)[0])
+    from robtrack.summation import least_squares_slope
+
+    # the C library's log, as the batch evaluation's compiled summary takes it (numpy's SIMD
+    # log may differ in the last bit)
+    logs = np.array([math.log(v) for v in np.maximum(envelope, floor)])
+    slope = least_squares_slope(mids - mids[-1], logs)
     return slope, math.expm1(slope * float(mids[-1] - mids[0]))
 
 

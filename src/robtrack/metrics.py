@@ -11,6 +11,7 @@ from robtrack.drift import joint_max_abs
 
 # the schema owns every default, and does not depend on the metrics
 from robtrack.scenario.simulation import DEFAULT_CHATTER_FREQUENCY
+from robtrack.summation import least_squares_slope, sequential_sum
 
 if TYPE_CHECKING:
     from robtrack.simulation import SimulationResult
@@ -31,7 +32,7 @@ def _rows(x: np.ndarray) -> np.ndarray:
 def _rms(rows: np.ndarray) -> np.ndarray:
     if rows.shape[1] == 0:
         return np.full(rows.shape[0], np.nan)
-    return np.sqrt(np.einsum("ij,ij->i", rows, rows) / rows.shape[1])
+    return np.sqrt(sequential_sum(rows * rows) / rows.shape[1])
 
 
 def _max_abs(rows: np.ndarray) -> np.ndarray:
@@ -72,7 +73,7 @@ def best_window(time: np.ndarray, error: np.ndarray, window: float) -> tuple[flo
 def _slope(time: np.ndarray, values: np.ndarray) -> float:
     if time.size < 2 or time[-1] == time[0]:
         return float("nan")
-    return float(np.polyfit(time - time[-1], values, 1)[0])
+    return least_squares_slope(time - time[-1], values)
 
 
 def _range(rows: np.ndarray) -> np.ndarray:
@@ -92,7 +93,7 @@ def torque_variation_rate(time: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """
     if time.size < 2 or time[-1] == time[0]:
         return np.full(tau.shape[1], np.nan)
-    return np.abs(np.diff(_rows(tau), axis=1)).sum(axis=1) / (time[-1] - time[0])
+    return sequential_sum(np.abs(np.diff(_rows(tau), axis=1))) / (time[-1] - time[0])
 
 
 def torque_high_frequency_share(time: np.ndarray, tau: np.ndarray, cutoff: float) -> np.ndarray:
