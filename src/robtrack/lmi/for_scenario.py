@@ -50,7 +50,10 @@ def _require_attenuation_order(scenario: Scenario, m: dict[str, Any]) -> None:
 
 def check_P(scenario: Scenario, P: np.ndarray) -> checks.PResult:
     """Evaluate a given P against the scenario's inequality (no solver)."""
-    m = scenario_matrices(scenario)
+    return _check_P(scenario_matrices(scenario), P)
+
+
+def _check_P(m: dict[str, Any], P: np.ndarray) -> checks.PResult:
     if m["inequality"] == "24":
         return checks.evaluate_24(P, m["A"], m["H"])
     return checks.evaluate_13(P, m["A"], m["B"], m["Q"], m["c"])
@@ -148,14 +151,32 @@ def given_P(scenario: Scenario) -> np.ndarray:
     return np.asarray(spec, dtype=float)
 
 
+#: checked P by their inputs, most recent last: a sweep's runs over seeds check the same P
+#: against the same inequality (0.4 ms a run, in a batch evaluation a sixth of what a run costs
+#: beside its kernel); the check is a pure function of the key, so the memo changes no number
+_CHECKED: dict[tuple[Any, ...], checks.PResult] = {}
+
+
 def checked_given_P(scenario: Scenario) -> checks.PResult:
-    """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality."""
+    """Validate the scenario's stated P (SPD, Hurwitz A) and measure it against its inequality.
+    A check of the same P and inputs as one of the last :data:`SOLVED_MEMO_SIZE` gives its
+    result again (a copy of its P)."""
+    import dataclasses
+
     P = given_P(scenario)
-    validate_P_matrix(P)
     m = scenario_matrices(scenario)
+    key = (P.shape, P.tobytes(), _memo_key(m, scenario.controller.lmi))
+    if key in _CHECKED:
+        found = _CHECKED[key]
+        return dataclasses.replace(found, P=found.P.copy())
+    validate_P_matrix(P)
     checks.require_hurwitz(m["A"], "controller.kp/kv")
     _require_attenuation_order(scenario, m)
-    return check_P(scenario, P)
+    result = _check_P(m, P)
+    _CHECKED[key] = dataclasses.replace(result, P=result.P.copy())
+    while len(_CHECKED) > SOLVED_MEMO_SIZE:
+        del _CHECKED[next(iter(_CHECKED))]
+    return result
 
 
 def format_report(
