@@ -199,15 +199,16 @@ def test_a_sigkilled_sharded_sweep_resumes_to_the_whole_result_in_few_files(tmp_
 def test_a_result_from_other_robtrack_code_is_a_failure(tmp_path, monkeypatch, layout):
     from robtrack import batch
 
-    real = batch.execute_run
+    real = batch.execute_batch
 
-    def other_install(task):
-        row = real(task)
-        if task.run_id.endswith("seed001"):
-            row["summary"]["provenance"]["code_hash"] = "0123456789abcdef"
-        return row
+    def other_install(tasks):
+        rows = real(tasks)
+        for row in rows:
+            if row["run_id"].endswith("seed001"):
+                row["summary"]["provenance"]["code_hash"] = "0123456789abcdef"
+        return rows
 
-    monkeypatch.setattr(batch, "execute_run", other_install)
+    monkeypatch.setattr(batch, "execute_batch", other_install)
     sweep, runs = sweep_of(tmp_path, seeds=2)
     outcome = run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False,
                         figures=False, layout=layout)  # fmt: skip

@@ -25,6 +25,7 @@ import numpy as np
 
 from robtrack import provenance
 from robtrack.errors import DiskFullError
+from robtrack.evaluation import curve_stride, error_curve
 from robtrack.io import atomic_path, write_text
 from robtrack.rows import comparison_table, summary_row, summary_stats, write_csv
 from robtrack.shards import SHARD_THRESHOLD
@@ -64,39 +65,132 @@ class RunTask:
 
 
 def execute_batch(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
-    """Run tasks here, one after the other. Top-level so that worker processes and Dask can
-    import it; the compiled kernel stays loaded across the batch."""
-    return [execute_run(task) for task in tasks]
+    """Run tasks here. Top-level so that worker processes and Dask can import it; the compiled
+    kernel stays loaded across the batch.
+
+    Every task that keeps no trace.h5 is run by batch evaluation (:mod:`robtrack.evaluation`:
+    the batch's runs in one compiled call, their summaries and curves computed there), and its
+    folder, in the folder layout, written from that; the others run one by one
+    (:func:`execute_run`). Either way each comes back as the same row."""
+    rows: list[dict[str, Any] | None] = [None] * len(tasks)
+    batched: list[tuple[int, RunTask, Any, Any]] = []
+    for i, task in enumerate(tasks):
+        if task.run_dir is not None and task.keep_trace:
+            rows[i] = execute_run(task)
+            continue
+        row = _empty_row(task)
+        try:
+            from robtrack.simulation import build_system
+
+            scenario = build_run_scenario(task.base_tree, task.applied, task.name, task.where)
+            batched.append((i, task, scenario, build_system(scenario)))
+        except Exception as exc:  # recorded in the row, as execute_run does
+            _record_failure(row, exc)
+            rows[i] = row
+    if batched:
+        for i, row in zip([b[0] for b in batched], _execute_batched(batched), strict=True):
+            rows[i] = row
+    return rows  # type: ignore[return-value]
+
+
+def _empty_row(task: RunTask) -> dict[str, Any]:
+    return {"run_id": task.run_id, "scenario_hash": task.scenario_hash, "status": "error",
+            "error": "", "summary": None, "summary_json": None, "curve": None}  # fmt: skip
+
+
+def _record_failure(row: dict[str, Any], exc: BaseException) -> None:
+    """A failed run's row: its message (a full disk is marked, the sweep stops on it)."""
+    from robtrack.errors import InputError, disk_full_path
+
+    if isinstance(exc, InputError):
+        row["error"] = str(exc)
+        return
+    full = disk_full_path(exc)
+    if full is not None:
+        row["disk_full"] = full
+        row["error"] = str(DiskFullError(full))
+    else:
+        row["error"] = f"{type(exc).__name__}: {exc}"
+
+
+def _execute_batched(batched: list[tuple[int, RunTask, Any, Any]]) -> list[dict[str, Any]]:
+    """The rows of tasks run by batch evaluation, in their order; a task whose folder cannot be
+    written fails alone, a failure of the compiled call fails them all."""
+    from robtrack.evaluation import evaluate_runs
+    from robtrack.io import json_text
+
+    tasks = [task for _, task, _, _ in batched]
+    rows = [_empty_row(task) for task in tasks]
+    scenarios = [scenario for _, _, scenario, _ in batched]
+    try:
+        # a run's folder names its scenario.yaml in summary.json; a shard's runs write none
+        yamls = [scenario.to_yaml() if task.run_dir is not None else ""
+                 for task, scenario in zip(tasks, scenarios, strict=True)]  # fmt: skip
+        found = evaluate_runs(
+            scenarios, [system for *_, system in batched], [t.overrides for t in tasks],
+            tasks[0].command,
+            [{"run_id": t.run_id, "scenario_hash": t.scenario_hash} for t in tasks], yamls,
+            curve_dt=None if all(t.run_dir is None and not t.keep_trace for t in tasks)
+            else CURVE_DT,
+        )  # fmt: skip
+    except Exception as exc:  # a failing batch must not stop the sweep
+        for row in rows:
+            _record_failure(row, exc)
+        return rows
+    for row, task, yaml_text, evaluated in zip(rows, tasks, yamls, found, strict=True):
+        try:
+            summary = evaluated.summary
+            if task.run_dir is not None:
+                _write_run_folder(Path(task.run_dir), yaml_text, summary, evaluated.curve)
+            elif task.keep_trace:
+                row["curve"] = evaluated.curve
+            row["summary_json"] = json_text(summary)
+            row["summary"] = json.loads(row["summary_json"])
+            row["status"] = summary["status"]
+        except Exception as exc:  # a folder that cannot be written fails its run alone
+            _record_failure(row, exc)
+    return rows
+
+
+def _write_run_folder(folder: Path, scenario_yaml: str, summary: dict[str, Any],
+                      curve: np.ndarray | None) -> None:  # fmt: skip
+    """A run's folder as ``robtrack run --no-trace`` writes it, plus curve.npy: replaced whole,
+    summary.json last (the sweep's own folder: it holds the lock and tidied ``runs/``)."""
+    from robtrack.io import replaced_folder, write_json
+
+    with replaced_folder(folder, lock=False, tidy=False) as staging:
+        write_text(staging / "scenario.yaml", scenario_yaml)
+        with atomic_path(staging / "curve.npy") as tmp, open(tmp, "wb") as f:
+            np.save(f, curve)
+        write_json(staging / "summary.json", summary)
 
 
 def execute_run(task: RunTask) -> dict[str, Any]:
-    """One run; never raises: failures come back as status 'error' with the message.
+    """One run with its trace; never raises: failures come back as status 'error' with the
+    message.
 
     With a ``run_dir`` the run writes its folder as ``robtrack run`` does (plus curve.npy);
     without, nothing is written and the summary's JSON text and the curve come back.
     """
-    from robtrack.errors import DiskFullError, InputError, disk_full_path
     from robtrack.experiment import run_scenario, simulate_summarized
     from robtrack.io import json_text
 
-    row: dict[str, Any] = {"run_id": task.run_id, "scenario_hash": task.scenario_hash,
-                           "status": "error", "error": "", "summary": None,
-                           "summary_json": None, "curve": None}  # fmt: skip
+    row = _empty_row(task)
     extra = {"run_id": task.run_id, "scenario_hash": task.scenario_hash}
     try:
         scenario = build_run_scenario(task.base_tree, task.applied, task.name, task.where)
-        stride = max(1, round(CURVE_DT / scenario.simulation.record_dt))
+        stride = curve_stride(scenario, CURVE_DT)
         if task.run_dir is None:
             # no scenario.yaml in a shard: its run is identified by the scenario hash
             result, summary = simulate_summarized(scenario, None, task.overrides, task.command,
                                                   extra, scenario_yaml=False)  # fmt: skip
             if task.keep_trace:
-                row["curve"] = _curve(result.trace, stride)
+                row["curve"] = error_curve(result.trace.time, result.trace.e, stride)
         else:
 
             def write_curve(folder: Path, result: Any) -> None:
                 with atomic_path(folder / "curve.npy") as tmp, open(tmp, "wb") as f:
-                    np.save(f, _curve(result.trace, stride))
+                    np.save(f, error_curve(result.trace.time, result.trace.e, stride))
 
             outcome = run_scenario(scenario, task.run_dir, plots=False, trace=task.keep_trace,
                                    extra=extra, extra_files=write_curve, lock=False,
@@ -106,20 +200,9 @@ def execute_run(task: RunTask) -> dict[str, Any]:
         row["summary_json"] = json_text(summary)
         row["summary"] = json.loads(row["summary_json"])
         row["status"] = summary["status"]
-    except InputError as exc:
-        row["error"] = str(exc)
     except Exception as exc:  # a failing run must not stop the sweep, but a full disk does
-        full = disk_full_path(exc)
-        if full is not None:
-            row["disk_full"] = full
-            row["error"] = str(DiskFullError(full))
-        else:
-            row["error"] = f"{type(exc).__name__}: {exc}"
+        _record_failure(row, exc)
     return row
-
-
-def _curve(trace: Any, stride: int) -> np.ndarray:
-    return np.column_stack([trace.time[::stride], np.linalg.norm(trace.e[::stride], axis=1)])
 
 
 def _refuse_other_code(row: dict[str, Any], expected: str) -> None:

@@ -37,29 +37,44 @@ def run_summary(result: SimulationResult, scenario: Scenario) -> dict[str, Any]:
     output = scenario.output
     summary = summarize(result, output.final_window, output.transient, output.chatter_frequency,
                         output.drift_horizons)  # fmt: skip
-    summary["scenario"] = scenario.name
-    n = trace.joints
+    summary.update(run_description(
+        scenario, trace.joints, trace.joint_names, trace.joint_kinds, trace.non_realizable,
+        trace.notes, trace.P, result.diverged, trace.scenario_yaml, trace.provenance,
+    ))  # fmt: skip
+    return summary
+
+
+def run_description(
+    scenario: Scenario, n: int, joint_names: Sequence[str] | None,
+    joint_kinds: Sequence[str] | None, non_realizable: Sequence[str], notes: Sequence[str],
+    P: Any, diverged: bool, scenario_yaml: str, provenance: dict[str, Any],
+) -> dict[str, Any]:  # fmt: skip
+    """summary.json's keys beside the metrics: the run's scenario, joints and their units,
+    controller, realizability, notes, P, version, status and provenance (one statement for
+    a run with a trace and a run of a batch evaluation, :mod:`robtrack.evaluation`)."""
+    from robtrack import __version__
     from robtrack.trace import joint_units
 
-    summary["joint_names"] = trace.joint_names or [f"joint {j}" for j in range(1, n + 1)]
+    summary: dict[str, Any] = {"scenario": scenario.name}
+    summary["joint_names"] = list(joint_names or [f"joint {j}" for j in range(1, n + 1)])
     # per joint: rad, rad/s, N·m for a revolute joint; m, m/s, N for a prismatic one
-    summary["joint_units"] = {"position": joint_units("q", trace.joint_kinds, n),
-                              "velocity": joint_units("dq", trace.joint_kinds, n),
-                              "effort": joint_units("tau", trace.joint_kinds, n)}  # fmt: skip
+    summary["joint_units"] = {"position": joint_units("q", joint_kinds, n),
+                              "velocity": joint_units("dq", joint_kinds, n),
+                              "effort": joint_units("tau", joint_kinds, n)}  # fmt: skip
     summary["controller"] = scenario.controller.type
-    summary["realizable"] = not trace.non_realizable
-    summary["non_realizable"] = trace.non_realizable
-    summary["notes"] = trace.notes
-    summary["P"] = trace.P.tolist() if trace.P is not None else None
-    summary["robtrack_version"] = trace.robtrack_version
-    summary["status"] = "diverged" if result.diverged else "ok"
+    summary["realizable"] = not non_realizable
+    summary["non_realizable"] = list(non_realizable)
+    summary["notes"] = list(notes)
+    summary["P"] = P.tolist() if P is not None else None
+    summary["robtrack_version"] = __version__
+    summary["status"] = "diverged" if diverged else "ok"
     # ties summary.json to the scenario.yaml and trace.h5 of the same run
-    summary["scenario_sha256"] = (hashlib.sha256(trace.scenario_yaml.encode()).hexdigest()
-                                  if trace.scenario_yaml else None)  # fmt: skip
+    summary["scenario_sha256"] = (hashlib.sha256(scenario_yaml.encode()).hexdigest()
+                                  if scenario_yaml else None)  # fmt: skip
     digest = description_digest(scenario)
     if digest is not None:  # the robot file is an input the scenario only names
         summary["robot_description_sha256"] = digest
-    summary["provenance"] = trace.provenance
+    summary["provenance"] = provenance
     return summary
 
 

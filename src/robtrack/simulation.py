@@ -272,9 +272,7 @@ def simulate(
     start = _time.perf_counter()
     times, states, q_d, tau, omega, sigma, steps, reason_code = kernel(*kernel_args, *variant)
     wall = _time.perf_counter() - start
-    desired_velocity = None
-    if compiled:
-        desired_velocity = c_kernel.desired_velocity(compiled, lay, par, times, n)
+    desired_velocity = kernel.desired_velocity if compiled else None
     t_end = steps * sim.dt
     diverged = reason_code != 0
     spec = ctl.CONTROLLERS[scenario.controller.type]

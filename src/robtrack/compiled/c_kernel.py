@@ -10,7 +10,9 @@ sizes, kinds and every scratch, state and layout offset as ``#define`` lines (nu
   :mod:`robtrack.compiled.c_translate` (the very functions the generated dispatch hands the numba
   kernel for this variant: one statement, two backends), each role a ``#define`` to its C function;
 - ``csrc/model.c`` (the model interface over the model's functions) and ``csrc/kernel.c`` (the
-  right-hand side, the sampled law and the RK4 loop with its events and recording policy).
+  right-hand side, the sampled law and the RK4 loop with its events and recording policy);
+- ``csrc/summary.c``: a run's summary in compiled code and many runs in one call
+  (:mod:`robtrack.evaluation`), its row laid out by :mod:`robtrack.compiled.summary_layout`.
 
 Every C function states its numba twin operation for operation, so the traces agree with the
 numba kernel's to the last bit wherever the C library's sin, cos, exp and log are the ones numba
@@ -138,6 +140,7 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
     from robtrack.compiled._state import state_offsets_of
     from robtrack.compiled.abi import layout_indices
     from robtrack.compiled.c_translate import PRELUDE, UntranslatableError
+    from robtrack.compiled.summary_layout import defines as summary_defines
     from robtrack.sensing import BIAS, IDEAL, INPUTS_ONLY, NOISE_STD, RESOLUTION, SAMPLED, SENSED
     from robtrack.signal_kinds import ROW_SIZE, SQUARE_TERM
 
@@ -163,6 +166,7 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
         *_defines("", {"DIST_ROW_SIZE": ROW_SIZE, "SQUARE_TERM": SQUARE_TERM}),
         *(_defines("CHAIN_", _chain_numbers(n)) if model.described else []),
         *(f"#define {role} {name}" for role, name in roles.items()),
+        *_defines("", summary_defines(n)),
     ]
     units = [
         "\n".join(lines),
@@ -173,6 +177,7 @@ def variant_source(variant: tuple[int, ...]) -> str | None:
         observer_c,
         law_c,
         _csrc("kernel.c"),
+        _csrc("summary.c"),
     ]
     return "\n\n".join(units) + "\n"
 
@@ -181,7 +186,7 @@ _I64 = ctypes.POINTER(ctypes.c_int64)
 _F64 = ctypes.POINTER(ctypes.c_double)
 _ARGTYPES = (
     _F64, _F64, ctypes.c_double, ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, _I64, _I64,
-    ctypes.c_int64, _I64, _F64, _F64, _F64, _F64, _F64, _F64, _F64, _F64, _I64, _I64,
+    ctypes.c_int64, _I64, _F64, _F64, _F64, _F64, _F64, _F64, _F64, _F64, _F64, _I64, _I64,
 )  # fmt: skip
 
 
@@ -247,14 +252,20 @@ def _pointer(array: np.ndarray, kind: Any) -> Any:
     return array.ctypes.data_as(kind)
 
 
-def runner(compiled: CompiledKernel,
-           watch: Callable[[np.ndarray], None] | None = None) -> Callable[..., tuple]:  # fmt: skip
-    """A callable with :func:`robtrack.compiled.kernel.integrate`'s signature and results, over the
-    C. ``watch`` (:class:`robtrack.run_progress.RunWatch`) is handed the time buffer, NaN-filled,
-    before the kernel starts writing it in order."""
+class Runner:
+    """A callable with :func:`robtrack.compiled.kernel.integrate`'s signature and results, over
+    the C; after a call, :attr:`desired_velocity` holds q̇_d [rad/s] at the recorded times
+    (bit-equal to :func:`robtrack.signals.evaluate_trajectory`'s: the kernel records the
+    signals it evaluated at each recorded time), which numba's kernel does not record."""
 
-    def integrate(x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, lay, par,
-                  w, bounds, n, m, model, obs_kind, ctrl_kind, io_mode):  # fmt: skip
+    def __init__(self, compiled: CompiledKernel,
+                 watch: Callable[[np.ndarray], None] | None = None) -> None:  # fmt: skip
+        self.compiled = compiled
+        self.watch = watch
+        self.desired_velocity: np.ndarray | None = None
+
+    def __call__(self, x0, dt, n_steps, stride, initial_load, switch_steps, switch_loads, lay,
+                 par, w, bounds, n, m, model, obs_kind, ctrl_kind, io_mode):  # fmt: skip
         dim = x0.size
         # the scratch is the caller's, stepped in place (as numba's kernel does): no copy
         if w.dtype != np.float64 or not w.flags.c_contiguous or not w.flags.writeable:
@@ -267,45 +278,35 @@ def runner(compiled: CompiledKernel,
         x = np.array(x0, dtype=np.float64)  # a copy: the kernel steps it
         increment = np.empty(dim)
         n_rec = int(n_steps) // int(stride) + 2
-        times = np.empty(n_rec) if watch is None else np.full(n_rec, np.nan)
-        if watch is not None:
-            watch(times)
+        times = np.empty(n_rec) if self.watch is None else np.full(n_rec, np.nan)
+        if self.watch is not None:
+            self.watch(times)
         states = np.empty((n_rec, dim))
         desired = np.empty((n_rec, n))
+        velocities = np.empty((n_rec, n))
         torques = np.empty((n_rec, n))
         disturbances = np.empty((n_rec, n))
         loads = np.empty(n_rec, dtype=np.int64)
         result = np.zeros(2, dtype=np.int64)
         f64, i64 = _F64, _I64
-        i_rec = compiled.function(
+        i_rec = self.compiled.function(
             _pointer(x, f64), _pointer(increment, f64), float(dt), int(n_steps), int(stride),
             int(initial_load), _pointer(steps, i64), _pointer(loads_in, i64), int(steps.size),
             _pointer(lay64, i64), _pointer(par64, f64), _pointer(w, f64), _pointer(limits, f64),
             _pointer(times, f64), _pointer(states, f64), _pointer(desired, f64),
-            _pointer(torques, f64), _pointer(disturbances, f64), _pointer(loads, i64),
-            _pointer(result, i64),
+            _pointer(velocities, f64), _pointer(torques, f64), _pointer(disturbances, f64),
+            _pointer(loads, i64), _pointer(result, i64),
         )  # fmt: skip
+        self.desired_velocity = velocities[:i_rec]
         return (times[:i_rec], states[:i_rec], desired[:i_rec], torques[:i_rec],
                 disturbances[:i_rec], loads[:i_rec], int(result[0]), int(result[1]))  # fmt: skip
 
-    return integrate
 
-
-def desired_velocity(compiled: CompiledKernel, lay: np.ndarray, par: np.ndarray,
-                     times: np.ndarray, n: int) -> np.ndarray:  # fmt: skip
-    """q̇_d [rad/s] at ``times`` [s] by the run's own library, as a (len(times), n) array:
-    bit-equal to :func:`robtrack.signals.evaluate_trajectory`'s (the same statement), without
-    numba's start-up in a process that runs only generated C."""
-    function = compiled.library.rt_desired_velocity_table
-    function.argtypes = (_I64, _F64, _F64, ctypes.c_int64, _F64)
-    function.restype = None
-    lay = np.ascontiguousarray(lay, dtype=np.int64)
-    par = np.ascontiguousarray(par, dtype=np.float64)
-    times = np.ascontiguousarray(times, dtype=np.float64)
-    out = np.empty((times.size, n))
-    function(_pointer(lay, _I64), _pointer(par, _F64), _pointer(times, _F64), int(times.size),
-             _pointer(out, _F64))  # fmt: skip
-    return out
+def runner(compiled: CompiledKernel,
+           watch: Callable[[np.ndarray], None] | None = None) -> Runner:  # fmt: skip
+    """The C kernel as a :class:`Runner`. ``watch`` (:class:`robtrack.run_progress.RunWatch`) is
+    handed the time buffer, NaN-filled, before the kernel starts writing it in order."""
+    return Runner(compiled, watch)
 
 
 def _library(variant: tuple[int, ...]) -> ctypes.CDLL:

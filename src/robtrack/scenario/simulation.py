@@ -13,6 +13,8 @@ from pydantic import (
 
 from robtrack.scenario.fields import Bound, NonNegative, Positive, Strict
 
+#: at most this many drift horizons per run (a batch evaluation's row holds them)
+MAX_DRIFT_HORIZONS = 16
 #: [Hz] torque power above this counts as chattering (output.chatter_frequency): well above the
 #: reference trajectories' frequencies (≤ 1 Hz) and a robot joint's usable torque bandwidth
 DEFAULT_CHATTER_FREQUENCY = 20.0
@@ -78,7 +80,7 @@ class Output(Strict):
         DEFAULT_CHATTER_FREQUENCY, description="[Hz] torque power above this counts as chattering"
     )
     drift_horizons: list[Positive] = Field(
-        default_factory=list, max_length=16,
+        default_factory=list, max_length=MAX_DRIFT_HORIZONS,
         description="[s] shorter horizons at which the drift verdict is also given "
         "(summary drift_verdict_at): one long run answers for them all",
     )  # fmt: skip

@@ -7,8 +7,11 @@
  * Nothing here is generated from user input: the translation unit is these files and numbers.
  */
 
+/* clock_gettime (csrc/summary.c times each run of a batch) under -std=c99 */
+#define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdint.h>
+#include <time.h>
 
 typedef int64_t i64;
 

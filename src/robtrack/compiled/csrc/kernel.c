@@ -82,15 +82,17 @@ static void rt_control_sample(double t, i64 load_index, const i64 *restrict lay,
 #endif
 
 /* robtrack.compiled.kernel.integrate: n_steps RK4 steps of dt from x (overwritten: the last state);
- * records into the caller's arrays of n_steps / stride + 2 rows; returns the rows recorded and
- * writes the steps done and the divergence code (robtrack.compiled.kernel.DIVERGENCE_REASONS) */
+ * records into the caller's arrays of n_steps / stride + 2 rows (q̇_d too where desired_velocities
+ * is not NULL: the summary's velocity error needs it, and numba's kernel does not record it);
+ * returns the rows recorded and writes the steps done and the divergence code
+ * (robtrack.compiled.kernel.DIVERGENCE_REASONS) */
 i64 rt_integrate(double *restrict x, double *restrict increment, double dt, i64 n_steps,
                  i64 stride, i64 initial_load, const i64 *restrict switch_steps,
                  const i64 *restrict switch_loads, i64 n_switches, const i64 *restrict lay,
                  const double *restrict par, double *restrict w, const double *restrict bounds,
                  double *restrict times, double *restrict states, double *restrict desired,
-                 double *restrict torques, double *restrict disturbances, i64 *restrict loads,
-                 i64 *restrict result) {
+                 double *restrict desired_velocities, double *restrict torques,
+                 double *restrict disturbances, i64 *restrict loads, i64 *restrict result) {
     static const double c_nodes[4] = {0.0, 0.5, 0.5, 1.0};
     static const double a_sub[4] = {0.0, 0.5, 0.5, 1.0};
     static const double b_weights[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
@@ -152,6 +154,11 @@ i64 rt_integrate(double *restrict x, double *restrict increment, double dt, i64 
                         torques[i_rec * N + j] = w[O_TAU + j];
                         disturbances[i_rec * N + j] = w[O_OMEGA + j];
                     }
+                    /* the signals of time t: stage 0 evaluates them at t (or finds them cached
+                     * from the same t), as rt_desired_into(t) would */
+                    if (desired_velocities)
+                        for (int j = 0; j < N; j++)
+                            desired_velocities[i_rec * N + j] = w[O_DQD + j];
                     loads[i_rec] = load;
                     i_rec += 1;
                 }
@@ -175,19 +182,6 @@ i64 rt_integrate(double *restrict x, double *restrict increment, double dt, i64 
     result[0] = steps_done;
     result[1] = reason;
     return i_rec;
-}
-
-/* q̇_d at each of count times into out (N doubles per time): the velocity of the C twin of
- * robtrack.signals.evaluate_trajectory, for the summary of a run this library integrated */
-void rt_desired_velocity_table(const i64 *restrict lay, const double *restrict par,
-                               const double *restrict times, i64 count, double *restrict out) {
-    double signals[3 * N];
-    for (i64 i = 0; i < count; i++) {
-        rt_desired_into(lay[L_N_TRAJ_TERMS], par, lay[L_TRAJ_OFFSET], lay[L_TRAJ_AMPLITUDE],
-                        lay[L_TRAJ_FREQUENCY], lay[L_TRAJ_PHASE], lay[L_TRAJ_ONSET_RATE],
-                        lay[L_TRAJ_ONSET_POWER], times[i], signals, 0, N, 2 * N);
-        for (int j = 0; j < N; j++) out[N * i + j] = signals[N + j];
-    }
 }
 
 /* One evaluation of each part, for the contract tests (robtrack.compiled.c_kernel.evaluate_*), on a
