@@ -48,7 +48,7 @@ import math
 import statistics
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -817,6 +817,8 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
     solved: dict[int, tuple[tuple[str, Any], ...]] = {}  # trial number → its P's override
 
     def tasks_of(trial: Any, values: dict[str, Any], rung: int) -> list[RunTask]:
+        if trial.number not in solved:
+            solved[trial.number] = solved_P(trial, values)
         suffix = f"__h{rung}" if last else ""
         return [RunTask(f"trial{trial.number:05d}__seed{seed}{suffix}", base,
                         (*applied, *rungs[rung], *values.items(), *solved[trial.number],
@@ -890,17 +892,19 @@ def _run_trials(study: Any, count: int, settings: TuneSettings, base: dict[str, 
             yield [ask(done_before + asked + k) for k in range(size)]
             asked += size
 
-    def run_round(trials: list[Any], run_all: Callable[[list[list[RunTask]]], list[Any]]) -> None:
+    def run_round(trials: list[Any],
+                  run_all: Callable[[Iterable[list[RunTask]]], list[Any]]) -> None:  # fmt: skip
         nonlocal told
         values = [suggestions(trial) for trial in trials]
-        solved.update({t.number: solved_P(t, v) for t, v in zip(trials, values, strict=True)})
         # the objective at each horizon of every trial told before (None: infeasible there)
         before = [t.user_attrs.get("rung_errors") or [] for t in _complete(study)] if last else []
         state = [{"reached": 0, "errors": [], "metrics": None, "drifting": 0, "kernel_s": 0.0}
                  for _ in trials]  # fmt: skip
         live = list(range(len(trials)))
         for rung in range(last + 1):
-            results = run_all([tasks_of(trials[i], values[i], rung) for i in live])
+            # a generator: on a pool, a trial's runs start as soon as its P is solved, and the
+            # next trial's solve overlaps them (every trial was asked before: no number moves)
+            results = run_all(tasks_of(trials[i], values[i], rung) for i in live)
             going = []
             for i, result in zip(live, results, strict=True):
                 metrics = checked(result)
@@ -956,7 +960,7 @@ def _execute(rounds: Callable[[], Iterator[list[Any]]], run_round: Callable[...,
         return
 
     def run_rounds(workers: Any) -> None:
-        def run_all(batches: list[list[Any]]) -> list[Any]:
+        def run_all(batches: Iterable[list[Any]]) -> list[Any]:
             # one future per run, not per trial: a round's last horizon often holds one trial,
             # whose seeds then share the workers instead of waiting on one of them
             futures = [[workers.submit([task]) for task in batch] for batch in batches]
