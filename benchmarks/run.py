@@ -565,6 +565,11 @@ def main() -> None:
           f"{mc['fraction_of_kernel_bound']:.2f} of the kernel-bound {mc['kernel_bound_s']:.1f} s; "
           f"worker start {mc['worker_start_s']:.2f} s; per run: "
           + ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in mc["per_run"].items()))  # fmt: skip
+    bo = mc["batch_vs_per_run"]
+    print(f"  the shard layout: {mc['shards_s']:.1f} s, "
+          f"{mc['shards_fraction_of_kernel_bound']:.2f} of kernel-bound; a worker's batch "
+          f"in-process, per run beside its kernel: batch evaluation {bo['batch'] * 1e3:.1f} ms, "
+          f"one by one {bo['one_by_one'] * 1e3:.1f} ms")  # fmt: skip
     tu = results["tuning"]
     print(f"Tuning study (Theorem 1, {tu['trials']} trials × 3 seeds, 10 → 20 s, 2 workers): "
           f"{tu['wall_s']:.1f} s against its kernel-bound {tu['kernel_bound_s']:.1f} s: "

@@ -242,6 +242,11 @@ def monte_carlo(runs: int = 1000, workers: int = 2) -> dict:
         sweep = _sweep_file(Path(tmp), runs)
         out["no_traces_s"] = _compare(sweep, Path(tmp) / "a", "--workers", str(workers),
                                       "--no-traces")  # fmt: skip
+        out["shards_s"] = _compare(sweep, Path(tmp) / "s", "--workers", str(workers),
+                                   "--no-traces", "--layout", "shards")  # fmt: skip
+        shard_kernel = sum(float(r["wall_time_s"])
+                           for r in read_csv(Path(tmp) / "s" / "summary.csv"))  # fmt: skip
+        out["shards_fraction_of_kernel_bound"] = shard_kernel / workers / out["shards_s"]
         out["traces_s"] = _compare(sweep, Path(tmp) / "b", "--workers", str(workers))
         rows = read_csv(Path(tmp) / "a" / "summary.csv")
         kernel = sum(float(r["wall_time_s"]) for r in rows)
@@ -265,6 +270,7 @@ def monte_carlo(runs: int = 1000, workers: int = 2) -> dict:
     out["kernel_bound_s"] = kernel / workers
     out["fraction_of_kernel_bound"] = kernel / workers / out["no_traces_s"]
     out["per_run"] = per_run_overhead()
+    out["batch_vs_per_run"] = batch_overhead()
     out["worker_start_s"] = _worker_start()
     return out
 
@@ -362,6 +368,32 @@ def per_run_overhead(runs: int = 30) -> dict:
                                           t6 - t5), strict=True):  # fmt: skip
                 parts[key].append(value)
     return {key: statistics.median(values) for key, values in parts.items()}
+
+
+def batch_overhead(runs: int = 40) -> dict:
+    """A worker's batch of case-1 runs (20 s, no trace) in-process, by batch evaluation
+    (``execute_batch``: one compiled call, summaries in C) and one by one with traces
+    (``execute_run``: the kernel, then the metrics in Python): each one's time per run beside
+    the kernels' own [s]."""
+    from robtrack.batch import RunTask, execute_batch, execute_run
+
+    tree = yaml.safe_load(CASE1.read_text())
+
+    def task(seed: int) -> RunTask:
+        return RunTask(f"r{seed}", tree, (("switching.seed", seed),), f"bench/r{seed}",
+                       "bench", "", None, False)  # fmt: skip
+
+    execute_batch([task(0)])
+    tasks = [task(seed) for seed in range(1, runs + 1)]
+    out = {}
+    for name, run_all in (("batch", execute_batch),
+                          ("one_by_one", lambda ts: [execute_run(t) for t in ts])):  # fmt: skip
+        start = time.perf_counter()
+        rows = run_all(tasks)
+        wall = time.perf_counter() - start
+        kernel = sum(row["summary"]["wall_time_s"] for row in rows)
+        out[name] = (wall - kernel) / runs
+    return out
 
 
 def _worker_start() -> float:
