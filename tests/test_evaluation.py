@@ -151,3 +151,24 @@ def test_execute_batch_gives_a_bad_run_its_error_and_the_others_their_summaries(
         (folder / "scenario.yaml").read_bytes()).hexdigest()  # fmt: skip
     assert np.load(folder / "curve.npy").shape == (101, 2)
     assert written == rows[2]["summary"]
+
+
+def test_a_batchs_runs_of_one_cell_share_its_validation_and_give_their_own_runs(tmp_path):
+    """Tasks that differ only in their seed reuse the first one's scenario and system with
+    their own switching and noise: each summary equals that run's own, built from scratch."""
+    from robtrack.batch import RunTask, execute_batch
+    from robtrack.sweep import build_run_scenario
+
+    tree = yaml.safe_load((CONFIGS / "case1.yaml").read_text())
+    applied = (("simulation.t_final", 2.0), ("sensing.counts_per_revolution", 4096),
+               ("sensing.noise_std", 1e-4))  # fmt: skip
+    tasks = [RunTask(f"r{seed}", tree, (*applied, ("switching.seed", seed)), f"s/r{seed}",
+                     "sweep.yaml", "h", None, False) for seed in (3, 11, 12)]  # fmt: skip
+    rows = execute_batch(tasks)
+    alone = per_run([build_run_scenario(tree, task.applied, task.name, task.where)
+                     for task in tasks])  # fmt: skip
+    for row, want in zip(rows, alone, strict=True):
+        assert row["status"] == "ok"
+        got = {k: v for k, v in row["summary"].items() if k not in ("run_id", "scenario_hash")}
+        assert comparable(got) == comparable(want)
+    assert len({row["summary"]["switches"] for row in rows}) > 1  # the seeds differ

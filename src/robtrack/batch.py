@@ -72,18 +72,32 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
     the batch's runs in one compiled call, their summaries and curves computed there), and its
     folder, in the folder layout, written from that; the others run one by one
     (:func:`execute_run`). Either way each comes back as the same row."""
+    from robtrack.simulation import build_system, reseeded_system
+    from robtrack.sweep import reseeded
+
     rows: list[dict[str, Any] | None] = [None] * len(tasks)
     batched: list[tuple[int, RunTask, Any, Any]] = []
+    # runs that differ only in their seed (a sweep cell's, a trial's) share one validated
+    # scenario and system: each run's are the cell's with its seed's switching and noise
+    cells: dict[tuple[int, str], tuple[Any, Any]] = {}
     for i, task in enumerate(tasks):
         if task.run_dir is not None and task.keep_trace:
             rows[i] = execute_run(task)
             continue
         row = _empty_row(task)
         try:
-            from robtrack.simulation import build_system
-
-            scenario = build_run_scenario(task.base_tree, task.applied, task.name, task.where)
-            batched.append((i, task, scenario, build_system(scenario)))
+            key = _cell_key(task)
+            if key is not None and key in cells:
+                cell, cell_system = cells[key]
+                scenario = reseeded(cell, task.name, task.applied[-1][1])
+                system = reseeded_system(cell_system, scenario)
+            else:
+                scenario = build_run_scenario(task.base_tree, task.applied, task.name,
+                                              task.where)  # fmt: skip
+                system = build_system(scenario)
+                if key is not None:
+                    cells[key] = (scenario, system)
+            batched.append((i, task, scenario, system))
         except Exception as exc:  # recorded in the row, as execute_run does
             _record_failure(row, exc)
             rows[i] = row
@@ -91,6 +105,16 @@ def execute_batch(tasks: Sequence[RunTask]) -> list[dict[str, Any]]:
         for i, row in zip([b[0] for b in batched], _execute_batched(batched), strict=True):
             rows[i] = row
     return rows  # type: ignore[return-value]
+
+
+def _cell_key(task: RunTask) -> tuple[int, str] | None:
+    """What a task's run shares with the others of its cell (its base tree and every override
+    but the last, its seed); None when its last override is not ``switching.seed``."""
+    if not task.applied or task.applied[-1][0] != "switching.seed":
+        return None
+    if not isinstance(task.applied[-1][1], int) or isinstance(task.applied[-1][1], bool):
+        return None
+    return id(task.base_tree), json.dumps(task.applied[:-1], default=repr)
 
 
 def _empty_row(task: RunTask) -> dict[str, Any]:

@@ -126,6 +126,13 @@ def build_system(scenario: Scenario) -> System:
     )
 
 
+def reseeded_system(system: System, scenario: Scenario) -> System:
+    """``system`` built for another ``switching.seed``: ``build_system(scenario)`` when
+    ``scenario`` differs from the system's own only in its seed and name. The switching signal
+    and the sensing noise are the only parts drawn from the seed; every other part is shared."""
+    return system._replace(switching=build_switching(scenario), sensing=build_sensing(scenario))
+
+
 def kernel_model_id(plant: Plant) -> int:
     """The model id the kernel compiles for ``plant``: a serial chain whose generated code is
     loaded in this process runs its model's generated id (the variant holds only the calls into

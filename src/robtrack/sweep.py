@@ -178,6 +178,17 @@ def build_run_scenario(
         raise InputError(message if message.startswith(where) else f"{where}: {message}") from None
 
 
+def reseeded(cell: Scenario, name: str, seed: int) -> Scenario:
+    """``cell`` (a validated run scenario) under another name and ``switching.seed``: the
+    scenario :func:`build_run_scenario` gives for the same overrides with that seed (nothing
+    the scenario's validation checks depends on either but the seed's own range, which the
+    ``switching`` section's validation checks again here)."""
+    if not isinstance(name, str):
+        raise TypeError("a run's name is a string")
+    switching = type(cell.switching).model_validate({**cell.switching.model_dump(), "seed": seed})
+    return cell.model_copy(update={"name": name, "switching": switching})
+
+
 #: seeds are 0 ≤ seed < 2⁶³ (the counter-based generators' key is a signed 64-bit integer)
 MAX_SEED = 2**63
 
