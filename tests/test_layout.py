@@ -201,3 +201,23 @@ def test_swapping_two_par_segments_is_a_no_op_with_its_own_cache_key(tmp_path):
     assert original[2] != swapped[2]  # a new kernel cache key
     assert original[3] == swapped[3]  # the same gains where the kernel reads them, and the
     assert "[3.0, 0.0, 0.0, 4.0]" in original[3]  # same max |e| and peak |τ| bit for bit
+
+
+def test_the_kernel_key_is_remembered_by_its_inputs_and_a_damaged_memory_is_rewritten(
+    tmp_path, monkeypatch
+):
+    """kernel_code_hash reads robtrack's key from the cache when the package's sources and the
+    libraries are the ones it was computed for: the same value as parsing the closure, and a
+    remembered text that is not a key is computed and written again."""
+    from robtrack import provenance
+
+    monkeypatch.setenv("ROBTRACK_CACHE_DIR", str(tmp_path))
+    parsed = provenance.kernel_code_hash_of(provenance._PACKAGE)
+    assert provenance._remembered_kernel_code_hash() == parsed
+    (memory,) = (tmp_path / provenance.KEY_FOLDER).iterdir()
+    assert memory.read_text() == parsed
+    memory.write_text("../../not a key")
+    assert provenance._remembered_kernel_code_hash() == parsed
+    assert memory.read_text() == parsed
+    memory.write_text("0123456789abcdef")  # a valid key is trusted: the folder is private
+    assert provenance._remembered_kernel_code_hash() == "0123456789abcdef"

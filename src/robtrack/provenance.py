@@ -163,11 +163,49 @@ def plugin_code_hash() -> str:
     return digest.hexdigest()[:16]
 
 
+#: the cache subfolder where :func:`kernel_code_hash_of` robtrack is remembered
+KEY_FOLDER = "kernel-keys"
+
+
+def _remembered_kernel_code_hash() -> str:
+    """:func:`kernel_code_hash_of` robtrack, remembered in robtrack's cache by what determines
+    it: :func:`code_hash` (every module's source: the import graph and the closure's sources
+    follow from them) and the compiling libraries' versions. Parsing the closure costs 0.4 s,
+    paid by every CLI call and every sweep worker at start; reading the remembered value a few
+    milliseconds. The folder is robtrack's trusted cache (as the compiled code it names); a
+    remembered text that is not 16 hex digits is ignored and written again."""
+    import os
+    import re
+
+    from robtrack.cache import trusted_folder
+    from robtrack.errors import InputError
+
+    key = hashlib.sha256("\0".join([code_hash(), *_library_versions()]).encode()).hexdigest()
+    path = None
+    try:
+        path = trusted_folder(KEY_FOLDER, create=True) / f"{key[:32]}.txt"
+        remembered = path.read_text(encoding="ascii") if path.is_file() else ""
+        if re.fullmatch("[0-9a-f]{16}", remembered):
+            return remembered
+    except (OSError, UnicodeDecodeError, InputError):
+        path = None  # an unusable cache: compute it every time, as before
+    value = kernel_code_hash_of(_PACKAGE)
+    if path is not None:
+        temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        try:
+            temporary.write_text(value, encoding="ascii")
+            os.replace(temporary, path)
+        except OSError:
+            temporary.unlink(missing_ok=True)
+    return value
+
+
 @functools.cache
 def kernel_code_hash() -> str:
-    """The numba cache key of this installation: :func:`kernel_code_hash_of` robtrack, with
-    the installed plug-ins' code (:func:`plugin_code_hash`) when there are any."""
-    own, plugged = kernel_code_hash_of(_PACKAGE), plugin_code_hash()
+    """The numba cache key of this installation: :func:`kernel_code_hash_of` robtrack
+    (remembered in the cache by its inputs, :func:`_remembered_kernel_code_hash`), with the
+    installed plug-ins' code (:func:`plugin_code_hash`) when there are any."""
+    own, plugged = _remembered_kernel_code_hash(), plugin_code_hash()
     if not plugged:
         return own
     return hashlib.sha256(f"{own} {plugged}".encode()).hexdigest()[:16]
