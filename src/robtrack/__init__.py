@@ -13,7 +13,8 @@ The public API is imported lazily so that ``robtrack --help`` stays fast:
 6
 
 ``dir(robtrack)`` lists the API: :func:`load_scenario`, :func:`scenario_from_dict`,
-:func:`simulate`, :func:`build_system`, :func:`summarize`, :func:`run_scenario`,
+:func:`simulate`, :func:`build_system`, :func:`summarize`, :func:`summarize_runs` (many runs
+in one compiled call, summaries computed there), :func:`run_scenario`,
 :func:`read_trace`, :func:`load_trace`, :func:`write_trace`, :class:`Scenario`,
 :class:`SimulationResult`, :class:`Trace`, :class:`InputError`.
 """
@@ -40,6 +41,7 @@ _EXPORTS = {
     "SimulationResult": "robtrack.simulation",
     "Trace": "robtrack.trace",
     "summarize": "robtrack.metrics",
+    "summarize_runs": "robtrack.evaluation",
     "run_scenario": "robtrack.experiment",
     "read_trace": "robtrack.io",
     "load_trace": "robtrack.io",
