@@ -3,11 +3,13 @@ computed in C, against the per-run path (the trace, then robtrack.metrics.summar
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
 import pytest
 import yaml
+
 from conftest import CONFIGS
 
 #: the shipped run configs (the sweeps and compare files are not runs)
@@ -57,19 +59,21 @@ def test_batch_summaries_equal_the_per_run_ones_bit_for_bit_on_every_shipped_con
     assert all(s["provenance"]["kernel_backend"] == "c" for s in batch)
 
 
+# fmt: off
 CASES = {
     # 30 s: drift verdicts with their horizon checks, and at three shorter horizons
     "drift": (("simulation.t_final", 30.0), ("output.drift_horizons", [10.0, 20.0, 29.0])),
     # a divergence: its reason, time and detail, and the verdicts past it
     "diverged": (("simulation.t_final", 8.0), ("simulation.estimate_bound", 1.2),
-                 ("output.drift_horizons", [0.5, 7.0])),  # fmt: skip
+                 ("output.drift_horizons", [0.5, 7.0])),
     "sensed": (("simulation.t_final", 4.0), ("sensing.counts_per_revolution", 4096),
-               ("sensing.noise_std", 1e-4)),  # fmt: skip
+               ("sensing.noise_std", 1e-4)),
     "sampled": (("simulation.t_final", 4.0), ("sensing.counts_per_revolution", 4096),
-                ("control.period", 0.001)),  # fmt: skip
+                ("control.period", 0.001)),
     "vector_estimate": (("simulation.t_final", 4.0), ("controller.type", "slotine_li")),
     "no_estimate": (("simulation.t_final", 4.0), ("controller.type", "pd")),
 }
+# fmt: on
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -121,7 +125,7 @@ def test_the_rows_columns_tile_the_row():
     for n in (1, 2, 7):
         spans = sorted((s.start, s.stop) for s in columns(n).values())
         assert spans[0][0] == 0 and spans[-1][1] == width(n)
-        assert all(a[1] == b[0] for a, b in zip(spans, spans[1:], strict=False))
+        assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
         assert defines(n)["R_WIDTH"] == width(n)
 
 
