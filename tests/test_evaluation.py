@@ -176,3 +176,38 @@ def test_a_batchs_runs_of_one_cell_share_its_validation_and_give_their_own_runs(
         got = {k: v for k, v in row["summary"].items() if k not in ("run_id", "scenario_hash")}
         assert comparable(got) == comparable(want)
     assert len({row["summary"]["switches"] for row in rows}) > 1  # the seeds differ
+
+
+def test_tune_and_a_sweep_without_traces_run_by_batch_evaluation(tmp_path, monkeypatch):
+    """The default paths: every trial of a study and every run of a --no-traces sweep are
+    summarised by one compiled call per batch, never through a run's trace."""
+    from robtrack import evaluation, experiment
+    from robtrack.batch import run_sweep
+    from robtrack.sweep import load_sweep
+    from robtrack.tuning import TuneSettings, tune
+
+    calls = []
+    real = evaluation.evaluate_runs
+
+    def counted(scenarios, *args, **kwargs):
+        calls.append(len(scenarios))
+        return real(scenarios, *args, **kwargs)
+
+    def refused(*args, **kwargs):
+        raise AssertionError("a run was summarised from its trace")
+
+    monkeypatch.setattr(evaluation, "evaluate_runs", counted)
+    monkeypatch.setattr(experiment, "summarize", refused)  # the per-run path's summary
+    settings = TuneSettings(law="pd", trials=2, seeds=2, sampler_seed=1)
+    tune(CONFIGS / "case1.yaml", settings, tmp_path / "t", ["simulation.t_final=0.5"],
+         progress=False)  # fmt: skip
+    assert sum(calls) >= 4
+    calls.clear()
+    sweep_file = tmp_path / "s.yaml"
+    sweep_file.write_text(yaml.safe_dump({"name": "s", "base": str(CONFIGS / "case1.yaml"),
+                                          "seeds": 3,
+                                          "overrides": {"simulation.t_final": 0.5}}))  # fmt: skip
+    sweep, runs = load_sweep(sweep_file)
+    outcome = run_sweep(sweep, runs, tmp_path / "out", workers=1, progress=False,
+                        figures=False, keep_traces=False)  # fmt: skip
+    assert [row["status"] for row in outcome.rows] == ["ok"] * 3 and sum(calls) == 3
