@@ -89,11 +89,14 @@ def open_study(db: Path, directions: list[str], sampler: Any) -> Any:
     import optuna
 
     check_storage_file(db)
+    # a storage this call creates has this Optuna's schema: its compatibility check (0.12 s,
+    # paid by each of the report's 340 studies) can only pass; a study that exists is checked
+    fresh = not db.exists() or db.stat().st_size == 0
     url = f"sqlite:///{db}"
     try:
         # one storage object for both calls: each RDBStorage set-up checks the schema (about
         # half a second)
-        storage = optuna.storages.RDBStorage(url)
+        storage = optuna.storages.RDBStorage(url, skip_compatibility_check=fresh)
         names = optuna.study.get_all_study_names(storage=storage)
         if any(name != STUDY_NAME for name in names):
             raise UntrustedStudyError(f"{db}: holds a study robtrack did not create; "
