@@ -309,22 +309,12 @@ static void rt_summarize(const double *restrict times, const double *restrict st
         }
         row[R_LAST_ESTIMATE] = w_estimate[count - 1];
     }
-    /* the estimate's slope over the final window, by the closed form over t − t_last */
+    /* the estimate's slope over the final window, against t − t_last (the best window's
+     * scratch, free again, holds those times) */
     if (n_final >= 2 && times[count - 1] != times[final]) {
-        double last_t = times[count - 1], mx = 0.0, my = 0.0;
-        for (i64 i = final; i < count; i++) {
-            mx += times[i] - last_t;
-            my += w_estimate[i];
-        }
-        mx /= n_final;
-        my /= n_final;
-        double sxy = 0.0, sxx = 0.0;
-        for (i64 i = final; i < count; i++) {
-            double dx = (times[i] - last_t) - mx;
-            sxy += dx * (w_estimate[i] - my);
-            sxx += dx * dx;
-        }
-        row[R_ESTIMATE_SLOPE_FINAL] = sxx > 0.0 ? sxy / sxx : NAN;
+        double *shifted = worst + 4 * stride;
+        for (i64 i = final; i < count; i++) shifted[i - final] = times[i] - times[count - 1];
+        row[R_ESTIMATE_SLOPE_FINAL] = rt_slope(shifted, w_estimate + final, n_final);
     }
     for (i64 i = 0; i < count; i++) w_estimate[i] = fabs(w_estimate[i]);
     /* drift: the run's verdict, then the verdicts at the settings' shorter horizons */
